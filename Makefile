@@ -1,0 +1,40 @@
+# Two commands set up everything on a fresh machine:
+#   make run    -- venv + pinned dependencies, then the default campaign to figures and a report
+#   make test   -- venv + pinned dependencies, then the test suite
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed-stamp
+CORES  ?= 2
+
+.PHONY: run test test-slow bench lint dryrun clean-results
+
+$(STAMP): requirements.lock pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -r requirements.lock
+	$(PY) -m pip install --quiet --no-deps -e .
+	@touch $(STAMP)
+
+run: $(STAMP)
+	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES)
+	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES) --report results/report.html
+	@$(PY) -m analysis where
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+test-slow: $(STAMP)
+	$(PY) -m pytest -q -m slow
+
+bench: $(STAMP)
+	for b in benchmarks/*.py; do $(PY) $$b || exit 1; done
+
+lint: $(STAMP)
+	$(VENV)/bin/snakemake --lint
+
+dryrun: $(STAMP)
+	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES) -n
+
+clean-results:
+	rm -rf results .snakemake

@@ -1,0 +1,79 @@
+r"""The growth rate beta of the height spread, and the ripple wavelength.
+
+The paper (Sano 2014, Sec. 2) assumes the density-wave speed varies as
+v ∝ exp(-beta z / 2d) and, with K* ∝ 1/Delta, that the spread grows as
+Delta ∝ exp(beta z).  Here Delta_i = sigma_i is the standard deviation of bead
+i's height over the measured window, and beta is the least-squares slope of
+ln(sigma_i) against the mean height zbar_i over beads i = 3 .. N-2 (1-based;
+the paper omits a few beads at both ends).  The wavelength is lambda = 2 pi d /
+beta (Eq. 2).
+
+``beta_err`` is the standard error of the least-squares slope from the
+residuals.  It measures how well the profile is an exponential; it says nothing
+about sampling noise.  The sampling (statistical) error is estimated separately
+from blocks of the measured window, see :mod:`analysis.stats`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import FitError
+
+
+@dataclass(frozen=True)
+class BetaFit:
+    beta: float
+    beta_err: float  # standard error of the slope (from residuals)
+    intercept: float
+    n: int  # number of beads in the fit
+
+    @property
+    def wavelength(self) -> float:
+        return 2.0 * math.pi / self.beta if self.beta != 0 else math.inf
+
+    @property
+    def wavelength_err(self) -> float:
+        if self.beta == 0:
+            return math.inf
+        return 2.0 * math.pi * self.beta_err / self.beta**2
+
+
+def fit_range(N: int, first: int = 3, last_from_top: int = 2) -> slice:
+    """0-based slice of the beads i = first .. N - last_from_top (1-based, inclusive)."""
+    return slice(first - 1, N - last_from_top)
+
+
+def fit_beta(zbar, sigma, first: int = 3, last_from_top: int = 2) -> BetaFit:
+    """Least-squares slope of ln sigma_i against zbar_i over beads first..N-last_from_top."""
+    zbar = np.asarray(zbar, dtype=float)
+    sigma = np.asarray(sigma, dtype=float)
+    if zbar.shape != sigma.shape or zbar.ndim != 1:
+        raise FitError(f"zbar and sigma must be 1-d arrays of one length, got {zbar.shape} and {sigma.shape}")
+    N = zbar.size
+    sl = fit_range(N, first, last_from_top)
+    z, s = zbar[sl], sigma[sl]
+    n = z.size
+    if n < 2:
+        raise FitError(f"beta needs at least two beads in i = {first}..N-{last_from_top}; N = {N} gives {n}")
+    if not np.all(np.isfinite(s)) or not np.all(np.isfinite(z)):
+        raise FitError("sigma and zbar must be finite to fit beta")
+    if np.any(s <= 0):
+        bad = [int(i) + sl.start + 1 for i in np.nonzero(s <= 0)[0]]
+        raise FitError(f"sigma is 0 for bead(s) {bad}: ln sigma is undefined, beta cannot be fitted")
+    y = np.log(s)
+    zm = z.mean()
+    sxx = float(np.sum((z - zm) ** 2))
+    if sxx == 0:
+        raise FitError("all mean heights in the fit range are equal; beta is undefined")
+    slope = float(np.sum((z - zm) * (y - y.mean())) / sxx)
+    intercept = float(y.mean() - slope * zm)
+    if n > 2:
+        resid = y - (intercept + slope * z)
+        err = math.sqrt(float(np.sum(resid**2)) / (n - 2) / sxx)
+    else:
+        err = 0.0
+    return BetaFit(slope, err, intercept, n)
