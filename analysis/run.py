@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import platform
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +36,22 @@ def versions() -> dict:
     except md.PackageNotFoundError:
         out["analysis"] = None
     return out
+
+
+@dataclass
+class Trajectory:
+    """Sampled heights of one run: z[k, i] at times t[k] (after the transient), and its cost."""
+
+    t: np.ndarray
+    z: np.ndarray
+    events: int
+    wall_seconds: float
+    method: str
+    extra: dict = field(default_factory=dict)
+
+    def result(self, scene: Scene) -> dict:
+        return make_result(scene, self.z, events=self.events, wall_seconds=self.wall_seconds,
+                           method=self.method, **self.extra)
 
 
 def make_result(scene: Scene, z: np.ndarray, *, events: int, wall_seconds: float,
