@@ -1,0 +1,170 @@
+"""The free surface h(x, t): extraction from beads, the FFT wavelength and the pattern classes,
+all on synthetic surfaces whose answers are known exactly."""
+
+import math
+
+import numpy as np
+import pytest
+
+from analysis.surface import (analyse_surface, best_phase, classify_pattern, fill_empty, n_slices,
+                              slice_centres, slice_index, structure_factor, surface_heights,
+                              wavelength)
+
+W = 120.0
+NS = 120
+X = slice_centres(W, NS)
+
+
+def standing_wave(lam, K, spp, period_multiple, amp=2.0, phase=0.3, noise=0.0, seed=0, base=10.0):
+    """h(x, t_k) = base + amp cos(2 pi x/lam) cos(2 pi t/(p T) + phase), t_k = k T/spp."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(K) / spp  # units of T
+    h = base + amp * np.cos(2 * np.pi * X / lam)[None, :] * np.cos(2 * np.pi * t / period_multiple + phase)[:, None]
+    return h + noise * rng.standard_normal(h.shape)
+
+
+# ----------------------------------------------------------------------------- extraction
+
+
+def test_surface_is_the_topmost_bead_of_each_slice():
+    x = np.array([0.2, 0.7, 1.5, 1.1, 2.9, 119.99, 120.0])
+    z = np.array([1.0, 3.0, 2.0, 5.0, 0.5, 7.0, 4.0])
+    h = surface_heights(x, z, W, NS)
+    assert h[0] == 4.0 and h[1] == 5.0 and h[2] == 0.5  # x = 120 wraps into slice 0
+    assert h[119] == 7.0
+    assert np.isnan(h[3:119]).all()
+
+
+def test_surface_of_many_frames_matches_frame_by_frame():
+    rng = np.random.default_rng(1)
+    x = rng.uniform(0, W, size=(5, 700))
+    z = rng.uniform(0, 12, size=(5, 700))
+    hh = surface_heights(x, z, W, NS)
+    for k in range(5):
+        np.testing.assert_array_equal(hh[k], surface_heights(x[k], z[k], W, NS))
+        j = slice_index(x[k], W, NS)
+        for s in (0, 17, 119):
+            sel = z[k][j == s]
+            assert hh[k, s] == (sel.max() if sel.size else np.nan) or (sel.size == 0 and np.isnan(hh[k, s]))
+
+
+def test_empty_slices_filled_periodically_and_counted():
+    h = np.full(10, np.nan)
+    h[2], h[6] = 1.0, 3.0
+    f, nfill = fill_empty(h)
+    assert nfill == 8
+    np.testing.assert_allclose(f[[3, 4, 5]], [1.5, 2.0, 2.5])
+    np.testing.assert_allclose(f[[7, 8, 9, 0, 1]], 3.0 - 2.0 * np.arange(1, 6) / 6)
+
+
+# ----------------------------------------------------------------------------- wavelength
+
+
+@pytest.mark.parametrize("m", [5, 8, 12, 24])
+def test_fft_peak_of_a_sinusoid_recovers_lambda_exactly(m):
+    lam = W / m  # m whole wavelengths in the cell
+    h = standing_wave(lam, K=40, spp=1, period_multiple=2)
+    wl = wavelength(h, W)
+    assert wl.mode == m
+    assert wl.wavelength == pytest.approx(lam, rel=1e-12)
+    assert wl.resolved is True
+    assert wl.stat_err == pytest.approx(0.0, abs=1e-9)  # every block sees the same sinusoid
+
+
+def test_structure_factor_normalisation():
+    h = 3.0 + 1.5 * np.cos(2 * np.pi * 7 * X / W)
+    n, S = structure_factor(h[None], W)
+    assert S[7] == pytest.approx(1.5**2 / 4)
+    assert np.sum(S) - S[7] == pytest.approx(0.0, abs=1e-20)
+
+
+def test_wavelength_between_modes_is_interpolated_and_its_error_covers_the_truth():
+    lam = W / 9.5  # not a whole number of wavelengths: power leaks to modes 9 and 10
+    h = standing_wave(lam, K=60, spp=1, period_multiple=2, noise=0.3, seed=4)
+    wl = wavelength(h, W)
+    assert wl.mode in (9, 10)
+    assert abs(wl.wavelength - lam) < 3 * wl.wavelength_err
+    assert wl.res_err > 0
+
+
+def test_noise_gives_a_statistical_error_that_shrinks_with_more_frames():
+    lam = W / 10
+    short = wavelength(standing_wave(lam, 20, 1, 2, amp=0.5, noise=1.0, seed=2), W)
+    long = wavelength(standing_wave(lam, 320, 1, 2, amp=0.5, noise=1.0, seed=2), W)
+    assert long.mode == 10
+    assert long.stat_err < short.stat_err
+
+
+def test_lambda_min_excludes_grain_scale_modes():
+    h = 10 + 2.0 * np.cos(2 * np.pi * X / 4.0) + 0.5 * np.cos(2 * np.pi * X / 15.0)
+    assert wavelength(h[None], W, lambda_min=3.0).wavelength == pytest.approx(4.0)
+    assert wavelength(h[None], W, lambda_min=5.0).wavelength == pytest.approx(15.0)
+
+
+def test_a_perfectly_flat_surface_has_no_wavelength():
+    wl = wavelength(np.full((10, NS), 4.2), W)
+    assert wl.wavelength is None and wl.mode is None
+
+
+# ----------------------------------------------------------------------------- patterns
+
+
+def test_flat_noise_is_flat():
+    rng = np.random.default_rng(0)
+    h = 10 + 0.1 * rng.standard_normal((100, NS))
+    assert classify_pattern(h).pattern == "flat"
+
+
+@pytest.mark.parametrize("p,name", [(2, "f/2"), (4, "f/4")])
+def test_standing_waves_at_f_over_p(p, name):
+    spp = 8
+    h = standing_wave(W / 10, K=60 * spp, spp=spp, period_multiple=p, noise=0.2, seed=p)
+    res = analyse_surface(h, W, spp)
+    assert res["pattern"] == name
+    assert res["lambda"] == pytest.approx(12.0, rel=1e-3)
+
+
+def test_static_relief_is_period_T():
+    h = standing_wave(W / 6, K=50, spp=1, period_multiple=1, phase=0.0)  # cos(2 pi k) = 1
+    pat = classify_pattern(h)
+    assert pat.pattern == "f" and pat.corr1 == pytest.approx(1.0)
+
+
+def test_relief_without_temporal_order_is_disordered():
+    rng = np.random.default_rng(5)
+    h = 10 + 2.0 * rng.standard_normal((200, NS))
+    pat = classify_pattern(h)
+    assert pat.pattern == "disordered"
+    assert abs(pat.corr1) < 0.2
+
+
+def test_travelling_waves_are_not_standing_waves():
+    # h = A cos(q x - w t) with w T = 2 pi / 7: the relief shifts by 1/7 wavelength each period
+    k = np.arange(200)[:, None]
+    h = 10 + 2.0 * np.cos(2 * np.pi * X[None, :] / 12.0 - 2 * np.pi * k / 7)
+    assert classify_pattern(h).pattern == "disordered"
+
+
+def test_stroboscope_at_a_temporal_node_is_avoided():
+    # f/2 wave with cos(pi t/T + pi/2): at plate phase 0 the relief vanishes
+    spp = 10
+    h = standing_wave(W / 10, K=40 * spp, spp=spp, period_multiple=2, phase=np.pi / 2, noise=0.05)
+    res = analyse_surface(h, W, spp)
+    assert res["pattern_phase0"] == "flat"
+    assert res["pattern"] == "f/2"
+    assert res["phase"] == best_phase(h, spp) == spp // 2
+    assert res["amplitude"] > 1.0
+
+
+def test_analysis_at_a_fixed_phase_and_bad_phase():
+    spp = 4
+    h = standing_wave(W / 8, K=20 * spp, spp=spp, period_multiple=2)
+    assert analyse_surface(h, W, spp, phase=0)["phase"] == 0
+    with pytest.raises(ValueError):
+        analyse_surface(h, W, spp, phase=spp)
+
+
+def test_slices_are_about_one_diameter():
+    assert n_slices(100.0) == 100 and n_slices(100.4, 1.0) == 100 and n_slices(150.0, 2.0) == 75
+    with pytest.raises(ValueError):
+        n_slices(0.0)
