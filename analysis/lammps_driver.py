@@ -1,0 +1,580 @@
+"""The soft-sphere solver: LAMMPS runs of the 1D column from ``lammps_inputs/``.
+
+The input a LAMMPS user can run by hand is ``lammps_inputs/column1d.lmp``
+(parameters as index variables) plus one fragment per effect in
+``lammps_inputs/effects/``.  :func:`compose_input` turns a scene into one flat
+input: the base with the scene's values filled in and only the fragments of the
+effects the scene lists inlined (``python -m analysis lammps ... --print-input``).
+
+:func:`simulate` runs it through the LAMMPS Python module
+(:func:`analysis.lammps_env.lammps`): the setup part of the input, then the run
+in chunks of whole periods (never step by step from Python), with progress,
+checks between chunks (NaN, lost atoms) and overlap guards inside LAMMPS
+(``fix halt`` in the normal and plate fragments).  The log, the input and the
+dump go in the run's own folder; the dump is written under a ``.part`` name and
+renamed when the run is complete, and :func:`run` writes ``result.json`` the same
+way, so nothing half-written looks finished.  A failed run raises
+:class:`~analysis.errors.SimulationError` naming the scene and the step.
+
+Time step (see the base input's header): t_c is the two-body contact time,
+hooke exactly ``sqrt(pi^2 + ln(e)^2) / sqrt(kn/m_eff)``; hertz the elastic
+Hertz time at the reference impact speed ``v_ref = max(2 a omega, 1)``.  The
+step is ``dt = T/M`` with M the smallest multiple of ``lcm(spp, 4)`` (sin plate
+law) or ``spp`` (one_minus_cos) such that ``dt <= min(t_c)/dt_fraction``; so
+every sample of the sampling contract falls on a step and ``dt`` is never larger
+than ``t_c/dt_fraction``.  Before running, the two-body collision is integrated
+exactly as LAMMPS does it (velocity Verlet, damping on the half-step velocity)
+at that dt: a dt at the stability edge, or one that does not resolve the
+restitution, is refused with a clear error instead of giving a silent wrong
+answer.
+
+The helpers (:func:`contact_time`, :func:`timing`, :func:`discrete_restitution`,
+:func:`check_timestep`, :class:`ChunkedRunner`, :func:`compose`) are public so
+the quasi-2D driver can reuse them.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import shutil
+import tempfile
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .effects import EFFECTS
+from .errors import SceneError, SimulationError, UnsupportedEffect
+from .run import Progress, Trajectory
+from .scene import Scene, canon
+
+INPUTS = Path(__file__).resolve().parent.parent / "lammps_inputs"
+BASE_INPUT = {"column1d": INPUTS / "column1d.lmp"}
+
+#: effects this driver can simulate for the 1D column
+SUPPORTED_EFFECTS = ("gravity", "plate", "normal", "friction", "rolling", "rotation", "drag")
+
+#: two-body contact geometry: (m_eff, R_eff) for a bead pair and for bead-plate (d = m = 1)
+PAIR = (0.5, 0.25)
+WALL = (1.0, 0.5)
+
+#: the two-body restitution realized at the chosen dt must be within this of the target
+E_TOLERANCE = 0.01
+#: omega_max * dt at or above this is "at the stability edge" (velocity Verlet is unstable at 2)
+STABILITY_LIMIT = 1.0
+
+RUN_MARKER = "# @run"
+
+
+# =========================================================================== time step
+
+
+def damping_prefactor(normal: str, e: float) -> float:
+    """LAMMPS's ``damping coeff_restitution`` constant (gran_sub_mod_damping.cpp)."""
+    le = math.log(e)
+    if normal == "hooke":
+        return -2.0 * le / math.sqrt(math.pi**2 + le**2)
+    return -math.sqrt(1.5) * 2.0 * math.sqrt(5.0 / 6.0) * le / math.sqrt(math.pi**2 + le**2)
+
+
+def hertz_reference_speed(scene: Scene) -> float:
+    """Impact speed at which hertz contact times are evaluated: max(2 a omega, sqrt(g d))."""
+    return max(2.0 * scene.a * scene.omega, 1.0)
+
+
+def contact_time(normal: str, kn: float, e: float, m_eff: float, r_eff: float,
+                 v_ref: float | None = None) -> float:
+    """Two-body contact time t_c.
+
+    hooke: exact for the linear spring-dashpot, sqrt(pi^2 + ln(e)^2)/sqrt(kn/m_eff).
+    hertz: elastic Hertz time 2.9432*delta_max/v_ref at impact speed v_ref, with
+    delta_max = (5 m_eff v_ref^2 / (4 kn sqrt(R_eff)))^(2/5) (F = kn sqrt(R_eff) delta^1.5).
+    """
+    if normal == "hooke":
+        return math.sqrt(math.pi**2 + math.log(e) ** 2) / math.sqrt(kn / m_eff)
+    if v_ref is None:
+        raise ValueError("hertz contact time needs a reference impact speed v_ref")
+    dmax = (5.0 * m_eff * v_ref**2 / (4.0 * kn * math.sqrt(r_eff))) ** 0.4
+    return 2.9432 * dmax / v_ref
+
+
+def max_contact_frequency(normal: str, kn: float, m_eff: float, r_eff: float,
+                          v_ref: float) -> float:
+    """Largest contact angular frequency sqrt(k_eff/m_eff) in a two-body impact at v_ref."""
+    if normal == "hooke":
+        return math.sqrt(kn / m_eff)
+    dmax = (5.0 * m_eff * v_ref**2 / (4.0 * kn * math.sqrt(r_eff))) ** 0.4
+    return math.sqrt(1.5 * kn * math.sqrt(r_eff) * math.sqrt(dmax) / m_eff)
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Time step and step bookkeeping of a run (all step numbers are LAMMPS steps)."""
+
+    tc_pair: float
+    tc_wall: float
+    tc: float  # min of the two
+    dt_max: float  # tc / dt_fraction
+    steps_per_period: int  # M
+    dt: float  # T / M
+    plate_step0: int  # the step at which scene time is 0 (M/4 for sin, 0 for one_minus_cos)
+    transient_steps: int
+    sample_every: int  # M / spp
+    n_samples: int  # K
+    first_sample: int
+    last_sample: int  # = total steps of the run
+    v_ref: float  # impact speed for hertz (informative for hooke)
+
+    @property
+    def realized_fraction(self) -> float:
+        """t_c / dt actually used (>= dt_fraction)."""
+        return self.tc / self.dt
+
+    def sample_steps(self) -> np.ndarray:
+        return self.first_sample + self.sample_every * np.arange(self.n_samples, dtype=np.int64)
+
+    def scene_time(self, steps) -> np.ndarray:
+        return (np.asarray(steps, dtype=np.int64) - self.plate_step0) * self.dt
+
+
+def timing(scene: Scene) -> Timing:
+    """dt and the step numbers of the sampling contract for ``scene`` (mirrors column1d.lmp)."""
+    ls = scene.lammps
+    vref = hertz_reference_speed(scene)
+    tcp = contact_time(ls.normal, ls.kn, scene.e, *PAIR, v_ref=vref)
+    tcw = contact_time(ls.normal, ls.kn, scene.e_wall, *WALL, v_ref=vref)
+    tc = min(tcp, tcw)
+    spp = scene.samples_per_period
+    unit = spp * 4 // math.gcd(spp, 4) if scene.plate_law == "sin" else spp
+    T = scene.period
+    dt_max = tc / ls.dt_fraction
+    M = math.ceil(T / dt_max / unit) * unit
+    dt = T / M
+    step0 = M // 4 if scene.plate_law == "sin" else 0
+    n_tr = round(scene.transient * M)
+    every = M // spp
+    K = round(scene.measure * spp)
+    first = step0 + n_tr
+    return Timing(tcp, tcw, tc, dt_max, M, dt, step0, n_tr, every, K, first,
+                  first + (K - 1) * every, vref)
+
+
+def discrete_restitution(normal: str, kn: float, e: float, m_eff: float, r_eff: float,
+                         dt: float, v_in: float = 1.0, phases: int = 16) -> dict:
+    """Restitution of a two-body impact integrated as LAMMPS does (fix nve + pair granular).
+
+    Velocity Verlet, with the damping force evaluated on the half-step velocity;
+    no gravity, head-on, approach speed v_in.  The first overlap step depends on
+    where in a step contact begins, so the impact is repeated for ``phases``
+    offsets.  Returns mean, min and max of the realized e, and steps per contact.
+    """
+    damp = damping_prefactor(normal, e)
+    limit = int(100 * (contact_time(normal, kn, e, m_eff, r_eff, v_in) / dt + 10))
+    es, ns = [], []
+    for p in (np.arange(phases) + 0.5) / phases:
+        s, u, f = v_in * dt * p, -v_in, 0.0  # gap s (< 0: overlap), relative velocity u
+        n, touched, sep = 0, False, False
+        while n <= limit and math.isfinite(u):
+            uh = u + 0.5 * dt * f / m_eff
+            s += dt * uh
+            d = -s
+            if d > 0.0:
+                if normal == "hooke":
+                    fn, keff = kn * d, kn
+                else:
+                    fn = kn * math.sqrt(r_eff) * d**1.5
+                    keff = fn / d
+                f = fn + damp * math.sqrt(m_eff * keff) * (-uh)  # damping on the half-step velocity
+                touched = True
+                n += 1
+            else:
+                f = 0.0
+            u = uh + 0.5 * dt * f / m_eff
+            if touched and d <= 0.0:
+                sep = True
+                break
+        es.append(u / v_in if sep and math.isfinite(u) else math.inf)
+        ns.append(n)
+    es = np.asarray(es)
+    return {"mean": float(es.mean()), "min": float(es.min()), "max": float(es.max()),
+            "steps_in_contact": float(np.mean(ns))}
+
+
+def check_timestep(scene: Scene, tm: Timing | None = None) -> dict:
+    """Refuse a dt at the stability edge or one that does not resolve e; else report what it realizes.
+
+    Raises SimulationError (before anything runs) if omega_max*dt >= STABILITY_LIMIT
+    for a bead pair or bead-plate contact, or if the two-body restitution realized
+    at this dt differs from the requested one by more than E_TOLERANCE.
+    Returns {"pair": {...}, "wall": {...}} with omega_max*dt and realized e.
+    """
+    tm = tm or timing(scene)
+    ls = scene.lammps
+    out = {}
+    for name, (m_eff, r_eff), e in (("pair", PAIR, scene.e), ("wall", WALL, scene.e_wall)):
+        w = max_contact_frequency(ls.normal, ls.kn, m_eff, r_eff, tm.v_ref)
+        wdt = w * tm.dt
+        info = {"omega_dt": wdt}
+        if wdt >= STABILITY_LIMIT:
+            raise SimulationError(
+                scene.label, "setup (before step 0)",
+                f"dt = {tm.dt:.3g} is at the stability edge of velocity Verlet for the {name} "
+                f"contact (omega*dt = {wdt:.3f}, unstable at 2; this code refuses >= "
+                f"{STABILITY_LIMIT}): raise lammps.dt_fraction (now {canon(ls.dt_fraction)})")
+        r = discrete_restitution(ls.normal, ls.kn, e, m_eff, r_eff, tm.dt, v_in=tm.v_ref)
+        info.update(e_target=e, e_realized=r["mean"], e_min=r["min"], e_max=r["max"],
+                    steps_in_contact=r["steps_in_contact"])
+        if not (abs(r["mean"] - e) <= E_TOLERANCE):
+            raise SimulationError(
+                scene.label, "setup (before step 0)",
+                f"dt = {tm.dt:.3g} does not resolve the {name} collision: two-body restitution "
+                f"{r['mean']:.4f} instead of {e} (tolerance {E_TOLERANCE}); raise "
+                f"lammps.dt_fraction (now {canon(ls.dt_fraction)})")
+        out[name] = info
+    return out
+
+
+def static_overlaps(scene: Scene) -> dict:
+    """Overlaps of a column resting on a static plate under gravity (force balance).
+
+    wall: N m g carried by the plate contact; pair i|i+1 carries (N - i) m g.
+    ``drop[i]`` is how much lower bead i+1 (0-based i) sits than in the touching
+    hard-sphere column: wall overlap + overlaps of all contacts below it.
+    """
+    N, g, kn = scene.N, scene.g, scene.lammps.kn
+    loads_pair = g * (N - np.arange(1, N))  # contacts 1|2 .. N-1|N
+    load_wall = g * N
+    if scene.lammps.normal == "hooke":
+        ov_wall = load_wall / kn
+        ov_pair = loads_pair / kn
+    else:
+        ov_wall = (load_wall / (kn * math.sqrt(WALL[1]))) ** (2.0 / 3.0)
+        ov_pair = (loads_pair / (kn * math.sqrt(PAIR[1]))) ** (2.0 / 3.0)
+    drop = ov_wall + np.concatenate([[0.0], np.cumsum(ov_pair)])
+    return {"wall": float(ov_wall), "pair": ov_pair, "drop": drop}
+
+
+# =========================================================================== input
+
+
+def _lmp_value(v) -> str:
+    """A value as LAMMPS input text: shortest exact float text, plain ints and strings."""
+    if isinstance(v, bool):
+        return "1" if v else "0"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if v.is_integer() and abs(v) < 1e15:
+            return str(int(v))
+        return repr(v)
+    return str(v)
+
+
+def check_supported(scene: Scene) -> None:
+    """Refuse, before anything runs, a scene this driver cannot simulate."""
+    if scene.geometry != "column1d":
+        raise SceneError("geometry", scene.geometry,
+                         "column1d for analysis.lammps_driver (quasi2d runs through analysis.quasi2d)")
+    for eff in scene.effects:
+        if eff.name not in SUPPORTED_EFFECTS:
+            raise UnsupportedEffect("lammps (column1d)", eff.name, SUPPORTED_EFFECTS)
+    for field, e in (("e", scene.e), ("e_wall", scene.e_wall)):
+        if not e > 0.0:
+            raise SceneError(field, e, "e > 0 for LAMMPS: damping coeff_restitution needs ln(e) "
+                             "(a soft contact cannot be perfectly plastic)")
+    if scene.lammps.nprocs != 1:
+        raise SceneError("lammps.nprocs", scene.lammps.nprocs,
+                         "1 for the 1D column (N beads gain nothing from domain decomposition)")
+    if scene.a > 0 and not scene.has("plate"):  # pragma: no cover - plate is mandatory
+        raise SceneError("effects", scene.effect_names, "a list that includes 'plate'")
+
+
+def lammps_values(scene: Scene, dumpfile: str = "column1d.dump") -> dict[str, str]:
+    """The LAMMPS index variables of ``scene`` (name -> input text)."""
+    ls = scene.lammps
+    vals = {
+        "N": scene.N, "omega": scene.omega, "a": scene.a, "e": scene.e, "e_wall": scene.e_wall,
+        "plate_law": scene.plate_law, "transient": scene.transient, "measure": scene.measure,
+        "samples_per_period": scene.samples_per_period, "seed": scene.seed,
+        "initial": scene.initial, "initial_gap": scene.initial_gap,
+        "normal": ls.normal, "kn": ls.kn, "dt_fraction": ls.dt_fraction,
+        "max_overlap": ls.max_overlap, "dumpfile": dumpfile, "inputs": str(INPUTS),
+    }
+    for name in EFFECTS:
+        vals[f"use_{name}"] = 1 if scene.has(name) else 0
+    for eff in scene.effects:
+        for key, v in eff.params:
+            vals[f"{eff.name}_{key}"] = v
+    return {k: _lmp_value(v) for k, v in vals.items()}
+
+
+_VAR_INDEX = re.compile(r"^(\s*variable\s+)(\w+)(\s+index\s+)(\S+)(.*)$")
+_EFFECT_LINE = re.compile(r"#\s*@effect\s+(\w+)")
+
+
+def _fill(lines, values: dict[str, str]) -> list[str]:
+    out = []
+    for line in lines:
+        m = _VAR_INDEX.match(line)
+        if m and m.group(2) in values and not m.group(4).startswith('"'):
+            line = f"{m.group(1)}{m.group(2)}{m.group(3)}{values[m.group(2)]}{m.group(5)}"
+        out.append(line)
+    return out
+
+
+def compose(base: Path, scene: Scene, values: dict[str, str], fragments: Path) -> str:
+    """Flatten ``base``: fill in index defaults, inline the listed effects' fragments, drop switches."""
+    out = []
+    for line in base.read_text().splitlines():
+        if "# @switch" in line:
+            continue
+        m = _EFFECT_LINE.search(line)
+        if m:
+            name = m.group(1)
+            if scene.has(name):
+                frag = fragments / f"{name}.lmp"
+                out.append(f"# ==== effect {name} (lammps_inputs/effects/{name}.lmp) ====")
+                out.extend(_fill(frag.read_text().splitlines(), values))
+                out.append(f"# ==== end of effect {name} ====")
+            continue
+        out.append(line)
+    out = _fill(out, values)
+    return "\n".join(out) + "\n"
+
+
+def compose_input(scene: Scene, dumpfile: str = "column1d.dump") -> str:
+    """The complete LAMMPS input of ``scene``: base + only the listed effects, with its values."""
+    check_supported(scene)
+    text = compose(BASE_INPUT[scene.geometry], scene, lammps_values(scene, dumpfile),
+                   INPUTS / "effects")
+    head = (f"# composed by analysis.lammps_driver for scene {scene.label}\n"
+            f"# effects: {', '.join(scene.effect_names)}\n"
+            f"# run by hand: lmp -in <this file>\n")
+    return head + text
+
+
+def split_at_run(text: str) -> tuple[str, str]:
+    """(setup part, the final run part) of a composed input, split at the ``# @run`` marker."""
+    idx = text.find(RUN_MARKER)
+    if idx < 0:
+        raise ValueError("composed input has no '# @run' marker")
+    return text[:idx], text[idx:]
+
+
+# =========================================================================== running
+
+
+_STEP_RE = re.compile(r"on step (\d+)")
+
+
+class ChunkedRunner:
+    """Runs an initialized LAMMPS instance to ``last_step`` in chunks, with checks and progress.
+
+    Between chunks it checks that all atoms are there and that positions and
+    velocities are finite; inside LAMMPS ``fix halt`` guards abort on excess
+    overlap.  Any LAMMPS error becomes a SimulationError naming scene and step.
+    Chunks grow to about ``chunk_seconds`` of work, in whole ``unit`` steps.
+    """
+
+    def __init__(self, lmp, label: str, n_atoms: int, unit: int, step0: int = 0,
+                 progress: Progress | None = None, chunk_seconds: float = 2.0):
+        self.lmp, self.label, self.n_atoms, self.unit = lmp, label, n_atoms, int(unit)
+        self.step0, self.progress, self.chunk_seconds = step0, progress, chunk_seconds
+        self.first = True
+
+    def step(self) -> int:
+        return int(self.lmp.extract_global("ntimestep"))
+
+    def fail(self, what: str, step: int | None = None):
+        step = self.step() if step is None else step
+        raise SimulationError(self.label, f"step {step}", what)
+
+    def command(self, cmd: str):
+        try:
+            self.lmp.command(cmd)
+        except Exception as exc:  # LAMMPS raises plain Exception with its ERROR text
+            msg = " ".join(str(exc).split())
+            m = _STEP_RE.search(msg)
+            self.fail(f"LAMMPS error: {msg}", int(m.group(1)) if m else None)
+
+    def check(self):
+        natoms = int(self.lmp.get_natoms())
+        if natoms != self.n_atoms:
+            self.fail(f"lost atoms: {self.n_atoms - natoms} of {self.n_atoms}")
+        x = self.lmp.numpy.extract_atom("x")
+        v = self.lmp.numpy.extract_atom("v")
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(v))):
+            self.fail("NaN or inf in positions or velocities")
+
+    def run_to(self, last_step: int):
+        n = self.unit
+        while True:
+            now = self.step()
+            left = last_step - now
+            if left <= 0:
+                break
+            k = min(n, left)
+            t0 = time.perf_counter()
+            self.command(f"run {k} post no" if self.first else f"run {k} pre no post no")
+            self.first = False
+            spent = time.perf_counter() - t0
+            self.check()
+            if self.progress is not None:
+                self.progress((self.step() - self.step0) / self.unit)
+            if spent > 0:
+                n = max(self.unit, int(self.chunk_seconds / spent * k) // self.unit * self.unit)
+
+
+def _overlap_stats(scene: Scene, t: np.ndarray, z: np.ndarray) -> dict:
+    """Overlaps seen in the samples: bead-bead 1 - (z_{i+1} - z_i), bead-plate 1/2 - (z_1 - z_p)."""
+    zp, _ = scene.plate(t)
+    pair = 1.0 - np.diff(z, axis=1)
+    wall = 0.5 - (z[:, 0] - zp)
+    st = static_overlaps(scene)
+    return {
+        "max_pair_overlap": float(pair.max()),
+        "max_wall_overlap": float(wall.max()),
+        "mean_pair_overlap_in_contact": float(pair[pair > 0].mean()) if np.any(pair > 0) else 0.0,
+        "fraction_pair_contacts": float(np.mean(pair > 0)),
+        "static_wall_overlap": st["wall"],
+        "static_pair_overlap_bottom": float(st["pair"][0]) if st["pair"].size else 0.0,
+    }
+
+
+def _lammps_version(lmp) -> str:
+    import importlib.metadata as md
+
+    try:
+        pkg = md.version("lammps")
+    except md.PackageNotFoundError:  # pragma: no cover
+        pkg = "?"
+    return f"{lmp.version()} (python package lammps {pkg})"
+
+
+def setup(scene: Scene, workdir, tm: Timing | None = None, dumpfile: str = "samples.dump.part"):
+    """A LAMMPS instance with the setup part of ``scene``'s input executed (ready for the run).
+
+    Writes ``in.lmp`` (the complete input, runnable by hand in ``workdir``),
+    ``in.setup.lmp`` (what is executed here) and ``log.lammps`` into
+    ``workdir``; the dump goes to ``workdir/dumpfile``.  Checks that LAMMPS
+    derived the same time step and sample steps as :func:`timing`.  The caller
+    closes the instance.
+    """
+    from .lammps_env import lammps
+
+    check_supported(scene)
+    tm = tm or timing(scene)
+    wd = Path(workdir)
+    wd.mkdir(parents=True, exist_ok=True)
+    for name in (dumpfile, "samples.dump", "result.json"):
+        if (wd / name).exists():
+            (wd / name).unlink()
+    (wd / "in.lmp").write_text(compose_input(scene, dumpfile="samples.dump"))
+    setup_text, _ = split_at_run(compose_input(scene, dumpfile=str(wd / dumpfile)))
+    setup_file = wd / "in.setup.lmp"
+    setup_file.write_text(setup_text)
+    lmp = lammps(cmdargs=["-screen", "none", "-log", str(wd / "log.lammps"), "-nocite"])
+    try:
+        try:
+            lmp.file(str(setup_file))
+        except Exception as exc:
+            msg = " ".join(str(exc).split())
+            raise SimulationError(scene.label, f"setup (step {int(lmp.extract_global('ntimestep'))})",
+                                  f"LAMMPS error: {msg}") from None
+        # LAMMPS derived dt and the step numbers itself; they must be ours
+        got = {k: lmp.extract_variable(k) for k in
+               ("M", "plate_step0", "first_sample", "last_sample", "sample_every")}
+        want = {"M": tm.steps_per_period, "plate_step0": tm.plate_step0,
+                "first_sample": tm.first_sample, "last_sample": tm.last_sample,
+                "sample_every": tm.sample_every}
+        if any(round(got[k]) != want[k] for k in want) or \
+                abs(lmp.extract_global("dt") - tm.dt) > 1e-12 * tm.dt:
+            raise RuntimeError(f"column1d.lmp and lammps_driver.timing disagree: {got} vs {want}, "
+                               f"dt {lmp.extract_global('dt')} vs {tm.dt}")
+    except BaseException:
+        lmp.close()
+        raise
+    return lmp
+
+
+def simulate(scene: Scene, workdir=None, progress: bool = False) -> Trajectory:
+    """Run ``scene`` with LAMMPS and return the sampled heights (scene coordinates)."""
+    from .dumps import read_column
+
+    check_supported(scene)
+    tm = timing(scene)
+    stability = check_timestep(scene, tm)
+    own_tmp = workdir is None
+    wd = Path(tempfile.mkdtemp(prefix="lammps_")) if own_tmp else Path(workdir)
+    dump_part = wd / "samples.dump.part"
+    dump_final = wd / "samples.dump"
+    t_wall = time.perf_counter()
+    try:
+        lmp = setup(scene, wd, tm)
+        try:
+            version = _lammps_version(lmp)
+            prog = Progress(f"lammps {scene.label}", scene.transient + scene.measure,
+                            enabled=progress)
+            runner = ChunkedRunner(lmp, scene.label, scene.N, tm.steps_per_period,
+                                   step0=tm.plate_step0, progress=prog)
+            runner.run_to(tm.last_sample)
+            steps = runner.step()
+        finally:
+            lmp.close()
+    except SimulationError as exc:  # point at the log, which stays
+        raise SimulationError(exc.scene_label, exc.where,
+                              f"{exc.what} (log: {wd / 'log.lammps'})") from None
+    seconds = time.perf_counter() - t_wall
+    os.replace(dump_part, dump_final)
+
+    zoff = math.ceil(scene.a) + 1.0
+    prof = read_column(dump_final, tm.dt, scene.samples_per_period, z_offset=zoff)
+    res = prof.results
+    if res.z.shape != (tm.n_samples, scene.N) or not np.array_equal(res.steps, tm.sample_steps()):
+        raise SimulationError(scene.label, f"step {steps}",
+                              f"dump has {res.z.shape[0]} frames at unexpected steps "
+                              f"(want {tm.n_samples} from step {tm.first_sample} every {tm.sample_every})")
+    if res.order_violations:
+        raise SimulationError(scene.label, f"step {steps}",
+                              f"beads passed through each other in {res.order_violations} samples")
+    t = tm.scene_time(res.steps)
+    extra = {
+        "kn": scene.lammps.kn, "dt": tm.dt, "steps": int(steps - tm.plate_step0),
+        "lammps_version": version, "normal": scene.lammps.normal,
+        "t_c": tm.tc, "t_c_pair": tm.tc_pair, "t_c_wall": tm.tc_wall,
+        "dt_fraction_realized": tm.realized_fraction, "steps_per_period": tm.steps_per_period,
+        "seconds_per_period": seconds / (scene.transient + scene.measure),
+        "v_ref": tm.v_ref, "two_body": stability,
+        "overlap": _overlap_stats(scene, t, res.z),
+        "effects": list(scene.effect_names),
+        "workdir": None if own_tmp else str(wd),
+    }
+    traj = Trajectory(t=t, z=res.z, events=int(steps - tm.plate_step0), wall_seconds=seconds,
+                      method=f"lammps/{scene.lammps.normal}", extra=extra)
+    if own_tmp:
+        shutil.rmtree(wd, ignore_errors=True)
+    return traj
+
+
+def run(scene: Scene, workdir=None, progress: bool = False) -> dict:
+    """Run ``scene`` and return the common result dict (plus kn, dt, steps, lammps_version, ...).
+
+    With a workdir, the result is also written there as ``result.json`` (via a
+    temporary name, renamed when complete).
+    """
+    res = simulate(scene, workdir=workdir, progress=progress).result(scene)
+    if workdir is not None:
+        wd = Path(workdir)
+        tmp = wd / "result.json.part"
+        tmp.write_text(json.dumps(res, allow_nan=True))
+        os.replace(tmp, wd / "result.json")
+    return res
+
+
+__all__ = ["compose_input", "simulate", "run", "timing", "Timing", "contact_time",
+           "discrete_restitution", "check_timestep", "static_overlaps", "ChunkedRunner", "setup",
+           "compose", "lammps_values", "check_supported", "SUPPORTED_EFFECTS", "asdict"]
