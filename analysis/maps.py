@@ -1,0 +1,249 @@
+"""Maps over the (omega, a) plane, local maxima of beta, line fits, and the regime atlas.
+
+Pure numerics on campaign tables (pandas DataFrames with the columns of
+``results/<campaign>/campaign.csv``); no plotting and no Snakemake here.
+
+Local maxima (paper Fig. 9)
+---------------------------
+On a regular (omega, a) grid, a cell is a local maximum of beta when it stands
+above *every* neighbour by the error bars: with E the total error of beta
+(``beta_total_err``) and k = ``n_sigma``,
+
+    beta_c - k E_c  >  max over neighbours j of (beta_j + k E_j).
+
+The neighbourhood maximum is taken with :func:`scipy.ndimage.maximum_filter`
+and a ``size x size`` footprint without its centre.  A neighbour with no beta
+(failed scene, no fit) counts as +inf: a maximum next to an unknown cell cannot
+be confirmed.  Cells outside the grid do not count, so a maximum can sit on the
+grid's edge; those are flagged (``on_edge``) and left out unless asked for.
+
+Each maximum is assigned to a branch by the motion regime of the nearest
+regular cell (period T or 2T/4T, by Euclidean distance on the grid, via
+:func:`scipy.ndimage.distance_transform_edt`): ``f/2`` next to period-T motion,
+``f/4`` next to period-2T (or 4T) motion, the paper's two groups.
+
+Regime atlas: "solid-like below, dilated above"
+-----------------------------------------------
+From the spread profile sigma_i (i = 1 lowest) of one scene:
+
+* the *solid-like lower part* is the longest run of beads from the bottom,
+  i = 1..n_s, whose sigma stays within ``flat_tol`` (relative) of sigma_1,
+  widened by twice the error bars: beads that keep their distances move as a
+  block and share one spread;
+* the column *has a solid-like lower part with a dilated upper part* when
+  n_s >= ``min_solid`` beads, n_s < N, and the top bead's spread is at least
+  ``dilation_ratio`` times that of the solid part (sigma_N >= R sigma_{n_s}).
+
+A column that moves as one block (resting, or period-T/2T cluster motion) has
+n_s = N and no dilated top; a fully fluidized column has n_s < min_solid.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+REGULAR = ("T", "2T", "4T")
+
+
+# --------------------------------------------------------------------------- grids
+
+
+@dataclass
+class Grid2D:
+    """Values of one (N, e, e') slice on the regular grid omegas x amps (index [a, omega])."""
+
+    omegas: np.ndarray
+    amps: np.ndarray
+    beta: np.ndarray
+    err: np.ndarray
+    regime: np.ndarray  # object array of strings ('' where no scene)
+    status: np.ndarray  # object array: ok / failed / '' (no scene)
+    scene_id: np.ndarray
+
+
+def to_grid(df) -> Grid2D:
+    """Arrange a table of scenes of one slice on its (omega, a) grid."""
+    omegas = np.array(sorted(set(df["omega"].astype(float))))
+    amps = np.array(sorted(set(df["a"].astype(float))))
+    shape = (amps.size, omegas.size)
+    beta = np.full(shape, np.nan)
+    err = np.full(shape, np.nan)
+    regime = np.full(shape, "", dtype=object)
+    status = np.full(shape, "", dtype=object)
+    sid = np.full(shape, "", dtype=object)
+    oi = {w: i for i, w in enumerate(omegas)}
+    ai = {a: i for i, a in enumerate(amps)}
+    for _, r in df.iterrows():
+        i, j = ai[float(r["a"])], oi[float(r["omega"])]
+        status[i, j] = r["status"]
+        sid[i, j] = r["scene_id"]
+        if r["status"] == "ok":
+            regime[i, j] = r["regime"] if isinstance(r["regime"], str) else ""
+            b = r["beta"]
+            if b is not None and np.isfinite(b):
+                beta[i, j] = float(b)
+                e = r.get("beta_total_err")
+                err[i, j] = float(e) if e is not None and np.isfinite(e) else 0.0
+    return Grid2D(omegas, amps, beta, err, regime, status, sid)
+
+
+def local_maxima(beta: np.ndarray, err: np.ndarray, size: int = 3, n_sigma: float = 1.0):
+    """Boolean mask of local maxima of ``beta`` that stand above their neighbours' error bars,
+    and a mask of those on the grid's edge."""
+    from scipy import ndimage
+
+    if size % 2 == 0 or size < 3:
+        raise ValueError("size must be an odd integer >= 3")
+    beta = np.asarray(beta, dtype=float)
+    err = np.nan_to_num(np.asarray(err, dtype=float), nan=0.0)
+    upper = np.where(np.isfinite(beta), beta + n_sigma * err, np.inf)
+    lower = np.where(np.isfinite(beta), beta - n_sigma * err, -np.inf)
+    footprint = np.ones((size, size), dtype=bool)
+    footprint[size // 2, size // 2] = False
+    neighbour_max = ndimage.maximum_filter(upper, footprint=footprint, mode="constant", cval=-np.inf)
+    is_max = np.isfinite(beta) & (lower > neighbour_max)
+    edge = np.zeros_like(is_max)
+    h = size // 2
+    edge[:h, :] = edge[-h:, :] = True
+    edge[:, :h] = edge[:, -h:] = True
+    return is_max, is_max & edge
+
+
+def nearest_regular(regime: np.ndarray) -> np.ndarray:
+    """For each cell, the regime of the nearest cell with regular motion (T, 2T, 4T), or ''."""
+    from scipy import ndimage
+
+    regular = np.isin(regime.astype(str), REGULAR)
+    if not regular.any():
+        return np.full(regime.shape, "", dtype=object)
+    _, (ii, jj) = ndimage.distance_transform_edt(~regular, return_indices=True)
+    return regime[ii, jj]
+
+
+def branch_of(nearest: str) -> str:
+    return {"T": "f/2", "2T": "f/4", "4T": "f/4"}.get(nearest, "unassigned")
+
+
+# --------------------------------------------------------------------------- line fits
+
+
+@dataclass
+class LineFit:
+    slope: float
+    slope_err: float
+    intercept: float
+    intercept_err: float
+    cov: float  # covariance of slope and intercept
+    n: int
+    chi2_red: float
+    weighted: bool
+
+    @property
+    def x_intercept(self) -> float:
+        """x where the line crosses y = 0 (the paper's (a omega)_c)."""
+        return -self.intercept / self.slope if self.slope else math.nan
+
+    @property
+    def x_intercept_err(self) -> float:
+        """Delta-method error of -b/m from the covariance of (m, b)."""
+        m, b = self.slope, self.intercept
+        if not m:
+            return math.nan
+        x0 = -b / m
+        var = (self.intercept_err**2 / m**2 + (b**2 / m**4) * self.slope_err**2
+               - 2 * b / m**3 * self.cov)
+        return math.sqrt(var) if var > 0 else abs(x0) * 0.0
+
+    def predict(self, x):
+        return self.slope * np.asarray(x) + self.intercept
+
+    def band(self, x):
+        """1-sigma uncertainty of the fitted line at x."""
+        x = np.asarray(x, dtype=float)
+        var = x**2 * self.slope_err**2 + self.intercept_err**2 + 2 * x * self.cov
+        return np.sqrt(np.maximum(var, 0.0))
+
+
+def fit_line(x, y, yerr=None) -> LineFit:
+    """Least-squares line y = m x + b, weighted by 1/yerr^2 when every error is positive.
+
+    Parameter errors come from the covariance; with weights they are scaled by
+    sqrt(chi2_red) when the scatter exceeds the error bars (chi2_red > 1), so
+    they are never smaller than the points' own scatter warrants.
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    n = x.size
+    if n < 2 or np.ptp(x) == 0:
+        raise ValueError("a line needs at least two points with distinct x")
+    weighted = yerr is not None and np.all(np.isfinite(yerr)) and np.all(np.asarray(yerr) > 0)
+    w = 1.0 / np.asarray(yerr, dtype=float) ** 2 if weighted else np.ones(n)
+    A = np.vstack([x, np.ones(n)]).T
+    Aw = A * w[:, None]
+    cov = np.linalg.inv(A.T @ Aw)
+    m, b = cov @ (Aw.T @ y)
+    resid = y - (m * x + b)
+    dof = max(n - 2, 1)
+    chi2_red = float(np.sum(w * resid**2) / dof) if n > 2 else math.nan
+    if weighted:
+        scale = max(chi2_red, 1.0) if n > 2 else 1.0
+    else:
+        scale = chi2_red if n > 2 else 0.0
+    cov = cov * scale
+    return LineFit(float(m), float(math.sqrt(cov[0, 0])), float(b), float(math.sqrt(cov[1, 1])),
+                   float(cov[0, 1]), int(n), chi2_red, bool(weighted))
+
+
+# --------------------------------------------------------------------------- atlas
+
+
+@dataclass
+class TwoPart:
+    n_solid: int
+    solid_fraction: float
+    top_ratio: float  # sigma_N / sigma_{n_solid}
+    two_part: bool
+
+
+def two_part_profile(sigma, sigma_err=None, flat_tol: float = 0.1, min_solid: int = 3,
+                     dilation_ratio: float = 2.0) -> TwoPart:
+    """Does the spread profile show a solid-like lower part under a dilated upper part?
+    (criterion in the module docstring)."""
+    s = np.asarray(sigma, dtype=float)
+    N = s.size
+    err = np.zeros(N) if sigma_err is None else np.nan_to_num(np.asarray(sigma_err, dtype=float), nan=0.0)
+    if N == 0 or not np.all(np.isfinite(s)) or s[0] <= 0:
+        return TwoPart(0, 0.0, math.nan, False)
+    n_s = 1
+    for i in range(1, N):
+        tol = flat_tol * s[0] + 2.0 * math.hypot(err[i], err[0])
+        if abs(s[i] - s[0]) <= tol:
+            n_s = i + 1
+        else:
+            break
+    ratio = float(s[-1] / s[n_s - 1]) if s[n_s - 1] > 0 else math.inf
+    two = bool(n_s >= min_solid and n_s < N and ratio >= dilation_ratio)
+    return TwoPart(n_s, n_s / N, ratio, two)
+
+
+def onset(x, flag):
+    """Where a yes/no property switches on along x.
+
+    Returns (x_yes, x_no, clean, threshold): the smallest x with flag True; the
+    largest x below it with flag False; whether no False lies above x_yes (a
+    clean threshold); and the threshold estimate, the midpoint of x_no and x_yes
+    (x_yes itself when nothing lies below).  All NaN/False when flag is never True.
+    """
+    x = np.asarray(x, dtype=float)
+    f = np.asarray(flag, dtype=bool)
+    if not f.any():
+        return math.nan, math.nan, False, math.nan
+    x_yes = x[f].min()
+    below = x[~f & (x < x_yes)]
+    x_no = below.max() if below.size else math.nan
+    clean = bool(not np.any(~f & (x > x_yes)))
+    mid = 0.5 * (x_yes + x_no) if np.isfinite(x_no) else x_yes
+    return float(x_yes), float(x_no), clean, float(mid)

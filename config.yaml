@@ -1,0 +1,116 @@
+# The default campaign: `make run` (or `snakemake --profile workflow/profiles/local`).
+#
+# A campaign is a table of scenes.  `base` is the scene every row starts from;
+# each entry of `grids` expands to the Cartesian product of its columns.  Every
+# scene is checked (workflow/schemas/config.schema.yaml, then
+# analysis.scene.Scene.from_dict) before any job starts; a bad key or value
+# stops the run with a message naming the key.  Units: m = d = g = 1.
+#
+# Results: results/<campaign>/<solver>/N~<N>_e~<e>_e_wall~<e'>/omega~<w>_a~<a>_seed~<s>[_<col>~<v>...]/
+# Everything aggregated: results/<campaign>/campaign.csv; figures: results/<campaign>/figures/.
+
+# campaign: name of the campaign; results go to results/<campaign>/.
+campaign: default
+
+# description: free text, shown in the report.
+description: >
+  Reproduction of Sano (2014), Sec. 2: beta maps in the (omega, a) plane for
+  N = 10, 12, 14 at e = e' = 0.95 (reference solver), a regime atlas over e and
+  N, the trajectories of Fig. 3, and a LAMMPS-vs-reference cross-check.
+
+# base: the scene every row starts from.  Any field of analysis.scene.Scene:
+base:
+  geometry: column1d        # column1d (the paper's 1D column) or quasi2d
+  plate_law: sin            # plate z_p = a sin(omega t) (the paper's); or one_minus_cos
+  transient: 100            # periods discarded before measuring
+  measure: 200              # periods measured (the paper: "about 100 T")
+  samples_per_period: 20    # samples per period for zbar_i and sigma_i
+  seed: 1                   # random seed (initial state when initial = random)
+  initial: touching         # touching column on the plate, or random gaps
+  solver: reference         # reference (event-driven hard spheres) or lammps (soft spheres)
+  reference:                # reference-solver settings (analysis.scene.ReferenceSettings)
+    method: exact           #   exact (event-driven) or stepped (the paper's dt scheme)
+    regularization: tc      #   tc, cluster or none: what makes inelastic collapse well-posed
+    tc: 1.0e-4              #   TC-model time
+  lammps:                   # LAMMPS settings (analysis.scene.LammpsSettings)
+    normal: hooke           #   hooke or hertz contact
+    kn: 1.0e+5              #   normal stiffness (units m g / d)
+    dt_fraction: 50         #   dt = contact time / dt_fraction
+    nprocs: 1               #   MPI ranks (1 for a 1D column)
+
+# grids: list of grids.  Keys of a grid:
+#   name         identifier of the grid (letters, digits, _ and -)
+#   use          which figures it feeds: maps (beta maps, maxima, lambda fits),
+#                atlas (regime atlas over e and N), crosscheck (LAMMPS vs reference)
+#   points       optional list of explicit points (mappings column -> value),
+#                multiplied with the other columns
+#   <column>     a value, a list of values, or a range {start, stop, num} /
+#                {start, stop, step}.  Columns: the Scene fields (N, omega, a,
+#                e, e_wall, solver, seed, transient, measure, samples_per_period,
+#                plate_law, initial, ...) and the solver settings as
+#                reference_<key> / lammps_<key> (reference_tc, lammps_kn, ...).
+#                e_wall: e  ties e' to e.
+grids:
+  - name: maps
+    use: [maps]
+    N: [10, 12, 14]
+    e: 0.95
+    e_wall: e
+    omega: {start: 0.8, stop: 1.3, step: 0.05}
+    a: {start: 1.5, stop: 5.0, step: 0.25}
+
+  - name: atlas
+    use: [atlas]
+    N: [6, 8, 10, 14, 20, 30]
+    e: [0.5, 0.7, 0.8, 0.9, 0.95, 0.99]
+    e_wall: e
+    points:
+      - {omega: 0.925, a: 2.5}   # paper Fig. 3(b): solid-like below, dilated above at N = 10
+      - {omega: 1.15, a: 2.0}    # paper Fig. 3(c)
+
+  - name: crosscheck
+    use: [crosscheck]
+    solver: [reference, lammps]
+    N: 10
+    e: 0.95
+    e_wall: e
+    points:
+      - {omega: 0.9, a: 2.0}     # paper Fig. 3(a): regular, period T
+      - {omega: 1.15, a: 2.0}    # paper Fig. 3(c): fluidized upper part
+
+# trajectories: points whose z_i(t) is plotted over a few periods (paper Fig. 3);
+# each a mapping of columns, with an optional label.
+trajectories:
+  - {label: "(a)", N: 10, omega: 0.9, a: 2.0}
+  - {label: "(b)", N: 10, omega: 0.925, a: 2.5}
+  - {label: "(c)", N: 10, omega: 1.15, a: 2.0}
+  - {label: "(d)", N: 10, omega: 1.15, a: 3.75}
+  - {label: "(e)", N: 10, omega: 1.2, a: 4.0}
+  - {label: "(e')", N: 10, omega: 1.1, a: 4.5}
+
+# figures: settings of the figures.
+figures:
+  trajectories:
+    periods: 4                 # periods shown (after the base transient)
+    samples_per_period: 100    # samples per period in the plot
+  maxima:
+    size: 3                    # neighbourhood of the maximum filter (3 = the 8 neighbours)
+    n_sigma: 1.0               # a maximum must exceed each neighbour by n_sigma error bars (each side)
+    include_edge: false        # keep maxima on the grid's edge
+  lambda:
+    min_points: 3              # fewest maxima for a least-squares line
+  atlas:
+    flat_tol: 0.1              # sigma within 10% of sigma_1 (plus error bars): solid-like
+    min_solid: 3               # at least 3 solid-like beads from the bottom
+    dilation_ratio: 2.0        # top bead's sigma at least 2x the solid part's
+
+# retry_failed: re-run failed scenes when the workflow starts again.
+retry_failed: true
+
+# keep_lammps_files: keep each LAMMPS scene's input, log and dump in its folder.
+keep_lammps_files: false
+
+# resources: per-rule scheduler resources (local runs and SLURM).
+resources:
+  reference: {mem_mb: 1000, runtime: 30}    # MB, minutes
+  lammps: {mem_mb: 2000, runtime: 120}

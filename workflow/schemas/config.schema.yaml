@@ -1,0 +1,220 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: Campaign config
+description: >
+  A campaign of scenes (config.yaml).  Structure and types are checked here;
+  every expanded scene is then checked by analysis.scene.Scene.from_dict, which
+  owns the physical ranges.  Unknown keys are errors everywhere.
+type: object
+additionalProperties: false
+required: [campaign, base, grids]
+
+$defs:
+  number: {type: number}
+  range:
+    description: "a range {start, stop, num} (inclusive linspace) or {start, stop, step}"
+    type: object
+    additionalProperties: false
+    required: [start, stop]
+    properties:
+      start: {type: number}
+      stop: {type: number}
+      num: {type: integer, minimum: 1, maximum: 100000}
+      step: {type: number, exclusiveMinimum: 0}
+    oneOf:
+      - required: [num]
+      - required: [step]
+  num_values:
+    description: "a number, a non-empty list of numbers, or a range {start, stop, num|step}"
+    oneOf:
+      - {type: number}
+      - {type: array, minItems: 1, items: {type: number}}
+      - {$ref: "#/$defs/range"}
+  int_values:
+    description: "an integer, a non-empty list of integers, or a range {start, stop, num|step}"
+    oneOf:
+      - {type: integer}
+      - {type: array, minItems: 1, items: {type: integer}}
+      - {$ref: "#/$defs/range"}
+  effect:
+    description: "an effect name, or a mapping {name: ..., <parameter>: ...} (see analysis/effects.py)"
+    oneOf:
+      - {type: string}
+      - {type: object, required: [name], properties: {name: {type: string}}}
+
+  # ---------------------------------------------------------------- one scene
+  reference_settings:
+    description: "settings of the event-driven reference solver (analysis.scene.ReferenceSettings)"
+    type: object
+    additionalProperties: false
+    properties:
+      method: {enum: [exact, stepped], description: "exact (event-driven) or stepped (the paper's fixed-dt scheme)"}
+      regularization: {enum: [tc, cluster, none], description: "tc, cluster or none"}
+      tc: {type: number, minimum: 0, maximum: 1, description: "TC-model time, a number in [0, 1]"}
+      v_stick: {type: number, minimum: 0, maximum: 1, description: "cluster threshold speed, a number in [0, 1]"}
+      dt: {type: number, exclusiveMinimum: 0, maximum: 0.1, description: "stepped-method time step, a number in (0, 0.1]"}
+      max_events_per_period: {type: integer, minimum: 1, description: "event budget per period, an integer >= 1"}
+  lammps_settings:
+    description: "settings of the LAMMPS soft-sphere solver (analysis.scene.LammpsSettings)"
+    type: object
+    additionalProperties: false
+    properties:
+      normal: {enum: [hooke, hertz], description: "hooke or hertz"}
+      kn: {type: number, minimum: 1, maximum: 1.0e+10, description: "normal stiffness, a number in [1, 1e10]"}
+      dt_fraction: {type: number, minimum: 1, maximum: 100000, description: "dt = t_c / dt_fraction, a number in [1, 1e5]"}
+      max_overlap: {type: number, exclusiveMinimum: 0, maximum: 1, description: "largest overlap (fraction of d), a number in (0, 1]"}
+      nprocs: {type: integer, minimum: 1, maximum: 4096, description: "MPI ranks, an integer in [1, 4096]"}
+
+  scene:
+    description: "scene fields (analysis.scene.Scene)"
+    type: object
+    additionalProperties: false
+    properties:
+      geometry: {enum: [column1d, quasi2d], description: "column1d or quasi2d"}
+      N: {type: integer, minimum: 1, description: "number of beads, an integer (>= 6 for column1d)"}
+      omega: {type: number, exclusiveMinimum: 0, description: "plate angular frequency (units sqrt(g/d)), a number > 0"}
+      a: {type: number, minimum: 0, description: "plate amplitude (units d), a number >= 0"}
+      e: {type: number, minimum: 0, maximum: 1, description: "bead-bead restitution, a number in [0, 1]"}
+      e_wall: {type: number, minimum: 0, maximum: 1, description: "bead-plate restitution e', a number in [0, 1]"}
+      plate_law: {enum: [sin, one_minus_cos], description: "sin or one_minus_cos"}
+      transient: {type: number, minimum: 0, description: "periods discarded before measuring, a number >= 0"}
+      measure: {type: number, exclusiveMinimum: 0, description: "periods measured, a number > 0"}
+      samples_per_period: {type: integer, minimum: 1, description: "samples per period, an integer >= 1"}
+      seed: {type: integer, minimum: 0, maximum: 2147483647, description: "random seed, an integer in [0, 2^31-1]"}
+      initial: {enum: [touching, random], description: "touching or random"}
+      initial_gap: {type: number, minimum: 0, description: "largest random initial gap (units d), a number >= 0"}
+      width: {type: number, minimum: 2, description: "quasi2d cell width (units d), a number >= 2"}
+      solver: {enum: [reference, lammps], description: "reference or lammps"}
+      reference: {$ref: "#/$defs/reference_settings"}
+      lammps: {$ref: "#/$defs/lammps_settings"}
+      effects:
+        description: "a list of effects (names or mappings); default: the geometry's minimal set"
+        type: array
+        items: {$ref: "#/$defs/effect"}
+
+  rule_resources:
+    description: "resources of one solver rule"
+    type: object
+    additionalProperties: false
+    properties:
+      mem_mb: {type: integer, minimum: 100, description: "memory per job in MB, an integer >= 100"}
+      runtime: {type: integer, minimum: 1, description: "wall-time limit per job in minutes, an integer >= 1"}
+
+  # ---------------------------------------------------------------- one grid
+  str_values:
+    description: "a string or a non-empty list of strings"
+    oneOf:
+      - {type: string}
+      - {type: array, minItems: 1, items: {type: string}}
+  grid:
+    description: >
+      one grid: a name, what it is used for, and columns; it expands to the
+      Cartesian product of its columns (times its explicit points)
+    type: object
+    additionalProperties: false
+    required: [name]
+    properties:
+      name: {type: string, pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$", description: "grid name: letters, digits, '_' and '-'"}
+      description: {type: string}
+      use:
+        description: "what the grid feeds: a list of maps, atlas, crosscheck"
+        type: array
+        items: {enum: [maps, atlas, crosscheck]}
+      points:
+        description: "explicit points: a non-empty list of mappings column -> value"
+        type: array
+        minItems: 1
+        items: {type: object}
+      geometry: {$ref: "#/$defs/str_values"}
+      N: {$ref: "#/$defs/int_values"}
+      omega: {$ref: "#/$defs/num_values"}
+      a: {$ref: "#/$defs/num_values"}
+      e: {$ref: "#/$defs/num_values"}
+      e_wall:
+        description: "a number, a list of numbers, a range, or 'e' (e' equal to e)"
+        oneOf:
+          - {const: e}
+          - {$ref: "#/$defs/num_values"}
+      plate_law: {$ref: "#/$defs/str_values"}
+      transient: {$ref: "#/$defs/num_values"}
+      measure: {$ref: "#/$defs/num_values"}
+      samples_per_period: {$ref: "#/$defs/int_values"}
+      seed: {$ref: "#/$defs/int_values"}
+      initial: {$ref: "#/$defs/str_values"}
+      initial_gap: {$ref: "#/$defs/num_values"}
+      width: {$ref: "#/$defs/num_values"}
+      solver: {$ref: "#/$defs/str_values"}
+      reference_method: {$ref: "#/$defs/str_values"}
+      reference_regularization: {$ref: "#/$defs/str_values"}
+      reference_tc: {$ref: "#/$defs/num_values"}
+      reference_v_stick: {$ref: "#/$defs/num_values"}
+      reference_dt: {$ref: "#/$defs/num_values"}
+      reference_max_events_per_period: {$ref: "#/$defs/int_values"}
+      lammps_normal: {$ref: "#/$defs/str_values"}
+      lammps_kn: {$ref: "#/$defs/num_values"}
+      lammps_dt_fraction: {$ref: "#/$defs/num_values"}
+      lammps_max_overlap: {$ref: "#/$defs/num_values"}
+      lammps_nprocs: {$ref: "#/$defs/int_values"}
+
+properties:
+  campaign:
+    type: string
+    pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$"
+    description: "campaign name (letters, digits, '_' and '-'); results go to results/<campaign>/"
+  description:
+    type: string
+    description: "free text shown in the report"
+  base:
+    $ref: "#/$defs/scene"
+  grids:
+    description: "a non-empty list of grids"
+    type: array
+    minItems: 1
+    items: {$ref: "#/$defs/grid"}
+  trajectories:
+    description: "points whose z_i(t) is plotted (paper Fig. 3): a list of mappings column -> value, with an optional label"
+    type: array
+    items: {type: object}
+  retry_failed:
+    type: boolean
+    description: "true or false: re-run failed scenes when the workflow starts again"
+  keep_lammps_files:
+    type: boolean
+    description: "true or false: keep each LAMMPS scene's input, log and dump in its folder"
+  resources:
+    description: "per-rule resources for the scheduler (minutes and MB)"
+    type: object
+    additionalProperties: false
+    properties:
+      reference: {$ref: "#/$defs/rule_resources"}
+      lammps: {$ref: "#/$defs/rule_resources"}
+  figures:
+    description: "settings of the figures"
+    type: object
+    additionalProperties: false
+    properties:
+      trajectories:
+        type: object
+        additionalProperties: false
+        properties:
+          periods: {type: number, exclusiveMinimum: 0, maximum: 1000, description: "periods plotted, a number in (0, 1000]"}
+          samples_per_period: {type: integer, minimum: 2, maximum: 10000, description: "samples per period, an integer in [2, 10000]"}
+      maxima:
+        type: object
+        additionalProperties: false
+        properties:
+          size: {type: integer, minimum: 3, maximum: 9, description: "neighbourhood size (odd integer, 3..9) of the maximum filter"}
+          n_sigma: {type: number, minimum: 0, maximum: 10, description: "a maximum must exceed each neighbour by n_sigma combined error bars, a number in [0, 10]"}
+          include_edge: {type: boolean, description: "true or false: keep maxima on the edge of the grid"}
+      lambda:
+        type: object
+        additionalProperties: false
+        properties:
+          min_points: {type: integer, minimum: 2, description: "fewest points for a least-squares line, an integer >= 2"}
+      atlas:
+        type: object
+        additionalProperties: false
+        properties:
+          flat_tol: {type: number, exclusiveMinimum: 0, maximum: 1, description: "relative spread of sigma inside the solid-like part, a number in (0, 1]"}
+          min_solid: {type: integer, minimum: 2, description: "fewest beads in the solid-like lower part, an integer >= 2"}
+          dilation_ratio: {type: number, exclusiveMinimum: 1, description: "sigma_top / sigma_solid for a dilated upper part, a number > 1"}
+
