@@ -163,45 +163,52 @@ def timing(scene: Scene) -> Timing:
                   first + (K - 1) * every, vref)
 
 
-def discrete_restitution(normal: str, kn: float, e: float, m_eff: float, r_eff: float,
-                         dt: float, v_in: float = 1.0, phases: int = 16) -> dict:
-    """Restitution of a two-body impact integrated as LAMMPS does (fix nve + pair granular).
+def discrete_collision(normal: str, kn: float, e: float, m_eff: float, r_eff: float,
+                       dt: float, v_in: float = 1.0, phase: float = 0.5) -> tuple[float, int]:
+    """One head-on two-body impact integrated exactly as LAMMPS does it (fix nve + pair granular).
 
-    Velocity Verlet, with the damping force evaluated on the half-step velocity;
-    no gravity, head-on, approach speed v_in.  The first overlap step depends on
-    where in a step contact begins, so the impact is repeated for ``phases``
-    offsets.  Returns mean, min and max of the realized e, and steps per contact.
+    Velocity Verlet, with the contact force evaluated on the half-step velocity
+    (LAMMPS computes forces between the two half kicks); no gravity; approach
+    speed v_in; the gap is ``phase * v_in * dt`` one step before contact.
+    Returns (realized e, steps in contact); e = inf if the contact never ends.
     """
     damp = damping_prefactor(normal, e)
     limit = int(100 * (contact_time(normal, kn, e, m_eff, r_eff, v_in) / dt + 10))
-    es, ns = [], []
-    for p in (np.arange(phases) + 0.5) / phases:
-        s, u, f = v_in * dt * p, -v_in, 0.0  # gap s (< 0: overlap), relative velocity u
-        n, touched, sep = 0, False, False
-        while n <= limit and math.isfinite(u):
-            uh = u + 0.5 * dt * f / m_eff
-            s += dt * uh
-            d = -s
-            if d > 0.0:
-                if normal == "hooke":
-                    fn, keff = kn * d, kn
-                else:
-                    fn = kn * math.sqrt(r_eff) * d**1.5
-                    keff = fn / d
-                f = fn + damp * math.sqrt(m_eff * keff) * (-uh)  # damping on the half-step velocity
-                touched = True
-                n += 1
+    s, u, f = v_in * dt * phase, -v_in, 0.0  # gap s (< 0: overlap), relative velocity u
+    n, touched = 0, False
+    while n <= limit and math.isfinite(u):
+        uh = u + 0.5 * dt * f / m_eff
+        s += dt * uh
+        d = -s
+        if d > 0.0:
+            if normal == "hooke":
+                fn, keff = kn * d, kn
             else:
-                f = 0.0
-            u = uh + 0.5 * dt * f / m_eff
-            if touched and d <= 0.0:
-                sep = True
-                break
-        es.append(u / v_in if sep and math.isfinite(u) else math.inf)
-        ns.append(n)
-    es = np.asarray(es)
+                fn = kn * math.sqrt(r_eff) * d**1.5
+                keff = fn / d
+            f = fn + damp * math.sqrt(m_eff * keff) * (-uh)  # damping on the half-step velocity
+            touched = True
+            n += 1
+        else:
+            f = 0.0
+        u = uh + 0.5 * dt * f / m_eff
+        if touched and d <= 0.0:
+            return (u / v_in if math.isfinite(u) else math.inf), n
+    return math.inf, n
+
+
+def discrete_restitution(normal: str, kn: float, e: float, m_eff: float, r_eff: float,
+                         dt: float, v_in: float = 1.0, phases: int = 16) -> dict:
+    """Realized two-body restitution at this dt: :func:`discrete_collision` over impact phases.
+
+    Where in a step contact begins shifts the realized e by O(dt); the impact is
+    repeated for phases (k + 1/2)/phases.  Returns mean, min, max and steps per contact.
+    """
+    runs = [discrete_collision(normal, kn, e, m_eff, r_eff, dt, v_in, p)
+            for p in (np.arange(phases) + 0.5) / phases]
+    es = np.array([r[0] for r in runs])
     return {"mean": float(es.mean()), "min": float(es.min()), "max": float(es.max()),
-            "steps_in_contact": float(np.mean(ns))}
+            "steps_in_contact": float(np.mean([r[1] for r in runs]))}
 
 
 def check_timestep(scene: Scene, tm: Timing | None = None) -> dict:
@@ -576,5 +583,5 @@ def run(scene: Scene, workdir=None, progress: bool = False) -> dict:
 
 
 __all__ = ["compose_input", "simulate", "run", "timing", "Timing", "contact_time",
-           "discrete_restitution", "check_timestep", "static_overlaps", "ChunkedRunner", "setup",
+           "discrete_restitution", "discrete_collision", "check_timestep", "static_overlaps", "ChunkedRunner", "setup",
            "compose", "lammps_values", "check_supported", "SUPPORTED_EFFECTS", "asdict"]
