@@ -1,0 +1,308 @@
+"""Campaign expansion, identifiers, records and aggregation (analysis.campaign), and the map
+numerics (analysis.maps).  Pure Python: no Snakemake, no solver runs."""
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parent / "configs"))
+from wfhelpers import REPO  # noqa: E402
+
+from analysis import campaign as C  # noqa: E402
+from analysis import maps as M  # noqa: E402
+from analysis.errors import SceneError  # noqa: E402
+from analysis.scene import Scene, canon  # noqa: E402
+
+SCHEMA = REPO / "workflow" / "schemas" / "config.schema.yaml"
+
+
+def cfg(**grids_and_more):
+    base = {"transient": 1, "measure": 2, "samples_per_period": 10}
+    out = {"campaign": "t", "base": base, "grids": [{"name": "g", "N": 8, "omega": 1.0, "a": 2.0}]}
+    out.update(grids_and_more)
+    return out
+
+
+# --------------------------------------------------------------------------- schema
+
+
+def test_default_config_and_test_configs_validate():
+    for path in [REPO / "config.yaml", *sorted((REPO / "tests" / "configs").glob("*.yaml"))]:
+        camp = C.load_campaign(yaml.safe_load(path.read_text()), SCHEMA)
+        assert camp.rows, path
+
+
+def test_schema_knows_every_scene_field_and_column():
+    schema = C.load_schema(SCHEMA)
+    scene_props = schema["$defs"]["scene"]["properties"]
+    assert set(scene_props) == set(f for f in Scene.__dataclass_fields__)
+    ref = schema["$defs"]["reference_settings"]["properties"]
+    lmp = schema["$defs"]["lammps_settings"]["properties"]
+    assert {"reference_" + k for k in ref} == set(C.REFERENCE_COLUMNS)
+    assert {"lammps_" + k for k in lmp} == set(C.LAMMPS_COLUMNS)
+    grid_props = schema["$defs"]["grid"]["properties"]
+    assert set(C.COLUMNS) <= set(grid_props)
+
+
+# --------------------------------------------------------------------------- expansion
+
+
+def test_product_ranges_and_canonical_floats():
+    c = cfg(grids=[{"name": "g", "N": [8, 10], "omega": {"start": 0.8, "stop": 1.0, "step": 0.1},
+                    "a": {"start": 1.0, "stop": 2.0, "num": 3}, "e": 0.1 + 0.2}])
+    camp = C.load_campaign(c, SCHEMA)
+    assert len(camp.rows) == 2 * 3 * 3
+    omegas = sorted({r.scene.omega for r in camp.rows})
+    assert [canon(w) for w in omegas] == ["0.8", "0.9", "1"]
+    assert sorted({r.scene.a for r in camp.rows}) == [1.0, 1.5, 2.0]
+    for r in camp.rows:
+        assert r.scene.e == 0.3  # 0.30000000000000004 went through its canonical text
+        assert "e~0.3_" in r.scene_id
+        assert Scene.from_dict(r.scene.to_dict()) == r.scene
+        # the identifier spells the scene's own canonical values
+        assert f"omega~{canon(r.scene.omega)}_a~{canon(r.scene.a)}_seed~{r.scene.seed}" in r.scene_id
+        assert r.scene_id.startswith(f"reference/N~{r.scene.N}_e~0.3_e_wall~")
+
+
+def test_e_wall_tied_to_e_and_points():
+    c = cfg(grids=[{"name": "g", "N": 8, "e": [0.5, 0.9], "e_wall": "e",
+                    "points": [{"omega": 1.0, "a": 2.0}, {"omega": 1.2, "a": 3.0}]}])
+    camp = C.load_campaign(c, SCHEMA)
+    assert len(camp.rows) == 4
+    assert all(r.scene.e == r.scene.e_wall for r in camp.rows)
+    assert {(r.scene.omega, r.scene.a) for r in camp.rows} == {(1.0, 2.0), (1.2, 3.0)}
+
+
+def test_identical_scenes_from_two_grids_run_once_and_irrelevant_settings_are_reset():
+    c = cfg(grids=[
+        {"name": "a", "N": 8, "omega": 1.0, "a": 2.0},
+        {"name": "b", "N": 8, "omega": [1.0, 1.1], "a": 2.0, "solver": ["reference", "lammps"],
+         "lammps_kn": [1.0e5, 1.0e6]},
+    ])
+    camp = C.load_campaign(c, SCHEMA)
+    ids = [r.scene_id for r in camp.rows]
+    assert len(ids) == len(set(ids))
+    # reference rows ignore lammps_kn: 2 omegas; lammps rows: 2 omegas x 2 kn
+    assert len(camp.ids("reference")) == 2
+    assert len(camp.ids("lammps")) == 4
+    shared = camp.by_id["reference/N~8_e~0.95_e_wall~0.95/omega~1_a~2_seed~1"]
+    assert set(shared.grids) == {"a", "b"}
+    assert all("lammps_kn" not in i for i in camp.ids("reference"))
+    kn = {i for i in camp.ids("lammps") if "lammps_kn~1000000" in i}
+    assert len(kn) == 2  # the non-base stiffness is spelled out; the base one is not
+
+
+def test_identifiers_are_injective_and_stable_when_grids_are_added():
+    g1 = {"name": "g1", "N": 8, "omega": [1.0, 1.1], "a": [2.0, 3.0]}
+    g2 = {"name": "g2", "N": 8, "omega": 1.0, "a": 2.0, "measure": [2, 4], "seed": [1, 2],
+          "reference_tc": [1e-4, 1e-3]}
+    one = C.load_campaign(cfg(grids=[g1]), SCHEMA)
+    two = C.load_campaign(cfg(grids=[g1, g2]), SCHEMA)
+    assert set(one.ids()) <= set(two.ids())
+    for sid in one.ids():
+        assert one.by_id[sid].scene == two.by_id[sid].scene
+    # two different scenes never share an identifier
+    scenes = {}
+    for r in two.rows:
+        assert r.scene_id not in scenes
+        scenes[r.scene_id] = r.scene
+    assert len(set(map(repr, scenes.values()))) == len(scenes)
+    assert any("measure~4" in s and "reference_tc~0.001" in s for s in two.ids())
+
+
+def test_map_slices_need_two_omegas_and_two_amplitudes():
+    c = cfg(grids=[{"name": "m", "use": ["maps"], "N": [8, 10], "omega": [1.0, 1.1], "a": [2.0, 3.0]},
+                   {"name": "line", "use": ["maps"], "N": 12, "omega": [1.0, 1.1], "a": 2.0}])
+    camp = C.load_campaign(c, SCHEMA)
+    assert camp.map_slices() == ["N~8_e~0.95_e_wall~0.95", "N~10_e~0.95_e_wall~0.95"]
+
+
+@pytest.mark.parametrize("mutate, key", [
+    (lambda c: c.update(bogus=1), "bogus"),
+    (lambda c: c["base"].update(omega="fast"), "base.omega"),
+    (lambda c: c["base"].update(Nbeads=3), "base.Nbeads"),
+    (lambda c: c["grids"][0].update(omega=[1.0, "x"]), "grids[0].omega"),
+    (lambda c: c["grids"][0].update(kn=1e5), "grids[0].kn"),
+    (lambda c: c["grids"][0].update(N=3), "grids[0].N"),
+    (lambda c: c["grids"][0].update(e=1.5), "grids[0].e"),
+    (lambda c: c["grids"][0].update(reference_tc=-1.0), "grids[0].reference_tc"),
+    (lambda c: c["grids"][0].update(use=["pictures"]), "grids[0].use[0]"),
+    (lambda c: c.pop("grids"), "grids"),
+    (lambda c: c.update(campaign="a/b"), "campaign"),
+    (lambda c: c["base"].update(reference={"tc": 1e-3, "speed": 2}), "base.reference.speed"),
+    (lambda c: c["base"].update(effects=["gravity", "plate", "normal", "magic"]), "base.effects[3].name"),
+    (lambda c: c["grids"][0].update(measure=0.1, samples_per_period=10), "grids[0]"),
+    (lambda c: c.update(trajectories=[{"omega": -1}]), "trajectories[0].omega"),
+])
+def test_bad_keys_and_values_are_named(mutate, key):
+    c = cfg()
+    mutate(c)
+    with pytest.raises(SceneError) as info:
+        C.load_campaign(c, SCHEMA)
+    msg = str(info.value)
+    assert key in msg, msg
+    assert "allowed" in msg
+
+
+# --------------------------------------------------------------------------- records
+
+
+def test_atomic_write_leaves_no_partial_file(tmp_path, monkeypatch):
+    target = tmp_path / "x" / "result.json"
+
+    class Boom(Exception):
+        pass
+
+    def bad_dump(obj, fh, **kw):
+        fh.write('{"status": "ok", "resu')
+        raise Boom()
+
+    monkeypatch.setattr(C.json, "dump", bad_dump)
+    with pytest.raises(Boom):
+        C.write_json_atomic(target, {"status": "ok"})
+    assert not target.exists()
+    assert list(target.parent.iterdir()) == []
+
+
+def test_read_result_rejects_truncated_and_unknown_records(tmp_path):
+    p = tmp_path / "result.json"
+    p.write_text('{"status": "ok", "result": {"beta": 1')
+    assert C.read_result(p) is None
+    p.write_text('{"status": "running"}')
+    assert C.read_result(p) is None
+    p.write_text('{"status": "failed", "error": {}}')
+    assert C.read_result(p)["status"] == "failed"
+    assert C.read_result(tmp_path / "missing.json") is None
+
+
+def test_attempt_token_changes_only_for_failed_records(tmp_path):
+    p = tmp_path / "result.json"
+    assert C.attempt_token(p) == "new"
+    C.write_json_atomic(p, {"status": "ok", "attempt_token": "new"})
+    assert C.attempt_token(p) == "new"  # finished: the token it was made with -> no re-run
+    C.write_json_atomic(p, {"status": "failed", "attempt_token": "new", "failure_id": "F1"})
+    t1 = C.attempt_token(p)
+    assert t1 != "new"  # failed: a new token -> Snakemake re-runs it
+    assert C.attempt_token(p, retry_failed=False) == "new"
+    C.write_json_atomic(p, {"status": "failed", "attempt_token": t1, "failure_id": "F2"})
+    assert C.attempt_token(p) not in (t1, "new")  # failed again: re-run again
+    C.write_json_atomic(p, {"status": "ok", "attempt_token": t1})
+    assert C.attempt_token(p) == t1  # the retry finished: stable from now on
+
+
+def _record(scene, status, **res):
+    rec = {"status": status, "scene": scene.to_dict(), "attempt_token": "new", "git_revision": "abc",
+           "git_dirty": False, "cpu_seconds": 0.5, "wall_seconds": 0.6, "finished_at": "now"}
+    if status == "ok":
+        rec["result"] = {"beta": 0.5, "beta_err": 0.01, "beta_stat_err": 0.02, "beta_total_err": 0.0224,
+                         "lambda": 12.566, "lambda_err": 0.5, "regime": "irregular", "events": 100,
+                         "wall_seconds": 0.4, "method": "exact", "versions": {"numpy": "x"},
+                         "zbar": [0.5] * scene.N, "sigma": [0.1] * scene.N, "zbar_err": [0.01] * scene.N,
+                         "sigma_err": [0.01] * scene.N, **res}
+    else:
+        rec["error"] = {"type": "SimulationError", "message": "budget exhausted at event 3"}
+    return rec
+
+
+def test_aggregate_marks_failed_missing_and_stale_scenes(tmp_path):
+    c = cfg(grids=[{"name": "g", "N": 8, "omega": [1.0, 1.1, 1.2, 1.3], "a": 2.0}])
+    camp = C.load_campaign(c, SCHEMA)
+    rows = camp.rows
+    C.write_json_atomic(C.result_path(tmp_path, "t", rows[0].scene_id), _record(rows[0].scene, "ok"))
+    C.write_json_atomic(C.result_path(tmp_path, "t", rows[1].scene_id), _record(rows[1].scene, "failed"))
+    C.write_json_atomic(C.result_path(tmp_path, "t", rows[2].scene_id),
+                        _record(rows[2].scene.replace(measure=3), "ok"))
+    scenes, profiles = C.aggregate(camp, tmp_path)
+    st = dict(zip(scenes["scene_id"], scenes["status"]))
+    assert [st[r.scene_id] for r in rows] == ["ok", "failed", "stale", "missing"]
+    failed = scenes[scenes["status"] == "failed"].iloc[0]
+    assert "budget exhausted" in failed["error"]
+    for k in ("beta", "beta_total_err", "lambda"):
+        assert failed[k] is None or math.isnan(failed[k])  # never 0
+    ok = scenes[scenes["status"] == "ok"].iloc[0]
+    assert ok["beta"] == 0.5 and ok["git_revision"] == "abc" and ok["seed"] == 1
+    assert json.loads(ok["versions"]) == {"numpy": "x"}
+    assert json.loads(ok["scene"]) == json.loads(json.dumps(rows[0].scene.to_dict(), sort_keys=True))
+    assert len(profiles) == 8 and set(profiles["scene_id"]) == {rows[0].scene_id}
+
+
+# --------------------------------------------------------------------------- maps
+
+
+def test_local_maxima_need_to_stand_above_the_error_bars():
+    beta = np.full((5, 5), 1.0)
+    beta[2, 2] = 1.5
+    err = np.full((5, 5), 0.1)
+    is_max, edge = M.local_maxima(beta, err, size=3, n_sigma=1.0)
+    assert is_max[2, 2] and is_max.sum() == 1 and not edge[2, 2]
+    err[2, 2] = 0.45  # 1.5 - 0.45 = 1.05 < 1.0 + 0.1: not above the bars
+    is_max, _ = M.local_maxima(beta, err, size=3, n_sigma=1.0)
+    assert not is_max.any()
+    is_max, _ = M.local_maxima(beta, err, size=3, n_sigma=0.0)
+    assert is_max[2, 2]
+    beta[2, 3] = np.nan  # an unknown neighbour blocks the maximum
+    is_max, _ = M.local_maxima(beta, np.full((5, 5), 0.01), size=3, n_sigma=1.0)
+    assert not is_max[2, 2]
+
+
+def test_local_maxima_on_edge_are_flagged():
+    beta = np.zeros((4, 4))
+    beta[0, 1] = 1.0
+    is_max, edge = M.local_maxima(beta, np.zeros((4, 4)))
+    assert is_max[0, 1] and edge[0, 1]
+
+
+def test_nearest_regular_branch():
+    reg = np.array([["T", "irregular", "irregular", "2T"]], dtype=object)
+    near = M.nearest_regular(reg)
+    assert list(near[0]) == ["T", "T", "2T", "2T"]
+    assert M.branch_of("T") == "f/2" and M.branch_of("2T") == "f/4" and M.branch_of("") == "unassigned"
+
+
+def test_fit_line_recovers_a_line_and_its_x_intercept():
+    rng = np.random.default_rng(3)
+    x = np.linspace(1.8, 3.0, 25)
+    y = 17.0 * x - 30.0 + rng.normal(0, 0.3, x.size)
+    f = M.fit_line(x, y, np.full(x.size, 0.3))
+    assert abs(f.slope - 17.0) < 3 * f.slope_err
+    assert abs(f.x_intercept - 30.0 / 17.0) < 3 * f.x_intercept_err
+    # covariance agrees with numpy's (weights 1/sigma, no rescaling of a good fit)
+    p, cov = np.polyfit(x, y, 1, w=np.full(x.size, 1 / 0.3), cov="unscaled")
+    assert np.allclose([f.slope, f.intercept], p)
+    assert np.isclose(f.slope_err, math.sqrt(cov[0, 0]) * max(1.0, math.sqrt(f.chi2_red)))
+    # the delta-method error of x0 agrees with Monte Carlo over the fit's own covariance
+    draws = rng.multivariate_normal([f.slope, f.intercept],
+                                    [[f.slope_err**2, f.cov], [f.cov, f.intercept_err**2]], 20000)
+    mc = np.std(-draws[:, 1] / draws[:, 0])
+    assert abs(mc - f.x_intercept_err) / mc < 0.05
+
+
+def test_two_part_profile_criterion():
+    flat = np.full(10, 0.3)
+    assert not M.two_part_profile(flat).two_part  # one block: no dilated top
+    assert M.two_part_profile(flat).n_solid == 10
+    fluid = 0.05 * np.exp(0.5 * np.arange(10))
+    assert M.two_part_profile(fluid).n_solid < 3 and not M.two_part_profile(fluid).two_part
+    two = np.r_[np.full(5, 0.2), 0.2 * np.exp(0.6 * np.arange(1, 6))]
+    tp = M.two_part_profile(two)
+    assert tp.two_part and tp.n_solid == 5 and tp.top_ratio > 2
+    # error bars widen the flat band
+    noisy = np.r_[0.2, 0.25, 0.2, 0.3, 2.0]
+    assert M.two_part_profile(noisy, np.zeros(5)).n_solid == 1
+    assert M.two_part_profile(noisy, np.full(5, 0.05)).n_solid == 4
+
+
+def test_onset_threshold():
+    x = [0.1, 0.2, 0.4, 0.8, 1.6]
+    assert M.onset(x, [False, False, True, True, True]) == (0.4, 0.2, True, pytest.approx(0.3))
+    x_yes, x_no, clean, _ = M.onset(x, [False, True, False, True, True])
+    assert (x_yes, x_no, clean) == (0.2, 0.1, False)
+    assert math.isnan(M.onset(x, [False] * 5)[0])
