@@ -1,0 +1,173 @@
+r"""The event-driven hard-sphere reference solver for the 1D column (Sano 2014, Sec. 2).
+
+N beads of diameter d = 1 and mass m = 1 under gravity g on a plate moving by the
+scene's plate law.  Collisions follow the paper's Eqs. (3)-(4):
+
+    bead-plate:  u_1 = (1 + e') v_0 - e' v_1           (the plate is not affected)
+    bead-bead:   u_{i-1} = [(1-e) v_{i-1} + (1+e) v_i] / 2,  u_i = [(1+e) v_{i-1} + (1-e) v_i] / 2
+
+``simulate(scene)`` returns an :class:`analysis.run.Trajectory`; ``run(scene)``
+the common result dict (``trajectory.result(scene)``).
+
+Methods (``scene.reference.method``)
+------------------------------------
+``exact``  Event-driven, exact between events.  Beads fly freely under gravity; a
+    pair's next contact is a linear solve (gravity cancels), the plate contact the
+    first root of z_1(t) - 1/2 - z_p(t), found by a root finder that cannot miss a
+    grazing root (:mod:`analysis.reference._plate` derives why).  Delayed-state
+    updates: only the beads of an event are touched, only their pair and plate
+    times are recomputed, and the next event is a min-scan over N + 2 times.
+``stepped`` The paper's scheme with its dt (:mod:`analysis.reference._stepped`
+    lists the reading).  :func:`analysis.reference.convergence.stepped_convergence`
+    measures its dt -> 0 convergence to the exact method.
+
+Persistent contact with the plate (all regularizations)
+-------------------------------------------------------
+A bead touching the plate with zero relative velocity while the plate
+accelerates upward faster than -g (z_p'' >= -g) cannot leave it: it *rides* on the
+plate, z = z_p + 1/2, and so does a bead resting on a riding bead (the stack of
+the m lowest beads rides; bead m + 1 sees a "plate" at z_p + m).  The stack takes
+off together exactly when z_p'' drops below -g, i.e. at the phase where
+Gamma sin(omega t + delta) = 1 (arcsin(1/Gamma) for the sin law).  A collision of a
+free bead with the top of the stack is a bead-bead collision (Eq. 4) with a
+partner moving at the plate's velocity, which knocks that bead off the stack
+(independent-collision model: the impulse travels down the stack as a sequence of
+zero-time binary collisions).  "Zero relative velocity" means below the
+resolution of the clock (``_plate.contact_floor``: a relative speed whose return
+time 2 v / (g + z_p'') is a few ulps of t), so in exact arithmetic this is no
+regularization at all.
+
+Regularizations (``scene.reference.regularization``)
+-----------------------------------------------------
+Hard spheres with e < 1 are ill-posed where collisions accumulate: a bead
+chattering on the plate (infinitely many bounces in a finite time, a Zeno point)
+and inelastic collapse in a dense column.
+
+``tc``  TC model (Luding & McNamara 1998): a collision is elastic (e -> 1 or
+    e' -> 1) if either partner had a collision less than ``tc`` ago.  The plate has
+    no collision clock of its own (it is driven, its state never changes): a
+    bead-plate collision is elastic iff the *bead* collided (with anything) less
+    than ``tc`` ago; a collision with a bead riding on the plate uses that bead's
+    clock like any pair.  Effect: collapse is prevented and energy is dissipated
+    only in collisions further apart than tc; but beads never come to rest -- a
+    bead on the plate keeps chattering with collisions ~tc apart while the plate
+    pushes, so events per period grow like N T / tc in the solid-like part.
+``cluster`` A contact whose normal approach speed is below ``v_stick`` becomes
+    enduring: the two rigid chains they belong to merge at their common
+    (momentum-conserving) velocity and stay bonded; a bead (with its chain) that
+    sticks to the plate while the plate pushes rides on it, taking off exactly when
+    z_p'' drops below -g.  In uniform gravity a free chain needs no internal force
+    to stay together.  Collisions at or above v_stick are resolved bead by bead
+    (Eqs. 3-4, independent-collision model), which breaks the bonds of the two
+    beads involved, so a strong impact still sends a wave through a cluster and
+    can split it.  Zeno sequences are cut when the approach speed falls below
+    v_stick (after ~ln(v/v_stick)/ln(1/e) bounces) instead of never; as v_stick -> 0
+    the dynamics tend to the hard-sphere one continued through its Zeno points by
+    sticking, which is the well-defined limit (e.g. a bouncing bead comes to rest
+    at t_inf).  Energy is lost only in collisions and in sticking.
+``none`` Neither.  A resting bead with e' < 1 is then handled only by the clock
+    resolution above, and an inelastic collapse in the column runs into the event
+    budget, which raises :class:`analysis.errors.SimulationError`.
+
+Event budget: the run stops with a SimulationError as soon as the number of
+events exceeds ``max_events_per_period * (t/T + 1)`` -- at most
+``max_events_per_period`` times the number of periods in total, and never a hang
+at a Zeno point.
+
+Initial state: ``touching``: z_i = z_p(0) + i - 1/2 at rest (v = 0, as in the
+LAMMPS input); ``random``: gaps uniform in [0, initial_gap) from
+``numpy.random.default_rng(seed)``, at rest.  The dynamics are deterministic; the
+seed only enters through the random initial state.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..errors import SceneError, UnsupportedEffect
+from ..run import Progress, Trajectory
+from .engine import Column, RawRun, integrate_exact, integrate_stepped
+
+SUPPORTED_EFFECTS = ("gravity", "plate", "normal")
+
+__all__ = ["simulate", "run", "check_scene", "column_of", "initial_state", "sample_times",
+           "Column", "integrate_exact", "integrate_stepped", "SUPPORTED_EFFECTS"]
+
+
+def check_scene(scene) -> None:
+    """Refuse, before anything runs, what this solver cannot simulate."""
+    if scene.geometry != "column1d":
+        raise SceneError("geometry", scene.geometry, "column1d (the reference solver is 1D)")
+    for eff in scene.effects:
+        if eff.name not in SUPPORTED_EFFECTS:
+            raise UnsupportedEffect("reference", eff.name, SUPPORTED_EFFECTS)
+
+
+def column_of(scene) -> Column:
+    r = scene.reference
+    return Column(N=scene.N, omega=scene.omega, a=scene.a, e=scene.e, e_wall=scene.e_wall,
+                  g=scene.g, plate_law=scene.plate_law, regularization=r.regularization,
+                  tc=r.tc, v_stick=r.v_stick, max_events_per_period=r.max_events_per_period,
+                  label=scene.label)
+
+
+def initial_state(scene):
+    """(z0, v0) at t = 0 (see the module docstring)."""
+    zp0 = float(scene.plate(0.0)[0])
+    gaps = np.zeros(scene.N)
+    if scene.initial == "random":
+        rng = np.random.default_rng(scene.seed)
+        gaps = rng.uniform(0.0, scene.initial_gap, scene.N)
+    z0 = zp0 + 0.5 + np.arange(scene.N) + np.cumsum(gaps)
+    return z0, np.zeros(scene.N)
+
+
+def sample_times(scene) -> np.ndarray:
+    """t_k = transient*T + k*T/spp, k = 0 .. round(measure*spp) - 1 (the sampling contract)."""
+    T = scene.period
+    spp = scene.samples_per_period
+    K = int(round(scene.measure * spp))
+    return scene.transient * T + np.arange(K) * (T / spp)
+
+
+def simulate(scene, progress: bool = False) -> Trajectory:
+    """Run the scene; return its sampled heights and costs."""
+    check_scene(scene)
+    col = column_of(scene)
+    z0, v0 = initial_state(scene)
+    ts = sample_times(scene)
+    r = scene.reference
+    total = scene.transient + scene.measure
+    prog = None
+    if progress:
+        p = Progress(f"reference/{r.method} {scene.label}", total)
+        prog = p
+    if r.method == "exact":
+        raw = integrate_exact(col, z0, v0, ts, progress=prog)
+        extra = {"regularization": r.regularization}
+        if r.regularization == "tc":
+            extra["tc"] = r.tc
+        elif r.regularization == "cluster":
+            extra["v_stick"] = r.v_stick
+    else:
+        raw = integrate_stepped(col, z0, v0, ts, r.dt, progress=prog)
+        extra = {"dt": r.dt, "steps": raw.counts["steps"], "regularization": "none (stepped)"}
+    periods = raw.t_end / scene.period if raw.t_end > 0 else float("nan")
+    extra.update(
+        min_gap=raw.min_gap,
+        max_energy=raw.max_energy,
+        energy_final=float(raw.energy[-1]) if raw.energy.size else None,
+        events_per_period=raw.events / periods if periods > 0 else None,
+        collisions=raw.counts["collisions"],
+        counts=raw.counts,
+    )
+    return Trajectory(t=ts, z=raw.z, events=raw.events, wall_seconds=raw.wall_seconds,
+                      method=r.method, extra=extra)
+
+
+def run(scene, progress: bool = False) -> dict:
+    """The common result dict of :mod:`analysis.run` for this scene."""
+    return simulate(scene, progress=progress).result(scene)

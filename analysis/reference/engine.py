@@ -1,0 +1,227 @@
+"""Low-level entry points of the reference solver: a column of any N, explicit initial state.
+
+:func:`analysis.reference.simulate` builds these from a validated scene.  Tests
+use them directly for cases a scene cannot express (one bead, a constructed
+grazing trajectory, an event log).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import SimulationError
+from . import _exact as X
+from . import _stepped as S
+from ._plate import make_prm
+
+REGULARIZATIONS = {"none": X.MODE_NONE, "tc": X.MODE_TC, "cluster": X.MODE_CLUSTER}
+LOG_KINDS = {X.L_PAIR: "pair", X.L_PLATE: "plate", X.L_TOP: "top", X.L_JOIN: "join",
+             X.L_TAKEOFF: "takeoff", X.L_STICK_PAIR: "stick_pair", X.L_STICK_PLATE: "stick_plate"}
+
+
+@dataclass(frozen=True)
+class Column:
+    """Physical and numerical parameters of one column (units m = d = g = 1 unless g says otherwise)."""
+
+    N: int
+    omega: float
+    a: float
+    e: float
+    e_wall: float
+    g: float = 1.0
+    plate_law: str = "sin"
+    regularization: str = "tc"
+    tc: float = 1e-4
+    v_stick: float = 1e-4
+    max_events_per_period: int = 10_000_000
+    label: str = "column"
+
+    @property
+    def period(self) -> float:
+        return 2.0 * math.pi / self.omega
+
+    def prm(self) -> np.ndarray:
+        return make_prm(self.g, self.omega, self.a, self.plate_law, self.e, self.e_wall,
+                        self.tc if self.regularization == "tc" else 0.0,
+                        self.v_stick if self.regularization == "cluster" else 0.0)
+
+    def plate(self, t):
+        w, a = self.omega, self.a
+        if self.plate_law == "sin":
+            return a * np.sin(w * t), a * w * np.cos(w * t)
+        return a * (1.0 - np.cos(w * t)), a * w * np.sin(w * t)
+
+
+@dataclass
+class RawRun:
+    """What one integration returns."""
+
+    z: np.ndarray  # (K, N) heights at the sample times
+    energy: np.ndarray  # (K,) total energy sum(v^2/2 + g z) at the sample times
+    counts: dict
+    min_gap: float
+    t_min_gap: float
+    max_energy: float
+    wall_seconds: float
+    t_end: float
+    log: list = field(default_factory=list)  # (t, kind, bead, approach speed, relative speed after)
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def events(self) -> int:
+        return int(self.counts["events"])
+
+
+def _fail(col: Column, status: int, t: float, counts: dict, min_gap: float, t_gap: float):
+    where = f"t = {t:.10g} ({t / col.period:.6g} periods)"
+    if status == X.ST_BUDGET:
+        what = (f"event budget exhausted: {counts['iterations']} events by this time exceed "
+                f"max_events_per_period = {col.max_events_per_period} per period elapsed (+1); "
+                f"the column is probably in a Zeno state or inelastic collapse "
+                f"(regularization {col.regularization!r})")
+    elif status == X.ST_NAN:
+        what = "a position or event time became NaN"
+    elif status == X.ST_OVERLAP:
+        where = f"t = {t_gap:.10g} ({t_gap / col.period:.6g} periods)"
+        what = f"overlap {-min_gap:.3g} d beyond the tolerance {X.OVERLAP_TOL:g} d"
+    else:
+        what = f"status {status}"
+    raise SimulationError(col.label, where, what)
+
+
+_WARM = {"exact": False, "stepped": False}
+
+
+def warm_up(method: str = "exact") -> None:
+    """Load (or compile) the kernels once, so that wall_seconds measures the simulation only."""
+    if _WARM[method]:
+        return
+    _WARM[method] = True
+    col = Column(N=2, omega=1.0, a=0.5, e=0.9, e_wall=0.9)
+    ts = np.array([0.1, 0.2])
+    if method == "exact":
+        integrate_exact(col, [0.5, 1.5], [0.0, 0.0], ts)
+    else:
+        integrate_stepped(col, [0.5, 1.5], [0.0, 0.0], ts, 0.01)
+
+
+def integrate_exact(col: Column, z0, v0, ts, *, t0: float = 0.0, progress=None,
+                    check_every_event: bool = False, energy_every_event: bool = False,
+                    log_events: int = 0, lazy: bool = True, chunk: int | None = None) -> RawRun:
+    """Exact event-driven integration from (z0, v0) at t0, sampled at the times ts (ascending, >= t0).
+
+    ``progress`` is None or a callable progress(done_periods).  Chunking (for
+    progress) never changes the result.  ``check_every_event`` computes every gap
+    after every event (slow; tests).  ``log_events`` keeps the first so many events.
+    """
+    N = int(col.N)
+    z_ref = np.array(z0, dtype=np.float64).copy()
+    v_ref = np.array(v0, dtype=np.float64).copy()
+    ts = np.ascontiguousarray(ts, dtype=np.float64)
+    if z_ref.shape != (N,) or v_ref.shape != (N,):
+        raise ValueError("z0 and v0 must have shape (N,)")
+    if ts.size and ts[0] < t0:
+        raise ValueError("sample times must be >= t0")
+    K = ts.size
+    prm = col.prm()
+    iprm = np.zeros(X.NIPRM, dtype=np.int64)
+    iprm[X.I_MODE] = REGULARIZATIONS[col.regularization]
+    iprm[X.I_LAZY] = 1 if lazy else 0
+    iprm[X.I_CHECK] = (2 if energy_every_event else 1) if (check_every_event or energy_every_event) else 0
+    iprm[X.I_LOGCAP] = int(log_events)
+    t_ref = np.full(N, float(t0))
+    tlast = np.full(N, -np.inf)
+    bond = np.zeros(N, dtype=np.int8)
+    pt = np.full(max(N - 1, 1), np.inf)
+    sc = np.zeros(X.NSC)
+    cnt = np.zeros(X.NCNT, dtype=np.int64)
+    zs = np.zeros((K, N))
+    en = np.zeros(K)
+    logf = np.zeros((max(int(log_events), 1), 3))
+    logi = np.zeros((max(int(log_events), 1), 2), dtype=np.int64)
+    budget = float(col.max_events_per_period)
+    warm_up("exact")
+    wall0 = time.perf_counter()
+    X.init_exact(prm, iprm, float(t0), t_ref, z_ref, v_ref, pt, sc)
+    if chunk is None:
+        chunk = K if progress is None else max(1, K // 200)
+    k = 0
+    status = X.ST_OK
+    while k < K:
+        k_stop = min(K, k + chunk)
+        status = X.run_exact(prm, iprm, budget, t_ref, z_ref, v_ref, tlast, bond, pt, sc, cnt,
+                             ts, k_stop, zs, en, logf, logi)
+        k = int(cnt[X.C_K])
+        if status != X.ST_OK:
+            break
+        if progress is not None:
+            progress(sc[X.S_T] / col.period)
+    wall = time.perf_counter() - wall0
+    counts = {
+        "pair": int(cnt[X.C_PAIR]), "plate": int(cnt[X.C_PLATE]), "top": int(cnt[X.C_TOP]),
+        "join": int(cnt[X.C_JOIN]), "takeoff": int(cnt[X.C_TAKEOFF]), "stick": int(cnt[X.C_STICK]),
+        "recheck": int(cnt[X.C_RECHECK]), "tc_elastic": int(cnt[X.C_TCEL]),
+        "zero_time": int(cnt[X.C_ZERO]), "iterations": int(cnt[X.C_IT]),
+    }
+    counts["collisions"] = counts["pair"] + counts["plate"] + counts["top"]
+    counts["events"] = counts["iterations"] - counts["recheck"]
+    if status != X.ST_OK:
+        _fail(col, status, float(sc[X.S_T]), counts, float(sc[X.S_MINGAP]), float(sc[X.S_TMINGAP]))
+    log = []
+    for i in range(int(cnt[X.C_LOG])):
+        log.append((float(logf[i, 0]), LOG_KINDS.get(int(logi[i, 0]), "?"), int(logi[i, 1]),
+                    float(logf[i, 1]), float(logf[i, 2])))
+    return RawRun(z=zs, energy=en, counts=counts, min_gap=float(sc[X.S_MINGAP]),
+                  t_min_gap=float(sc[X.S_TMINGAP]), max_energy=float(sc[X.S_MAXE]),
+                  wall_seconds=wall, t_end=float(sc[X.S_T]), log=log)
+
+
+def integrate_stepped(col: Column, z0, v0, ts, dt: float, *, progress=None,
+                      chunk: int | None = None) -> RawRun:
+    """The paper's fixed-step scheme from (z0, v0) at t = 0 (see :mod:`analysis.reference._stepped`)."""
+    N = int(col.N)
+    z = np.array(z0, dtype=np.float64).copy()
+    v = np.array(v0, dtype=np.float64).copy()
+    ts = np.ascontiguousarray(ts, dtype=np.float64)
+    K = ts.size
+    prm = col.prm()
+    zs = np.zeros((K, N))
+    en = np.zeros(K)
+    cnt = np.zeros(S.NCNT, dtype=np.int64)
+    sc = np.zeros(S.NSC)
+    sc[S.S_MINGAP] = np.inf
+    sc[S.S_MAXE] = -np.inf
+    work = np.zeros((4, N))
+    warm_up("stepped")
+    wall0 = time.perf_counter()
+    if chunk is None:
+        chunk = K if progress is None else max(1, K // 200)
+    k = 0
+    status = 0
+    while k < K:
+        k_stop = min(K, k + chunk)
+        status = S.run_stepped(prm, float(dt), z, v, work, sc, cnt, ts, k_stop, zs, en)
+        k = int(cnt[S.C_K])
+        if status != 0:
+            break
+        if progress is not None:
+            progress(cnt[S.C_STEP] * dt / col.period)
+    wall = time.perf_counter() - wall0
+    counts = {"steps": int(cnt[S.C_STEP]), "plate": int(cnt[S.C_PLATE]), "pair": int(cnt[S.C_PAIR])}
+    counts["collisions"] = counts["plate"] + counts["pair"]
+    counts["events"] = counts["collisions"]
+    if status != 0:
+        t = float(cnt[S.C_STEP] * dt)
+        if status == S.ST_NAN:
+            what = "a position became NaN"
+        else:
+            what = (f"beads passed through each other (overlap {-sc[S.S_MINGAP]:.3g} d): "
+                    f"dt = {dt:g} is too large for this scene")
+        raise SimulationError(col.label, f"step {int(cnt[S.C_STEP])} (t = {t:.10g})", what)
+    return RawRun(z=zs, energy=en, counts=counts, min_gap=float(sc[S.S_MINGAP]),
+                  t_min_gap=float(sc[S.S_TMINGAP]), max_energy=float(sc[S.S_MAXE]),
+                  wall_seconds=wall, t_end=float(cnt[S.C_STEP] * dt))
