@@ -244,16 +244,19 @@ def _fill(lines, values):
     return out
 
 
-def compose_input(scene: Scene, dumpfile: str = DUMP, settledfile: str = SETTLED) -> str:
+def compose_input(scene: Scene, dumpfile: str = DUMP, settledfile: str = SETTLED,
+                  overrides: dict | None = None) -> str:
     """The complete LAMMPS input of ``scene``: quasi2d.lmp with its values and only its effects.
 
     ``# @effect NAME`` lines become the fragment's text when the scene lists
     NAME and vanish otherwise; ``# @without NAME`` lines become their command
     when the scene does *not* list NAME; index defaults take the scene's values.
     The result runs by hand: ``lmp -in <file>`` (or under ``mpirun``).
+    ``overrides`` sets other index variables of quasi2d.lmp (e.g. ``ke_settle``).
     """
     check_supported(scene)
     values = lammps_values(scene, dumpfile, settledfile)
+    values.update({k: _value(v) for k, v in (overrides or {}).items()})
     out = []
     for line in BASE.read_text().splitlines():
         m = _EFFECT.search(line)
