@@ -245,24 +245,42 @@ def check_timestep(scene: Scene, tm: Timing | None = None) -> dict:
     return out
 
 
-def static_overlaps(scene: Scene) -> dict:
-    """Overlaps of a column resting on a static plate under gravity (force balance).
+def static_overlaps(scene: Scene, g_eff: float | None = None) -> dict:
+    """Overlaps of a column resting on the plate under an effective gravity (force balance).
 
-    wall: N m g carried by the plate contact; pair i|i+1 carries (N - i) m g.
+    g_eff defaults to the scene's g (a static plate); for a column riding a
+    moving plate slowly compared with its contact frequencies, g_eff = g + z_p''(t).
+    The plate contact carries N m g_eff, the contact i|i+1 carries (N - i) m g_eff.
     ``drop[i]`` is how much lower bead i+1 (0-based i) sits than in the touching
-    hard-sphere column: wall overlap + overlaps of all contacts below it.
+    hard-sphere column: the plate overlap plus the overlaps of all contacts below
+    it.  ``stiffness`` holds the contacts' linearized stiffnesses dF/d(delta)
+    (plate first), for the column's lowest vibration frequency.
     """
-    N, g, kn = scene.N, scene.g, scene.lammps.kn
-    loads_pair = g * (N - np.arange(1, N))  # contacts 1|2 .. N-1|N
-    load_wall = g * N
+    N, kn = scene.N, scene.lammps.kn
+    g = scene.g if g_eff is None else float(g_eff)
+    loads = g * (N - np.arange(0, N))  # plate contact, then contacts 1|2 .. N-1|N
     if scene.lammps.normal == "hooke":
-        ov_wall = load_wall / kn
-        ov_pair = loads_pair / kn
+        ov = loads / kn
+        k = np.full(N, kn)
     else:
-        ov_wall = (load_wall / (kn * math.sqrt(WALL[1]))) ** (2.0 / 3.0)
-        ov_pair = (loads_pair / (kn * math.sqrt(PAIR[1]))) ** (2.0 / 3.0)
-    drop = ov_wall + np.concatenate([[0.0], np.cumsum(ov_pair)])
-    return {"wall": float(ov_wall), "pair": ov_pair, "drop": drop}
+        r = np.array([WALL[1]] + [PAIR[1]] * (N - 1))
+        ov = (np.maximum(loads, 0.0) / (kn * np.sqrt(r))) ** (2.0 / 3.0)
+        k = 1.5 * kn * np.sqrt(r) * np.sqrt(ov)
+    drop = np.cumsum(ov)
+    return {"wall": float(ov[0]), "pair": ov[1:], "drop": drop, "stiffness": k}
+
+
+def lowest_column_frequency(scene: Scene) -> float:
+    """Lowest angular frequency of the column's small vibrations about rest on a static plate."""
+    k = static_overlaps(scene)["stiffness"]
+    N = scene.N
+    K = np.zeros((N, N))
+    for i in range(N):
+        K[i, i] += k[i]  # the contact below bead i+1
+        if i + 1 < N:
+            K[i, i] += k[i + 1]
+            K[i, i + 1] = K[i + 1, i] = -k[i + 1]
+    return float(np.sqrt(np.linalg.eigvalsh(K)[0]))
 
 
 # =========================================================================== input
@@ -583,5 +601,5 @@ def run(scene: Scene, workdir=None, progress: bool = False) -> dict:
 
 
 __all__ = ["compose_input", "simulate", "run", "timing", "Timing", "contact_time",
-           "discrete_restitution", "discrete_collision", "check_timestep", "static_overlaps", "ChunkedRunner", "setup",
+           "discrete_restitution", "discrete_collision", "check_timestep", "static_overlaps", "lowest_column_frequency", "ChunkedRunner", "setup",
            "compose", "lammps_values", "check_supported", "SUPPORTED_EFFECTS", "asdict"]
