@@ -1,0 +1,206 @@
+"""The Snakemake workflow end to end, with the real solvers.
+
+* `snakemake --lint` passes;
+* a dry run of the default campaign (config.yaml) lists the expected jobs;
+* a tiny campaign (tests/configs/tiny.yaml: a few scenes, short windows, both
+  solvers) runs end to end: the aggregated CSV, every figure and the CSV behind
+  it, the comparison and the Snakemake report; a second start has nothing to do.
+"""
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parent / "configs"))
+from wfhelpers import CONFIGS, REPO, job_counts, run_snakemake  # noqa: E402
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def test_lint_passes(tmp_path):
+    proc = run_snakemake(tmp_path, REPO / "config.yaml", "--lint", profile=False, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "Lints for" not in proc.stdout + proc.stderr
+
+
+# --------------------------------------------------------------------------- default campaign
+
+
+def _values(spec):
+    """An independent reading of a grid column (value, list or inclusive range)."""
+    if isinstance(spec, dict):
+        if "num" in spec:
+            return list(np.round(np.linspace(spec["start"], spec["stop"], spec["num"]), 9))
+        n = int(np.floor((spec["stop"] - spec["start"]) / spec["step"] + 1e-9)) + 1
+        return list(np.round(spec["start"] + spec["step"] * np.arange(n), 9))
+    return spec if isinstance(spec, list) else [spec]
+
+
+def expected_scenes(cfg):
+    """(solver, N, e, e', omega, a) of every scene, by plain itertools over the config."""
+    base = cfg["base"]
+    out = set()
+    for g in cfg["grids"]:
+        points = g.get("points") or [{}]
+        for p in points:
+            spec = {**g, **p}
+            e_list = _values(spec.get("e", base.get("e", 0.95)))
+            for solver, N, e, w, a in itertools.product(
+                    _values(spec.get("solver", base.get("solver", "reference"))),
+                    _values(spec.get("N", base.get("N", 10))), e_list,
+                    _values(spec.get("omega", base.get("omega", 0.9))),
+                    _values(spec.get("a", base.get("a", 2.0)))):
+                ew = e if spec.get("e_wall") == "e" else spec.get("e_wall", base.get("e_wall", 0.95))
+                out.add((solver, int(N), round(float(e), 9), round(float(ew), 9), round(float(w), 9),
+                         round(float(a), 9)))
+    return out
+
+
+def test_default_campaign_dry_run_lists_expected_jobs(tmp_path):
+    cfg = yaml.safe_load((REPO / "config.yaml").read_text())
+    for g in cfg["grids"]:  # the oracle below reads only these columns
+        assert set(g) <= {"name", "use", "points", "N", "e", "e_wall", "omega", "a", "solver"}, g
+    scenes = expected_scenes(cfg)
+    proc = run_snakemake(tmp_path, REPO / "config.yaml", "--dry-run", "--cores", "2", timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    counts = job_counts(proc.stdout + proc.stderr)
+    assert counts.get("reference_scene") == sum(s[0] == "reference" for s in scenes)
+    assert counts.get("lammps_scene") == sum(s[0] == "lammps" for s in scenes) >= 1
+    assert counts.get("trajectory") == len(cfg["trajectories"])
+    maps = [g for g in cfg["grids"] if "maps" in g.get("use", [])]
+    n_slices = sum(len(_values(g["N"])) for g in maps)
+    assert n_slices == 3  # N = 10, 12, 14 at e = e' = 0.95, the paper's Figs. 4, 6, 8
+    assert counts.get("fig_beta_map") == n_slices
+    for rule in ("aggregate", "fig_trajectories", "fig_maxima", "fig_lambda", "fig_atlas",
+                 "fig_crosscheck", "comparison", "all"):
+        assert counts.get(rule) == 1, (rule, counts)
+    assert not (tmp_path / "results").exists()  # a dry run writes nothing
+
+
+# --------------------------------------------------------------------------- tiny campaign
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    wd = tmp_path_factory.mktemp("tiny")
+    proc = run_snakemake(wd, CONFIGS / "tiny.yaml", "--cores", "2", timeout=900)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-6000:]
+    return wd, proc
+
+
+def test_tiny_campaign_csv(tiny):
+    wd, _ = tiny
+    cfg = yaml.safe_load((CONFIGS / "tiny.yaml").read_text())
+    df = pd.read_csv(wd / "results" / "tiny" / "campaign.csv")
+    expect = expected_scenes(cfg)
+    assert len(df) == len(expect)
+    got = {(r.solver, int(r.N), round(r.e, 9), round(r.e_wall, 9), round(r.omega, 9), round(r.a, 9))
+           for r in df.itertuples()}
+    assert got == expect
+    assert set(df["solver"]) == {"reference", "lammps"}
+    assert (df["status"] == "ok").all(), df[["scene_id", "status", "error"]]
+    for col in ("beta", "beta_err", "beta_total_err", "lambda", "regime", "wall_seconds", "cpu_seconds",
+                "events", "git_revision", "versions", "seed", "scene", "solver", "method"):
+        assert col in df.columns
+    fitted = df[df["beta"].notna()]
+    assert len(fitted) >= len(df) - 1
+    assert (fitted["beta_total_err"] >= fitted["beta_err"] - 1e-15).all()
+    assert np.allclose(fitted["lambda"], 2 * np.pi / fitted["beta"])
+    assert df["regime"].isin(["T", "2T", "4T", "irregular"]).all()
+    assert df["git_revision"].str.fullmatch(r"[0-9a-f]{40}").all()
+    assert (df["events"] > 0).all() and (df["wall_seconds"] > 0).all()
+    lam = df[df["solver"] == "lammps"].iloc[0]
+    assert json.loads(lam["versions"])["lammps"]
+    # provenance: the CSV's scene is the scene of the record, and the numbers are the record's
+    for r in df.itertuples():
+        rec = json.loads((wd / "results" / "tiny" / r.scene_id / "result.json").read_text())
+        assert rec["status"] == "ok"
+        assert json.loads(r.scene) == json.loads(json.dumps(rec["scene"], sort_keys=True))
+        assert rec["scene"]["seed"] == r.seed
+        b = rec["result"]["beta"]
+        assert (b is None and math.isnan(r.beta)) or b == pytest.approx(r.beta, rel=1e-12)
+    prof = pd.read_csv(wd / "results" / "tiny" / "profiles.csv")
+    assert set(prof["scene_id"]) == set(df["scene_id"])
+    assert len(prof) == int(df["N"].sum())
+
+
+def test_tiny_reference_result_is_reproducible(tiny):
+    """The stored result equals a fresh run of the same scene and seed, bit for bit."""
+    from analysis.run import run_scene
+    from analysis.scene import Scene
+
+    wd, _ = tiny
+    df = pd.read_csv(wd / "results" / "tiny" / "campaign.csv")
+    r = df[df["solver"] == "reference"].iloc[0]
+    rec = json.loads((wd / "results" / "tiny" / r.scene_id / "result.json").read_text())
+    fresh = run_scene(Scene.from_dict(rec["scene"]))
+    assert fresh["sigma"] == rec["result"]["sigma"]
+    assert fresh["zbar"] == rec["result"]["zbar"]
+
+
+FIGURES = ["trajectories", "beta_map_N~8_e~0.95_e_wall~0.95", "beta_maxima", "lambda_vs_a",
+           "lambda_vs_aomega", "regime_atlas", "crosscheck"]
+FIGURE_CSV = {"lambda_vs_a": "lambda_fit", "lambda_vs_aomega": "lambda_fit"}
+
+
+@pytest.mark.parametrize("name", FIGURES)
+def test_tiny_figures_exist_with_their_csv(tiny, name):
+    wd, _ = tiny
+    fig = wd / "results" / "tiny" / "figures"
+    png = fig / f"{name}.png"
+    assert png.exists() and png.stat().st_size > 5000
+    assert png.read_bytes()[:8] == PNG_MAGIC
+    csv = fig / f"{FIGURE_CSV.get(name, name)}.csv"
+    assert csv.exists() and csv.stat().st_size > 0
+    if name in ("trajectories", "regime_atlas", "crosscheck") or name.startswith("beta_map"):
+        assert len(pd.read_csv(csv, comment="#")) > 0
+
+
+def test_tiny_figure_csvs_hold_the_numbers(tiny):
+    wd, _ = tiny
+    fig = wd / "results" / "tiny" / "figures"
+    m = pd.read_csv(fig / "beta_map_N~8_e~0.95_e_wall~0.95.csv")
+    assert len(m) == 9 and {"omega", "a", "beta", "beta_total_err", "regime", "is_max", "counted"} <= set(m)
+    tr = pd.read_csv(fig / "trajectories.csv")
+    assert set(tr["bead"]) == {f"z{i}" for i in range(1, 9)}
+    period = 2 * np.pi / 1.0
+    t = np.sort(tr["t"].unique())
+    assert (t[-1] - t[0]) == pytest.approx(2 * period * (1 - 1 / 80), rel=1e-6)  # 2 periods, 40 per period
+    cc = pd.read_csv(fig / "crosscheck.csv")
+    assert len(cc) == 1 and np.isfinite(cc["reference_beta"].iloc[0]) and np.isfinite(cc["lammps_beta"].iloc[0])
+    at = pd.read_csv(fig / "regime_atlas.csv")
+    assert len(at) == 4 and at["two_part"].notna().all()
+    assert np.allclose(at["N_1_minus_e"], at["N"] * (1 - at["e"]))
+
+
+def test_tiny_comparison_and_report(tiny):
+    wd, _ = tiny
+    comp = pd.read_csv(wd / "results" / "tiny" / "comparison.csv")
+    assert {"claim", "paper", "ours", "verdict", "rule"} <= set(comp)
+    assert set(comp["verdict"]) <= {"agrees", "differs", "inconclusive"}
+    assert comp["id"].str.startswith("lambda_line").any()
+    html = (wd / "results" / "tiny" / "comparison.html").read_text()
+    assert "point by point" in html and "<table" in html
+    proc = run_snakemake(wd, CONFIGS / "tiny.yaml", "--report", "results/report.html", timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    rep = wd / "results" / "report.html"
+    assert rep.exists() and rep.stat().st_size > 100_000
+    text = rep.read_text(errors="replace")
+    for name in ("comparison.html", "beta_maxima.png", "regime_atlas.png", "crosscheck.png"):
+        assert name in text
+
+
+def test_tiny_second_start_has_nothing_to_do(tiny):
+    wd, _ = tiny
+    proc = run_snakemake(wd, CONFIGS / "tiny.yaml", "--cores", "2", "--dry-run", timeout=300)
+    assert proc.returncode == 0
+    assert "Nothing to be done" in proc.stdout + proc.stderr, proc.stdout[-3000:]
