@@ -394,6 +394,7 @@ def split_at_run(text: str) -> tuple[str, str]:
 
 
 _STEP_RE = re.compile(r"on step (\d+)")
+_GUARD_RE = re.compile(r"Fix halt condition for fix-id (\w+) met on step (\d+) with value (\S+)")
 
 
 class ChunkedRunner:
@@ -406,8 +407,10 @@ class ChunkedRunner:
     """
 
     def __init__(self, lmp, label: str, n_atoms: int, unit: int, step0: int = 0,
-                 progress: Progress | None = None, chunk_seconds: float = 2.0):
+                 progress: Progress | None = None, chunk_seconds: float = 2.0,
+                 dt: float | None = None):
         self.lmp, self.label, self.n_atoms, self.unit = lmp, label, n_atoms, int(unit)
+        self.dt = dt
         self.step0, self.progress, self.chunk_seconds = step0, progress, chunk_seconds
         self.first = True
 
@@ -416,7 +419,10 @@ class ChunkedRunner:
 
     def fail(self, what: str, step: int | None = None):
         step = self.step() if step is None else step
-        raise SimulationError(self.label, f"step {step}", what)
+        where = f"step {step}"
+        if self.dt is not None:
+            where += f" (t = {(step - self.step0) * self.dt:.6g}, {(step - self.step0) / self.unit:.4g} periods)"
+        raise SimulationError(self.label, where, what)
 
     def command(self, cmd: str):
         try:
@@ -424,7 +430,15 @@ class ChunkedRunner:
         except Exception as exc:  # LAMMPS raises plain Exception with its ERROR text
             msg = " ".join(str(exc).split())
             m = _STEP_RE.search(msg)
-            self.fail(f"LAMMPS error: {msg}", int(m.group(1)) if m else None)
+            g = _GUARD_RE.search(msg)
+            if g:
+                what = {"pair_guard": "bead-bead overlap", "plate_guard": "bead-plate overlap"}.get(
+                    g.group(1), f"fix {g.group(1)} condition")
+                msg = (f"{what} {float(g.group(3)):.4g} d exceeds lammps.max_overlap "
+                       f"(LAMMPS: {msg})")
+            else:
+                msg = f"LAMMPS error: {msg}"
+            self.fail(msg, int(m.group(1)) if m else None)
 
     def check(self):
         natoms = int(self.lmp.get_natoms())
@@ -545,9 +559,10 @@ def simulate(scene: Scene, workdir=None, progress: bool = False) -> Trajectory:
             prog = Progress(f"lammps {scene.label}", scene.transient + scene.measure,
                             enabled=progress)
             runner = ChunkedRunner(lmp, scene.label, scene.N, tm.steps_per_period,
-                                   step0=tm.plate_step0, progress=prog)
+                                   step0=tm.plate_step0, progress=prog, dt=tm.dt)
             runner.run_to(tm.last_sample)
             steps = runner.step()
+            prog(scene.transient + scene.measure)
         finally:
             lmp.close()
     except SimulationError as exc:  # point at the log, which stays

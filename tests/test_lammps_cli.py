@@ -1,0 +1,71 @@
+"""The fixed command lines of the LAMMPS solver (issues 3 and 7)."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+FIXED = ["--N", "10", "--omega", "0.9", "--a", "2.0", "--e", "0.95", "--e-wall", "0.95",
+         "--samples-per-period", "50", "--seed", "1", "--kn", "1e5", "--dt-fraction", "50"]
+#: keys every solver's result carries (analysis.run), and what LAMMPS adds (issue 3)
+COMMON = {"beta", "beta_err", "beta_stat_err", "beta_total_err", "lambda", "lambda_err", "zbar",
+          "sigma", "zbar_err", "sigma_err", "regime", "events", "wall_seconds",
+          "events_per_second", "scene", "solver", "method", "n_samples", "fit_error", "versions"}
+LAMMPS_KEYS = {"kn", "dt", "steps", "wall_seconds", "lammps_version", "overlap"}
+
+
+def cli(*args, timeout=600):
+    return subprocess.run([sys.executable, "-m", "analysis", "lammps", *args],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_print_input_lists_only_the_scene_effects():
+    out = cli(*FIXED, "--transient", "100", "--measure", "100", "--effects", "gravity,plate,normal",
+              "--print-input")
+    assert out.returncode == 0, out.stderr
+    text = out.stdout
+    assert "pair_style      granular" in text and "wall/gran" in text and "fix             gravity" in text
+    code = "\n".join(l.split("#", 1)[0] for l in text.splitlines())
+    for absent in ("nve/sphere", "viscous", "linear_history", "rolling sds", "include"):
+        assert absent not in code
+    assert "variable N                  index 10" in text
+    assert "variable kn                 index 100000" in text
+    # default effects are the same minimal set
+    out2 = cli(*FIXED, "--transient", "100", "--measure", "100", "--print-input")
+    assert out2.stdout == text
+
+
+def test_print_input_with_more_effects():
+    out = cli(*FIXED, "--transient", "1", "--measure", "1", "--print-input",
+              "--effects", "gravity,plate,normal,rotation,friction,drag")
+    assert out.returncode == 0, out.stderr
+    assert "viscous" in out.stdout and "friction_mu" in out.stdout
+
+
+@pytest.mark.parametrize("effects", ["gravity,plate,normal,telekinesis", "gravity,plate"])
+def test_bad_effects_exit_2_with_a_message(effects):
+    out = cli(*FIXED, "--transient", "1", "--measure", "1", "--effects", effects, "--print-input")
+    assert out.returncode == 2
+    assert "effects" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_json_run_short(tmp_path):
+    out = cli(*FIXED, "--transient", "2", "--measure", "4", "--workdir", str(tmp_path), "--json")
+    assert out.returncode == 0, out.stderr
+    res = json.loads(out.stdout)
+    assert COMMON | LAMMPS_KEYS <= set(res)
+    assert res["solver"] == "lammps" and res["kn"] == 1e5 and res["steps"] > 0
+    assert len(res["zbar"]) == 10 and res["n_samples"] == 200
+    assert (tmp_path / "result.json").exists() and (tmp_path / "samples.dump").exists()
+    assert json.loads((tmp_path / "result.json").read_text())["beta"] == res["beta"]
+
+
+@pytest.mark.slow
+def test_json_run_fixed_command_line(tmp_path):
+    out = cli(*FIXED, "--transient", "100", "--measure", "100", "--workdir", str(tmp_path), "--json",
+              "--normal", "hooke", timeout=1800)
+    assert out.returncode == 0, out.stderr
+    res = json.loads(out.stdout)
+    assert COMMON | LAMMPS_KEYS <= set(res)
+    assert res["n_samples"] == 5000 and res["beta"] is not None
