@@ -136,6 +136,8 @@ class ReferenceSettings:
 
     @classmethod
     def from_dict(cls, data: Mapping | None) -> "ReferenceSettings":
+        if data is not None and not isinstance(data, Mapping):
+            raise SceneError("reference", data, "a mapping of reference settings")
         data = dict(data or {})
         _check_keys("reference", data, cls)
         d = cls()
@@ -173,6 +175,8 @@ class LammpsSettings:
 
     @classmethod
     def from_dict(cls, data: Mapping | None) -> "LammpsSettings":
+        if data is not None and not isinstance(data, Mapping):
+            raise SceneError("lammps", data, "a mapping of lammps settings")
         data = dict(data or {})
         _check_keys("lammps", data, cls)
         d = cls()
@@ -260,6 +264,8 @@ class Scene:
     # ---------------------------------------------------------------- (de)serialization
     @classmethod
     def from_dict(cls, data: Mapping | None = None, **overrides) -> "Scene":
+        if data is not None and not isinstance(data, Mapping):
+            raise SceneError("scene", data, "a mapping of scene fields")
         data = dict(data or {})
         data.update(overrides)
         _check_keys("", data, cls)
