@@ -42,8 +42,9 @@ The scene job
 (temporary file, then rename).  A run that fails with an
 :class:`~analysis.errors.AnalysisError` (or any other exception) writes a
 *failed* record instead, with the error, and returns normally: the campaign goes
-on and the aggregated CSV marks the scene ``failed``.  The workflow re-runs
-failed scenes on the next start (see ``attempt_token``).
+on and the aggregated CSV marks the scene ``failed``.  Each failure is also
+kept as ``failures/<failure_id>.json`` next to it.  The workflow re-runs failed
+scenes on the next start (see :func:`attempt_token`).
 """
 
 from __future__ import annotations
@@ -81,6 +82,9 @@ COLUMNS = TOP_COLUMNS + REFERENCE_COLUMNS + LAMMPS_COLUMNS
 ID_COLUMNS = ("solver", "N", "e", "e_wall", "omega", "a", "seed")
 #: What a grid can be used for (figures it feeds).
 USES = ("maps", "atlas", "crosscheck")
+
+#: Largest grid accepted (a guard against typos such as step: 1e-9).
+MAX_SCENES_PER_GRID = 200_000
 
 CAMPAIGN_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
 GRID_NAME = CAMPAIGN_NAME
@@ -193,6 +197,16 @@ def _expand_values(where: str, column: str, spec) -> list:
     """The list of values a grid column stands for."""
     if isinstance(spec, Mapping):
         start, stop = spec.get("start"), spec.get("stop")
+        for k in ("start", "stop", "step", "num"):
+            v = spec.get(k)
+            if k in spec and (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)):
+                raise ConfigError(f"{where}.{k}", v, "a finite number")
+        if spec.get("step") is not None and spec["step"] <= 0:
+            raise ConfigError(f"{where}.step", spec["step"], "a number > 0")
+        if "num" in spec and (spec["num"] < 1 or spec["num"] > MAX_SCENES_PER_GRID):
+            raise ConfigError(f"{where}.num", spec["num"], f"an integer in [1, {MAX_SCENES_PER_GRID}]")
+        if "step" in spec and (stop - start) / spec["step"] > MAX_SCENES_PER_GRID:
+            raise ConfigError(where, dict(spec), f"a range of at most {MAX_SCENES_PER_GRID} values")
         if "num" in spec:
             num = int(spec["num"])
             if num == 1:
@@ -306,6 +320,9 @@ def expand_grid(index: int, grid: Mapping, base: Mapping, base_scene: Scene) -> 
         cols.pop("e_wall")
     axes = [(k, _expand_values(f"{where}.{k}", k, v)) for k, v in cols.items()]
     points = grid.get("points") or [{}]
+    size = len(points) * math.prod(len(v) for _, v in axes)
+    if size > MAX_SCENES_PER_GRID:
+        raise ConfigError(where, f"{size} scenes", f"a grid of at most {MAX_SCENES_PER_GRID} scenes")
     out = []
     for pi, point in enumerate(points):
         for k in point:
@@ -626,6 +643,9 @@ def execute_scene(scene_dict: Mapping, out: str | Path, *, campaign: str = "", s
         import shutil
 
         shutil.rmtree(wd, ignore_errors=True)
+    if rec["status"] == "failed":
+        # Every failure is also kept on its own: Snakemake replaces result.json on a re-run.
+        write_json_atomic(Path(out).parent / "failures" / f"{_path_safe(rec['failure_id'])}.json", rec)
     write_json_atomic(out, rec)
     return rec
 

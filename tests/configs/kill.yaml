@@ -1,0 +1,13 @@
+# Eight short reference scenes, run on one core and killed in the middle by the restart test.
+campaign: kill
+base:
+  N: 8
+  e: 0.95
+  e_wall: 0.95
+  transient: 10
+  measure: 40
+  samples_per_period: 10
+grids:
+  - name: line
+    omega: [0.9, 0.95, 1.0, 1.05, 1.1, 1.15, 1.2, 1.25]
+    a: 2.0
