@@ -14,10 +14,10 @@ Methods (``scene.reference.method``)
 ``exact``  Event-driven, exact between events.  Beads fly freely under gravity; a
     pair's next contact is a linear solve (gravity cancels), the plate contact the
     first root of z_1(t) - 1/2 - z_p(t), found by a root finder that cannot miss a
-    grazing root (:mod:`analysis.reference._plate` derives why).  Delayed-state
+    grazing root (:mod:`analysis.reference._kernels` derives why).  Delayed-state
     updates: only the beads of an event are touched, only their pair and plate
     times are recomputed, and the next event is a min-scan over N + 2 times.
-``stepped`` The paper's scheme with its dt (:mod:`analysis.reference._stepped`
+``stepped`` The paper's scheme with its dt (:mod:`analysis.reference._kernels`
     lists the reading).  :func:`analysis.reference.convergence.stepped_convergence`
     measures its dt -> 0 convergence to the exact method.
 
@@ -33,7 +33,7 @@ free bead with the top of the stack is a bead-bead collision (Eq. 4) with a
 partner moving at the plate's velocity, which knocks that bead off the stack
 (independent-collision model: the impulse travels down the stack as a sequence of
 zero-time binary collisions).  "Zero relative velocity" means below the
-resolution of the clock (``_plate.contact_floor``: a relative speed whose return
+resolution of the clock (``_kernels.contact_floor``: a relative speed whose return
 time 2 v / (g + z_p'') is a few ulps of t), so in exact arithmetic this is no
 regularization at all.
 
