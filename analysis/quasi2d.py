@@ -118,6 +118,9 @@ PAPER_LINE = (-30.418, 17.378)
 #: a (frame, slice) pair must hold L beads in at least this fraction of pairs for L layers
 LAYER_COVERAGE = 0.95
 
+#: the robust surface is the SURFACE_RANK-th highest bead of a slice (ignores saltating beads)
+SURFACE_RANK = 3
+
 #: the default quasi-2D effect set: friction and rotation declared explicitly, side walls
 DEFAULT_EFFECTS = ("gravity", "plate", "normal", {"name": "friction", "mu": 0.5}, "rotation",
                    {"name": "side_walls", "gap": 1.1})
@@ -400,6 +403,7 @@ class SliceLayerProfile(LayerProfile):
         K, S = self.n_frames, self.n_slices
         self._rank = np.full((K, S, self.l_max), np.nan)
         self._surface = np.full((K, S), np.nan)
+        self._surface_k = np.full((K, S), np.nan)
         self._counts = np.zeros((K, S), dtype=np.int32)
         self._steps = np.empty(K, dtype=np.int64)
         self._times = np.empty(K, dtype=np.float64)
@@ -423,6 +427,8 @@ class SliceLayerProfile(LayerProfile):
         self._rank[i, js[keep], rank[keep]] = zs[keep]
         occ = counts > 0
         self._surface[i, occ] = zs[(starts + counts - 1)[occ]]
+        deep = counts >= SURFACE_RANK
+        self._surface_k[i, deep] = zs[(starts + counts - SURFACE_RANK)[deep]]
         self._counts[i] = counts
         self._steps[i] = int(self._ts.data.get("step", self._ts.frame))
         self._times[i] = float(self._ts.time)
@@ -441,6 +447,7 @@ class SliceLayerProfile(LayerProfile):
         res.rank_z = self._rank
         res.counts = counts
         res.surface = self._surface
+        res.surface_k = self._surface_k
         res.steps = self._steps
         res.times = self._times
         res.layers_used = L
@@ -481,7 +488,8 @@ class Quasi2DTrajectory(Trajectory):
     """A quasi-2D run: ``z`` = slice-averaged layer heights (K, L); plus the surface and layers."""
 
     x_slices: np.ndarray = None
-    h: np.ndarray = None  # (K, n_slices) free surface
+    h: np.ndarray = None  # (K, n_slices) free surface: topmost bead of each slice
+    h_robust: np.ndarray = None  # (K, n_slices) the SURFACE_RANK-th highest bead of each slice
     stacked: np.ndarray = None  # pooled slice-centred layer samples
     layers_used: int = 0
     layer_coverage: float = 0.0
@@ -541,8 +549,10 @@ def simulate(scene: Scene, workdir=None, progress: bool = False) -> Quasi2DTraje
         raise
     r = prof.results
     h, n_empty = surf.fill_empty(r.surface)
+    h_robust, _ = surf.fill_empty(r.surface_k)
     t = tm.scene_time(tm.sample_steps())
-    np.savez_compressed(wd / "surface.npz", h=h.astype(np.float32), t=t,
+    np.savez_compressed(wd / "surface.npz", h=h.astype(np.float32),
+                        h_robust=h_robust.astype(np.float32), surface_rank=SURFACE_RANK, t=t,
                         x=surf.slice_centres(scene.width, prof.n_slices),
                         samples_per_period=scene.samples_per_period, width=scene.width)
     extra = {
@@ -560,6 +570,7 @@ def simulate(scene: Scene, workdir=None, progress: bool = False) -> Quasi2DTraje
     traj = Quasi2DTrajectory(t=t, z=r.layer_mean, events=tm.steps, wall_seconds=info["seconds"],
                              method=f"lammps-quasi2d/{scene.lammps.normal}", extra=extra,
                              x_slices=surf.slice_centres(scene.width, prof.n_slices), h=h,
+                             h_robust=h_robust,
                              stacked=r.stacked, layers_used=r.layers_used,
                              layer_coverage=r.layer_coverage, empty_slices=n_empty)
     if own_tmp:
@@ -614,11 +625,18 @@ def quasi2d_result(scene: Scene, traj: Quasi2DTrajectory) -> dict:
     res["regime_basis"] = "slice-averaged layer heights, stroboscopic"
     s = surf.analyse_surface(traj.h, scene.width, scene.samples_per_period)
     res["surface"] = s
+    res["surface_robust"] = None
+    if traj.h_robust is not None and np.all(np.isfinite(traj.h_robust)):
+        res["surface_robust"] = surf.analyse_surface(traj.h_robust, scene.width,
+                                                     scene.samples_per_period)
+        res["surface_robust"]["rank_from_top"] = SURFACE_RANK
+    measured = s["lambda"] if (s["significant"] and s["pattern"] != "flat") else None
     res.update(
         layers_used=traj.layers_used, layer_coverage=traj.layer_coverage,
         layer_definition="height rank within slices of width W/round(W)",
         empty_slice_samples=traj.empty_slices,
-        lambda_measured=s["lambda"], lambda_measured_err=s["lambda_err"], pattern=s["pattern"],
+        lambda_peak=s["lambda"], lambda_measured=measured,
+        lambda_measured_err=s["lambda_err"] if measured is not None else None, pattern=s["pattern"],
         lambda_layers=res["lambda"], lambda_layers_err=res["lambda_err"],
         lambda_paper_line=paper_lambda(scene.a, scene.omega),
     )
@@ -645,7 +663,8 @@ def load_surface(workdir: str | Path) -> dict:
 # =========================================================================== comparison
 
 COLUMNS = ("omega", "a", "N", "a_omega", "width", "nbeads", "pattern", "lambda_measured",
-           "lambda_measured_err", "mode", "resolved", "lambda_q2d_layers", "lambda_q2d_layers_err",
+           "lambda_measured_err", "lambda_peak", "prominence", "significant", "mode", "resolved",
+           "pattern_robust", "lambda_peak_robust", "prominence_robust", "lambda_q2d_layers", "lambda_q2d_layers_err",
            "beta_q2d_layers", "lambda_1d_reference", "lambda_1d_reference_err", "beta_1d_reference",
            "lambda_1d_lammps", "lambda_1d_lammps_err", "beta_1d_lammps", "lambda_paper_line",
            "amplitude", "regime_q2d", "regime_1d_reference", "wall_seconds_q2d",
@@ -664,9 +683,14 @@ def comparison_row(q2d: dict, reference_1d: dict | None = None, lammps_1d: dict 
 
     ``q2d`` is a :func:`run` result; ``reference_1d`` and ``lammps_1d`` are 1D
     column results at the same (omega, a, N) (any may be missing: None).
+    ``lambda_measured`` is the structure-factor peak only when that peak is
+    significant (prominence >= 3) and the surface is not flat; otherwise it is
+    empty and ``lambda_peak`` still says where the maximum of S was.
     """
     sc = q2d["scene"]
     s = q2d.get("surface") or {}
+    sr = q2d.get("surface_robust") or {}
+    measured = s.get("lambda") if (s.get("significant") and s.get("pattern") != "flat") else None
     for other in (reference_1d, lammps_1d):
         if other is not None:
             o = other["scene"]
@@ -676,8 +700,12 @@ def comparison_row(q2d: dict, reference_1d: dict | None = None, lammps_1d: dict 
     return {
         "omega": sc["omega"], "a": sc["a"], "N": sc["N"], "a_omega": sc["a"] * sc["omega"],
         "width": sc["width"], "nbeads": q2d.get("nbeads"), "pattern": s.get("pattern"),
-        "lambda_measured": s.get("lambda"), "lambda_measured_err": s.get("lambda_err"),
-        "mode": s.get("mode"), "resolved": s.get("resolved"),
+        "lambda_measured": measured,
+        "lambda_measured_err": s.get("lambda_err") if measured is not None else None,
+        "lambda_peak": s.get("lambda"), "prominence": s.get("prominence"),
+        "significant": s.get("significant"), "mode": s.get("mode"), "resolved": s.get("resolved"),
+        "pattern_robust": sr.get("pattern"), "lambda_peak_robust": sr.get("lambda"),
+        "prominence_robust": sr.get("prominence"),
         "lambda_q2d_layers": _get(q2d, "lambda"), "lambda_q2d_layers_err": _get(q2d, "lambda_err"),
         "beta_q2d_layers": _get(q2d, "beta"),
         "lambda_1d_reference": _get(reference_1d, "lambda"),
@@ -694,6 +722,37 @@ def comparison_row(q2d: dict, reference_1d: dict | None = None, lammps_1d: dict 
         "wall_seconds_1d_lammps": _get(lammps_1d, "wall_seconds"),
         "nprocs": sc.get("lammps", {}).get("nprocs"),
     }
+
+
+def column_scene(q2d: Scene, solver: str, **changes) -> Scene:
+    """The 1D column partner of a quasi-2D scene: same N, omega, a, e, e', plate law, seed.
+
+    ``solver`` is ``reference`` or ``lammps``; the LAMMPS partner keeps the
+    quasi-2D contact settings (normal model, kn, dt_fraction) on one rank; the
+    effects are the 1D column's default (gravity, plate, frictionless normal
+    contact: the paper's model).  ``changes`` override anything (e.g. transient,
+    measure, samples_per_period: the 1D column is cheap, give it long windows).
+    """
+    d = q2d.to_dict()
+    data = dict(geometry="column1d", solver=solver, N=d["N"], omega=d["omega"], a=d["a"],
+                e=d["e"], e_wall=d["e_wall"], plate_law=d["plate_law"], seed=d["seed"],
+                transient=100, measure=400, samples_per_period=50)
+    if solver == "lammps":
+        data["lammps"] = {**d["lammps"], "nprocs": 1}
+    data.update(changes)
+    return Scene.from_dict(data)
+
+
+def comparison_rows(q2d_results, reference_results=(), lammps_results=()) -> list[dict]:
+    """Rows of :func:`comparison_row`, the 1D results matched to each quasi-2D one by (omega, a, N)."""
+    def key(r):
+        s = r["scene"]
+        return (s["omega"], s["a"], s["N"])
+
+    ref = {key(r): r for r in reference_results}
+    lmp = {key(r): r for r in lammps_results}
+    rows = [comparison_row(r, ref.get(key(r)), lmp.get(key(r))) for r in q2d_results]
+    return sorted(rows, key=lambda r: (r["a_omega"], r["omega"]))
 
 
 def write_csv(rows, path: str | Path) -> Path:

@@ -40,8 +40,16 @@ error of the block values is taken (batch means, as in :mod:`analysis.stats`).
 ``lambda_res_err``: the spectral resolution, the width of the mode bin around
 ``n*`` in wavelength, ``W/(n*-1/2) - W/(n*+1/2)``, divided by sqrt(12) (a
 uniform distribution over the bin).  ``lambda_err`` is their quadrature sum.
-``n_wavelengths = n*`` says how many wavelengths fit in the cell; fewer than 5
+``mode = n*`` says how many wavelengths fit in the cell; fewer than 5
 (``resolved = False``) means the cell is too narrow to trust lambda.
+
+**Significance.**  The maximum of S exists for any surface, noise included: for
+white noise averaged over K frames the largest of the searched modes exceeds
+their median by about ``1 + sqrt(2 ln n / K)``.  ``prominence`` = S(n*) / median
+S over the searched band; the peak is ``significant`` when the prominence is at
+least ``PROMINENCE_MIN`` (default 3).  The peak wavelength is always reported
+(``lambda``); callers that need a measured ripple wavelength use it only when
+``significant`` and the pattern is not ``flat``.
 
 **Pattern classes** (:func:`classify_pattern`) from the stroboscopic relief
 ``g = h - <h>_x`` at the analysis phase:
@@ -77,6 +85,7 @@ SLICE_WIDTH = 1.0
 LAMBDA_MIN = 3.0
 FLAT_AMPLITUDE = 0.5
 CORR_MIN = 0.5
+PROMINENCE_MIN = 3.0
 
 
 # --------------------------------------------------------------------------- slices
@@ -192,6 +201,7 @@ class Wavelength:
     resolved: bool  # at least 5 wavelengths in the cell
     peak_power: float  # S(n*) (units d^2)
     prominence: float  # S(n*) / median S over the searched band
+    significant: bool  # prominence >= PROMINENCE_MIN
     n_frames: int
     n_blocks: int
 
@@ -210,7 +220,7 @@ def wavelength(h: np.ndarray, width: float, lambda_min: float = LAMBDA_MIN,
     _, S = structure_factor(h, width)
     ns, nc = _peak(S, width, n, lambda_min)
     if ns is None:  # perfectly flat: no power at any mode
-        return Wavelength(None, None, None, None, None, False, 0.0, 0.0, K, 0)
+        return Wavelength(None, None, None, None, None, False, 0.0, 0.0, False, K, 0)
     lam = width / nc
     n_hi = min(int(math.floor(width / lambda_min)), S.size - 1)
     band = S[1:n_hi + 1]
@@ -234,7 +244,7 @@ def wavelength(h: np.ndarray, width: float, lambda_min: float = LAMBDA_MIN,
         nb = 0
     err = math.hypot(res, stat) if stat is not None else res
     return Wavelength(float(lam), float(err), stat, float(res), int(ns), bool(ns >= 5),
-                      float(S[ns]), prom, int(K), int(nb))
+                      float(S[ns]), prom, bool(prom >= PROMINENCE_MIN), int(K), int(nb))
 
 
 # --------------------------------------------------------------------------- pattern
@@ -344,6 +354,7 @@ def analyse_surface(h: np.ndarray, width: float, spp: int, phase: int | None = N
         "resolved": wl.resolved,
         "peak_power": wl.peak_power,
         "prominence": wl.prominence,
+        "significant": wl.significant,
         "lambda_2T": None if wl2 is None else wl2.wavelength,
         "lambda_2T_err": None if wl2 is None else wl2.wavelength_err,
         "pattern": pat.pattern,

@@ -168,3 +168,12 @@ def test_slices_are_about_one_diameter():
     assert n_slices(100.0) == 100 and n_slices(100.4, 1.0) == 100 and n_slices(150.0, 2.0) == 75
     with pytest.raises(ValueError):
         n_slices(0.0)
+
+
+def test_a_noise_peak_is_not_significant_but_a_ripple_is():
+    rng = np.random.default_rng(11)
+    noise = 10 + 1.0 * rng.standard_normal((100, NS))
+    assert wavelength(noise, W).significant is False
+    ripple = standing_wave(W / 10, K=100, spp=1, period_multiple=2, amp=1.0, noise=1.0, seed=3)
+    wl = wavelength(ripple, W)
+    assert wl.significant is True and wl.mode == 10
