@@ -413,6 +413,8 @@ class ChunkedRunner:
         self.dt = dt
         self.step0, self.progress, self.chunk_seconds = step0, progress, chunk_seconds
         self.first = True
+        self.run_seconds = 0.0  # wall time inside LAMMPS run commands
+        self.run_cpu_seconds = 0.0  # CPU time of this process inside them
 
     def step(self) -> int:
         return int(self.lmp.extract_global("ntimestep"))
@@ -457,10 +459,12 @@ class ChunkedRunner:
             if left <= 0:
                 break
             k = min(n, left)
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             self.command(f"run {k} post no" if self.first else f"run {k} pre no post no")
             self.first = False
             spent = time.perf_counter() - t0
+            self.run_seconds += spent
+            self.run_cpu_seconds += time.process_time() - c0
             self.check()
             if self.progress is not None:
                 self.progress((self.step() - self.step0) / self.unit)
@@ -562,6 +566,7 @@ def simulate(scene: Scene, workdir=None, progress: bool = False) -> Trajectory:
                                    step0=tm.plate_step0, progress=prog, dt=tm.dt)
             runner.run_to(tm.last_sample)
             steps = runner.step()
+            run_seconds, run_cpu = runner.run_seconds, runner.run_cpu_seconds
             prog(scene.transient + scene.measure)
         finally:
             lmp.close()
@@ -588,6 +593,8 @@ def simulate(scene: Scene, workdir=None, progress: bool = False) -> Trajectory:
         "t_c": tm.tc, "t_c_pair": tm.tc_pair, "t_c_wall": tm.tc_wall,
         "dt_fraction_realized": tm.realized_fraction, "steps_per_period": tm.steps_per_period,
         "seconds_per_period": seconds / (scene.transient + scene.measure),
+        "run_seconds_per_period": run_seconds / (scene.transient + scene.measure),
+        "run_cpu_seconds_per_period": run_cpu / (scene.transient + scene.measure),
         "v_ref": tm.v_ref, "two_body": stability,
         "overlap": _overlap_stats(scene, t, res.z),
         "effects": list(scene.effect_names),
