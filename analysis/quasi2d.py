@@ -797,12 +797,27 @@ def plot_comparison(rows, path: str | Path, title: str | None = None) -> Path:
             ax.errorbar(xs, ys, xerr=xe, yerr=ye, fmt=mk, label=label, capsize=2, ms=6,
                         mfc="none" if mk != "x" else None)
             lo, hi = min(lo, *xs, *ys), max(hi, *xs, *ys)
+    # no significant ripple: where the maximum of S was, against each prediction, in grey
+    for key, label, mk in preds:
+        xs = [r[key] for r in rows if r.get(key) is not None and r.get("lambda_measured") is None
+              and r.get("lambda_peak") is not None]
+        ys = [r["lambda_peak"] for r in rows if r.get(key) is not None
+              and r.get("lambda_measured") is None and r.get("lambda_peak") is not None]
+        if xs:
+            ax.plot(xs, ys, mk, color="0.6", mfc="none", ms=6,
+                    label=f"{label}: no significant peak (max of S shown)")
+            lo, hi = min(lo, *xs, *ys), max(hi, *xs, *ys)
     for r in rows:
         if r.get("lambda_measured") is not None and r.get("pattern"):
             ax.annotate(f"{r['pattern']} ({canon(r['omega'])},{canon(r['a'])})",
                         (r.get("lambda_paper_line") or r["lambda_measured"], r["lambda_measured"]),
                         fontsize=7, alpha=0.7, xytext=(4, -10), textcoords="offset points")
-    if math.isfinite(lo):
+    logscale = math.isfinite(lo) and lo > 0 and hi / lo > 20
+    if logscale:
+        lo, hi = lo / 1.5, hi * 1.5
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+    elif math.isfinite(lo):
         pad = 0.1 * (hi - lo + 1.0)
         lo, hi = max(0.0, lo - pad), hi + pad
     else:
@@ -874,3 +889,129 @@ def plot_structure_factor(h: np.ndarray, width: float, samples_per_period: int, 
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
+
+
+# =========================================================================== the comparison campaign
+
+
+def point_id(omega: float, a: float, N: int, width: float) -> str:
+    """Identifier-safe folder name of one comparison point."""
+    return f"N~{N}_W~{canon(float(width))}/omega~{canon(float(omega))}_a~{canon(float(a))}"
+
+
+def _cached(path: Path, compute, force: bool = False) -> dict:
+    if path.exists() and not force:
+        return json.loads(path.read_text())
+    res = compute()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".part")
+    tmp.write_text(json.dumps(res, allow_nan=True))
+    os.replace(tmp, path)
+    return res
+
+
+def compare(points, outdir: str | Path, N: int = 10, width: float = 160.0, transient: float = 50,
+            measure: float = 100, samples_per_period: int = 20, kn: float = 1e4,
+            dt_fraction: float = 50, nprocs: int = 1, one_d: bool = True, force: bool = False,
+            progress: bool = False, **scene_changes) -> list[dict]:
+    """Run the comparison at each (omega, a) of ``points`` and write its CSV and figures.
+
+    Per point: the quasi-2D cell (``q2d/<id>/``: LAMMPS folder + result.json), the
+    1D column with the reference solver and with LAMMPS at the same contact law
+    (``reference/<id>.json``, ``lammps1d/<id>.json``).  Existing results are
+    reused (delete them, or ``force``, to recompute).  Writes
+    ``comparison.csv``, ``lambda_measured_vs_predicted.png`` and one space-time
+    image and structure factor per point under ``figures/``.  Returns the rows.
+    """
+    from .lammps_driver import run as run_lammps1d
+    from .reference import run as run_reference
+
+    out = Path(outdir)
+    # every scene is built (validated) before anything runs
+    plan = []
+    for omega, a in points:
+        sc = default_scene(N=N, width=width, omega=omega, a=a, transient=transient,
+                           measure=measure, samples_per_period=samples_per_period,
+                           lammps={"kn": kn, "dt_fraction": dt_fraction, "nprocs": nprocs},
+                           **scene_changes)
+        check_supported(sc)
+        partners = (column_scene(sc, "reference"), column_scene(sc, "lammps")) if one_d else None
+        plan.append((omega, a, sc, partners))
+    q2d_res, ref_res, lmp_res = [], [], []
+    for omega, a, sc, partners in plan:
+        pid = point_id(omega, a, N, width)
+        wd = out / "q2d" / pid
+        r = _cached(wd / "result.json", lambda: run(sc, workdir=wd, progress=progress), force)
+        q2d_res.append(r)
+        if partners is not None:
+            ref_res.append(_cached(out / "reference" / f"{pid}.json",
+                                   lambda: run_reference(partners[0]), force))
+            lmp_res.append(_cached(out / "lammps1d" / f"{pid}.json",
+                                   lambda: run_lammps1d(partners[1]), force))
+        s = load_surface(wd)
+        tag = pid.replace("/", "_")
+        ph = r["surface"]["phase"]
+        plot_spacetime(s["h"], width, samples_per_period, out / "figures" / f"spacetime_{tag}.png",
+                       phase=ph, title=f"h(x,t) - <h>: omega={canon(omega)}, a={canon(a)}, N={N}, "
+                       f"{r['surface']['pattern']}")
+        plot_structure_factor(s["h"], width, samples_per_period, out / "figures" / f"sq_{tag}.png",
+                              phase=ph, title=f"S(q): omega={canon(omega)}, a={canon(a)}, N={N}")
+    rows = comparison_rows(q2d_res, ref_res, lmp_res)
+    write_csv(rows, out / "comparison.csv")
+    plot_comparison(rows, out / "lambda_measured_vs_predicted.png")
+    return rows
+
+
+def _main(argv=None) -> int:
+    import argparse
+    import sys
+
+    p = argparse.ArgumentParser(prog="python -m analysis.quasi2d", description=(
+        "Quasi-2D ripples: measured lambda beside 2 pi d / beta of the 1D column (and of the layer)."))
+    sub = p.add_subparsers(dest="command", required=True)
+    c = sub.add_parser("compare", help="run the comparison at several (omega, a) points")
+    c.add_argument("--points", nargs="+", required=True, metavar="OMEGA:A",
+                   help="points as omega:a, e.g. 0.9:2.0 1.0:3.0")
+    c.add_argument("--out", required=True, help="output folder")
+    c.add_argument("--N", type=int, default=10)
+    c.add_argument("--width", type=float, default=160.0)
+    c.add_argument("--transient", type=float, default=50)
+    c.add_argument("--measure", type=float, default=100)
+    c.add_argument("--samples-per-period", dest="spp", type=int, default=20)
+    c.add_argument("--kn", type=float, default=1e4)
+    c.add_argument("--dt-fraction", dest="dt_fraction", type=float, default=50)
+    c.add_argument("--e", type=float, default=0.95)
+    c.add_argument("--e-wall", dest="e_wall", type=float, default=0.95)
+    c.add_argument("--np", dest="nprocs", type=int, default=1, help="MPI ranks of the quasi-2D runs")
+    c.add_argument("--no-1d", dest="one_d", action="store_false", help="skip the 1D partner runs")
+    c.add_argument("--force", action="store_true", help="recompute existing results")
+    c.add_argument("--progress", action="store_true")
+    args = p.parse_args(argv)
+    try:
+        pts = [tuple(float(v) for v in s.split(":")) for s in args.points]
+        if any(len(t) != 2 for t in pts):
+            raise ValueError
+    except ValueError:
+        print(f"{p.prog}: error: --points takes omega:a pairs, got {args.points}", file=sys.stderr)
+        return 2
+    try:
+        rows = compare(pts, args.out, N=args.N, width=args.width, transient=args.transient,
+                       measure=args.measure, samples_per_period=args.spp, kn=args.kn,
+                       dt_fraction=args.dt_fraction, nprocs=args.nprocs, one_d=args.one_d,
+                       force=args.force, progress=args.progress, e=args.e, e_wall=args.e_wall)
+    except (SceneError, SimulationError) as exc:
+        print(f"{p.prog}: {exc}", file=sys.stderr)
+        return 1
+    for r in rows:
+        def f(x):
+            return "-" if x is None else (f"{x:.3g}" if isinstance(x, float) else str(x))
+        print(f"omega {f(r['omega'])} a {f(r['a'])}: pattern {r['pattern']}, lambda measured "
+              f"{f(r['lambda_measured'])} (peak {f(r['lambda_peak'])}, prominence {f(r['prominence'])}); "
+              f"2 pi/beta: 1D ref {f(r['lambda_1d_reference'])}, 1D LAMMPS {f(r['lambda_1d_lammps'])}, "
+              f"layers {f(r['lambda_q2d_layers'])}; paper line {f(r['lambda_paper_line'])}")
+    print(f"wrote {Path(args.out) / 'comparison.csv'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(_main())
