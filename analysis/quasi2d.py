@@ -283,12 +283,26 @@ def compose_input(scene: Scene, dumpfile: str = DUMP, settledfile: str = SETTLED
     return "\n".join(head + _fill(out, values)) + "\n"
 
 
+#: environment variable with another MPI launcher, a template with {n} for the ranks,
+#: e.g. "srun --mpi=pmi2 -n {n}" inside a SLURM job; default: the mpich package's mpirun -np {n}
+LAUNCHER_ENV = "ANALYSIS_MPI_LAUNCHER"
+
+
 def lmp_command(scene: Scene, infile: str | Path, logfile: str | Path) -> list[str]:
-    """The command line that runs ``infile`` with ``scene.lammps.nprocs`` MPI ranks."""
+    """The command line that runs ``infile`` with ``scene.lammps.nprocs`` MPI ranks.
+
+    ``mpirun -np K lmp -in infile -log logfile -nocite`` with the ``mpirun`` and
+    ``lmp`` of the installed wheels (:mod:`analysis.lammps_env`), unless the
+    environment variable ``ANALYSIS_MPI_LAUNCHER`` names another launcher.
+    """
+    import shlex
+
     from .lammps_env import lmp_executable, mpirun
 
-    return [str(mpirun()), "-np", str(scene.lammps.nprocs), str(lmp_executable()),
-            "-in", str(infile), "-log", str(logfile), "-nocite"]
+    n = scene.lammps.nprocs
+    template = os.environ.get(LAUNCHER_ENV)
+    launcher = shlex.split(template.format(n=n)) if template else [str(mpirun()), "-np", str(n)]
+    return launcher + [str(lmp_executable()), "-in", str(infile), "-log", str(logfile), "-nocite"]
 
 
 def child_env() -> dict:

@@ -238,3 +238,14 @@ def test_two_mpi_ranks_run_the_same_cell(tmp_path):
     assert "2 MPI tasks" in log or "on 2 procs" in log
     assert traj.h.shape == (q.timing(sc).n_samples, 60)
     assert traj.extra["settled_overlap"]["pair"] < 3.0 * (sc.N + 1) / sc.lammps.kn
+
+
+def test_mpi_launcher_default_and_override(monkeypatch):
+    from analysis.lammps_env import lmp_executable, mpirun
+
+    sc = tiny(lammps={"nprocs": 3})
+    monkeypatch.delenv(q.LAUNCHER_ENV, raising=False)
+    cmd = q.lmp_command(sc, "in.lmp", "log.lammps")
+    assert cmd[:3] == [str(mpirun()), "-np", "3"] and cmd[3] == str(lmp_executable())
+    monkeypatch.setenv(q.LAUNCHER_ENV, "srun --mpi=pmi2 -n {n}")
+    assert q.lmp_command(sc, "in.lmp", "log.lammps")[:4] == ["srun", "--mpi=pmi2", "-n", "3"]
