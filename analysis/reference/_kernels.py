@@ -749,8 +749,9 @@ def run_exact(prm, iprm, budget_rate, t_ref, z_ref, v_ref, tlast, bond, pt, sc, 
             if w <= 0.0:
                 pt[j] = _pair_time(j, te, t_ref, z_ref, v_ref, g)
                 continue
-            if mode == MODE_CLUSTER and w < vst:
-                # enduring contact: merge the two rigid chains at their common velocity
+            if mode == MODE_CLUSTER and e * w < vst:
+                # enduring contact (the pair would separate slower than v_stick):
+                # merge the two rigid chains at their common velocity
                 lo = j
                 while lo > m and bond[lo - 1] != 0:
                     lo -= 1
@@ -826,7 +827,7 @@ def run_exact(prm, iprm, budget_rate, t_ref, z_ref, v_ref, tlast, bond, pt, sc, 
             if gap < sc[S_MINGAP]:
                 sc[S_MINGAP] = gap
                 sc[S_TMINGAP] = te
-            if mode == MODE_CLUSTER and w < vst:
+            if mode == MODE_CLUSTER and (ew if m == 0 else e) * w < vst:
                 push = pushing_at(phase_r(te, prm), prm)
                 cnt[C_STICK] += 1
                 _log(cnt, logf, logi, iprm, te, L_STICK_PLATE, m, w, 0.0)

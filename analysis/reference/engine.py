@@ -14,12 +14,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import SimulationError
-from . import _kernels as K
+from . import _kernels as kern
 from ._kernels import make_prm
 
-REGULARIZATIONS = {"none": K.MODE_NONE, "tc": K.MODE_TC, "cluster": K.MODE_CLUSTER}
-LOG_KINDS = {K.L_PAIR: "pair", K.L_PLATE: "plate", K.L_TOP: "top", K.L_JOIN: "join",
-             K.L_TAKEOFF: "takeoff", K.L_STICK_PAIR: "stick_pair", K.L_STICK_PLATE: "stick_plate"}
+REGULARIZATIONS = {"none": kern.MODE_NONE, "tc": kern.MODE_TC, "cluster": kern.MODE_CLUSTER}
+LOG_KINDS = {kern.L_PAIR: "pair", kern.L_PLATE: "plate", kern.L_TOP: "top", kern.L_JOIN: "join",
+             kern.L_TAKEOFF: "takeoff", kern.L_STICK_PAIR: "stick_pair", kern.L_STICK_PLATE: "stick_plate"}
 
 
 @dataclass(frozen=True)
@@ -77,16 +77,16 @@ class RawRun:
 
 def _fail(col: Column, status: int, t: float, counts: dict, min_gap: float, t_gap: float):
     where = f"t = {t:.10g} ({t / col.period:.6g} periods)"
-    if status == K.ST_BUDGET:
+    if status == kern.ST_BUDGET:
         what = (f"event budget exhausted: {counts['iterations']} events by this time exceed "
                 f"max_events_per_period = {col.max_events_per_period} per period elapsed (+1); "
                 f"the column is probably in a Zeno state or inelastic collapse "
                 f"(regularization {col.regularization!r})")
-    elif status == K.ST_NAN:
+    elif status == kern.ST_NAN:
         what = "a position or event time became NaN"
-    elif status == K.ST_OVERLAP:
+    elif status == kern.ST_OVERLAP:
         where = f"t = {t_gap:.10g} ({t_gap / col.period:.6g} periods)"
-        what = f"overlap {-min_gap:.3g} d beyond the tolerance {K.OVERLAP_TOL:g} d"
+        what = f"overlap {-min_gap:.3g} d beyond the tolerance {kern.OVERLAP_TOL:g} d"
     else:
         what = f"status {status}"
     raise SimulationError(col.label, where, what)
@@ -127,17 +127,17 @@ def integrate_exact(col: Column, z0, v0, ts, *, t0: float = 0.0, progress=None,
         raise ValueError("sample times must be >= t0")
     K = ts.size
     prm = col.prm()
-    iprm = np.zeros(K.NIPRM, dtype=np.int64)
-    iprm[K.I_MODE] = REGULARIZATIONS[col.regularization]
-    iprm[K.I_LAZY] = 1 if lazy else 0
-    iprm[K.I_CHECK] = (2 if energy_every_event else 1) if (check_every_event or energy_every_event) else 0
-    iprm[K.I_LOGCAP] = int(log_events)
+    iprm = np.zeros(kern.NIPRM, dtype=np.int64)
+    iprm[kern.I_MODE] = REGULARIZATIONS[col.regularization]
+    iprm[kern.I_LAZY] = 1 if lazy else 0
+    iprm[kern.I_CHECK] = (2 if energy_every_event else 1) if (check_every_event or energy_every_event) else 0
+    iprm[kern.I_LOGCAP] = int(log_events)
     t_ref = np.full(N, float(t0))
     tlast = np.full(N, -np.inf)
     bond = np.zeros(N, dtype=np.int8)
     pt = np.full(max(N - 1, 1), np.inf)
-    sc = np.zeros(K.NSC)
-    cnt = np.zeros(K.NCNT, dtype=np.int64)
+    sc = np.zeros(kern.NSC)
+    cnt = np.zeros(kern.NCNT, dtype=np.int64)
     zs = np.zeros((K, N))
     en = np.zeros(K)
     logf = np.zeros((max(int(log_events), 1), 3))
@@ -145,38 +145,38 @@ def integrate_exact(col: Column, z0, v0, ts, *, t0: float = 0.0, progress=None,
     budget = float(col.max_events_per_period)
     warm_up("exact")
     wall0 = time.perf_counter()
-    K.init_exact(prm, iprm, float(t0), t_ref, z_ref, v_ref, pt, sc)
+    kern.init_exact(prm, iprm, float(t0), t_ref, z_ref, v_ref, pt, sc)
     if chunk is None:
         chunk = K if progress is None else max(1, K // 200)
     k = 0
-    status = K.ST_OK
+    status = kern.ST_OK
     while k < K:
         k_stop = min(K, k + chunk)
-        status = K.run_exact(prm, iprm, budget, t_ref, z_ref, v_ref, tlast, bond, pt, sc, cnt,
+        status = kern.run_exact(prm, iprm, budget, t_ref, z_ref, v_ref, tlast, bond, pt, sc, cnt,
                              ts, k_stop, zs, en, logf, logi)
-        k = int(cnt[K.C_K])
-        if status != K.ST_OK:
+        k = int(cnt[kern.C_K])
+        if status != kern.ST_OK:
             break
         if progress is not None:
-            progress(sc[K.S_T] / col.period)
+            progress(sc[kern.S_T] / col.period)
     wall = time.perf_counter() - wall0
     counts = {
-        "pair": int(cnt[K.C_PAIR]), "plate": int(cnt[K.C_PLATE]), "top": int(cnt[K.C_TOP]),
-        "join": int(cnt[K.C_JOIN]), "takeoff": int(cnt[K.C_TAKEOFF]), "stick": int(cnt[K.C_STICK]),
-        "recheck": int(cnt[K.C_RECHECK]), "tc_elastic": int(cnt[K.C_TCEL]),
-        "zero_time": int(cnt[K.C_ZERO]), "iterations": int(cnt[K.C_IT]),
+        "pair": int(cnt[kern.C_PAIR]), "plate": int(cnt[kern.C_PLATE]), "top": int(cnt[kern.C_TOP]),
+        "join": int(cnt[kern.C_JOIN]), "takeoff": int(cnt[kern.C_TAKEOFF]), "stick": int(cnt[kern.C_STICK]),
+        "recheck": int(cnt[kern.C_RECHECK]), "tc_elastic": int(cnt[kern.C_TCEL]),
+        "zero_time": int(cnt[kern.C_ZERO]), "iterations": int(cnt[kern.C_IT]),
     }
     counts["collisions"] = counts["pair"] + counts["plate"] + counts["top"]
     counts["events"] = counts["iterations"] - counts["recheck"]
-    if status != K.ST_OK:
-        _fail(col, status, float(sc[K.S_T]), counts, float(sc[K.S_MINGAP]), float(sc[K.S_TMINGAP]))
+    if status != kern.ST_OK:
+        _fail(col, status, float(sc[kern.S_T]), counts, float(sc[kern.S_MINGAP]), float(sc[kern.S_TMINGAP]))
     log = []
-    for i in range(int(cnt[K.C_LOG])):
+    for i in range(int(cnt[kern.C_LOG])):
         log.append((float(logf[i, 0]), LOG_KINDS.get(int(logi[i, 0]), "?"), int(logi[i, 1]),
                     float(logf[i, 1]), float(logf[i, 2])))
-    return RawRun(z=zs, energy=en, counts=counts, min_gap=float(sc[K.S_MINGAP]),
-                  t_min_gap=float(sc[K.S_TMINGAP]), max_energy=float(sc[K.S_MAXE]),
-                  wall_seconds=wall, t_end=float(sc[K.S_T]), log=log)
+    return RawRun(z=zs, energy=en, counts=counts, min_gap=float(sc[kern.S_MINGAP]),
+                  t_min_gap=float(sc[kern.S_TMINGAP]), max_energy=float(sc[kern.S_MAXE]),
+                  wall_seconds=wall, t_end=float(sc[kern.S_T]), log=log)
 
 
 def integrate_stepped(col: Column, z0, v0, ts, dt: float, *, progress=None,
@@ -190,10 +190,10 @@ def integrate_stepped(col: Column, z0, v0, ts, dt: float, *, progress=None,
     prm = col.prm()
     zs = np.zeros((K, N))
     en = np.zeros(K)
-    cnt = np.zeros(K.NSCNT, dtype=np.int64)
-    sc = np.zeros(K.NSSC)
-    sc[K.SS_MINGAP] = np.inf
-    sc[K.SS_MAXE] = -np.inf
+    cnt = np.zeros(kern.NSCNT, dtype=np.int64)
+    sc = np.zeros(kern.NSSC)
+    sc[kern.SS_MINGAP] = np.inf
+    sc[kern.SS_MAXE] = -np.inf
     work = np.zeros((4, N))
     warm_up("stepped")
     wall0 = time.perf_counter()
@@ -203,24 +203,24 @@ def integrate_stepped(col: Column, z0, v0, ts, dt: float, *, progress=None,
     status = 0
     while k < K:
         k_stop = min(K, k + chunk)
-        status = K.run_stepped(prm, float(dt), z, v, work, sc, cnt, ts, k_stop, zs, en)
-        k = int(cnt[K.SC_K])
+        status = kern.run_stepped(prm, float(dt), z, v, work, sc, cnt, ts, k_stop, zs, en)
+        k = int(cnt[kern.SC_K])
         if status != 0:
             break
         if progress is not None:
-            progress(cnt[K.SC_STEP] * dt / col.period)
+            progress(cnt[kern.SC_STEP] * dt / col.period)
     wall = time.perf_counter() - wall0
-    counts = {"steps": int(cnt[K.SC_STEP]), "plate": int(cnt[K.SC_PLATE]), "pair": int(cnt[K.SC_PAIR])}
+    counts = {"steps": int(cnt[kern.SC_STEP]), "plate": int(cnt[kern.SC_PLATE]), "pair": int(cnt[kern.SC_PAIR])}
     counts["collisions"] = counts["plate"] + counts["pair"]
     counts["events"] = counts["collisions"]
     if status != 0:
-        t = float(cnt[K.SC_STEP] * dt)
-        if status == K.SST_NAN:
+        t = float(cnt[kern.SC_STEP] * dt)
+        if status == kern.SST_NAN:
             what = "a position became NaN"
         else:
-            what = (f"beads passed through each other (overlap {-sc[K.SS_MINGAP]:.3g} d): "
+            what = (f"beads passed through each other (overlap {-sc[kern.SS_MINGAP]:.3g} d): "
                     f"dt = {dt:g} is too large for this scene")
-        raise SimulationError(col.label, f"step {int(cnt[K.SC_STEP])} (t = {t:.10g})", what)
-    return RawRun(z=zs, energy=en, counts=counts, min_gap=float(sc[K.SS_MINGAP]),
-                  t_min_gap=float(sc[K.SS_TMINGAP]), max_energy=float(sc[K.SS_MAXE]),
-                  wall_seconds=wall, t_end=float(cnt[K.SC_STEP] * dt))
+        raise SimulationError(col.label, f"step {int(cnt[kern.SC_STEP])} (t = {t:.10g})", what)
+    return RawRun(z=zs, energy=en, counts=counts, min_gap=float(sc[kern.SS_MINGAP]),
+                  t_min_gap=float(sc[kern.SS_TMINGAP]), max_energy=float(sc[kern.SS_MAXE]),
+                  wall_seconds=wall, t_end=float(cnt[kern.SC_STEP] * dt))
