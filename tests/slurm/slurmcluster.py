@@ -266,7 +266,8 @@ class SlurmCluster:
         for d in self.daemons:
             state = "running" if d.proc.poll() is None else f"EXITED rc={d.proc.returncode}"
             parts.append(f"--- {d.name} (pid {d.proc.pid}, {state})")
-        logs = sorted(self.logdir.glob("*")) if self.logdir.exists() else []
+        logs = sorted(p for p in self.logdir.glob("*") if p.name != "mariadb-install-db.log") \
+            if self.logdir.exists() else []
         for p in logs:
             parts.append(f"--- tail of {p}:\n{tail(p, n)}")
         return "\n".join(parts)
@@ -484,6 +485,8 @@ class SlurmCluster:
         # for connections to slurmdbd the munge socket is given here, not in AuthInfo
         AccountingStoragePass={self.munge_socket}
         AccountingStorageEnforce=associations,limits
+        # keep the executor plugin's --comment (rule_<rule>_wildcards_<...>) in sacct
+        AccountingStoreFlags=job_comment
         JobCompType=jobcomp/none
         ReturnToService=2
         MinJobAge=300
@@ -587,6 +590,91 @@ class SlurmCluster:
                       watch=("slurmd", "slurmctld"))
 
     # ------------------------------------------------------------------ jobs
+    def queue(self) -> dict[str, dict]:
+        """squeue: job id -> {state, reason, time} for every job still known to slurmctld."""
+        r = self.run(_which("squeue"), "-h", "-o", "%i|%T|%r|%M|%j", check=False, timeout=20)
+        out = {}
+        for line in r.stdout.splitlines():
+            parts = line.split("|")
+            if len(parts) >= 4:
+                out[parts[0]] = {"state": parts[1], "reason": parts[2], "time": parts[3]}
+        return out
+
+    SACCT_FIELDS = ("JobIDRaw", "JobName", "State", "Account", "Partition", "AllocCPUS", "NTasks",
+                    "ExitCode", "Comment")
+
+    def sacct(self, job_ids=None, name: str | None = None, steps: bool = False) -> list[dict]:
+        """Accounting records (from slurmdbd) of the given jobs / job name, as dicts."""
+        cmd = [_which("sacct"), "-a", "-P", "-n", "--format=" + ",".join(self.SACCT_FIELDS)]
+        if not steps:
+            cmd.append("-X")
+        if job_ids:
+            cmd.append("--jobs=" + ",".join(map(str, job_ids)))
+        if name:
+            cmd.append("--name=" + name)
+        r = self.run(*cmd, timeout=30)
+        rows = []
+        for line in r.stdout.splitlines():
+            parts = line.split("|", len(self.SACCT_FIELDS) - 1)
+            if len(parts) == len(self.SACCT_FIELDS):
+                rows.append(dict(zip(self.SACCT_FIELDS, parts)))
+        return rows
+
+    def explain_jobs(self) -> str:
+        """squeue and `scontrol show job` of everything in the queue (for failure messages)."""
+        r = self.run(_which("squeue"), "-o", "%.8i %.10T %.24r %.10M %.30j", check=False, timeout=20)
+        text = f"squeue:\n{r.stdout}{r.stderr}"
+        for jid in list(self.queue())[:5]:
+            j = self.run(_which("scontrol"), "show", "job", jid, check=False, timeout=20)
+            text += f"\nscontrol show job {jid}:\n{j.stdout}{j.stderr}"
+        n = self.run(_which("scontrol"), "show", "node", self.node, check=False, timeout=20)
+        return text + f"\nscontrol show node {self.node}:\n{n.stdout}{n.stderr}"
+
+    def wait_accounted(self, job_ids, timeout: float = 60.0) -> dict[str, dict]:
+        """Wait until sacct reports every job in a final state; return id -> record."""
+        ids = [str(j) for j in job_ids]
+        final = ("COMPLETED", "FAILED", "CANCELLED", "TIMEOUT", "OUT_OF_MEMORY", "NODE_FAIL",
+                 "BOOT_FAIL", "DEADLINE", "PREEMPTED")
+
+        def done():
+            recs = {r["JobIDRaw"]: r for r in self.sacct(ids)}
+            missing = [j for j in ids if j not in recs]
+            if missing:
+                raise RuntimeError(f"sacct has no record of jobs {missing} (slurmdbd not told?)")
+            busy = {j: recs[j]["State"] for j in ids if not recs[j]["State"].split()[0] in final}
+            if busy:
+                raise RuntimeError(f"not finished according to sacct: {busy}")
+            # slurmdbd may store a job's step records before the job's own record; until that
+            # arrives the row has no partition and the placeholder name 'allocation'
+            partial = [j for j in ids if not recs[j]["Partition"]]
+            if partial:
+                raise RuntimeError(f"sacct records of {partial} not complete yet (no partition)")
+            return recs
+
+        return self.wait_for(f"sacct to report jobs {', '.join(ids)} finished", done, timeout,
+                             interval=1.0, watch=("slurmdbd", "slurmctld"))
+
+    def wait_job(self, job_id, timeout: float = 120.0, max_pending: float = 60.0) -> dict:
+        """Wait for one job to leave the queue, then for its sacct record; return the record.
+
+        A job still PENDING after ``max_pending`` seconds fails with squeue's reason.
+        """
+        job_id = str(job_id)
+        t0 = time.monotonic()
+        while True:
+            q = self.queue().get(job_id)
+            if q is None:
+                break
+            waited = time.monotonic() - t0
+            if q["state"] == "PENDING" and waited > max_pending:
+                self.fail(f"job {job_id} still PENDING after {waited:.0f} s (reason: {q['reason']})",
+                          self.explain_jobs())
+            if waited > timeout:
+                self.fail(f"job {job_id} not finished after {timeout:.0f} s (state {q['state']})",
+                          self.explain_jobs())
+            time.sleep(0.5)
+        return self.wait_accounted([job_id], timeout=max(10.0, timeout - (time.monotonic() - t0)))[job_id]
+
     def cancel_all(self, timeout: float = 30.0) -> None:
         if not any(d.name == "slurmctld" and d.proc.poll() is None for d in self.daemons):
             return

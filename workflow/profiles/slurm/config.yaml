@@ -1,0 +1,74 @@
+# SLURM profile:  snakemake --executor slurm --profile workflow/profiles/slurm
+#
+# Needs the SLURM executor plugin (pinned in pyproject.toml's optional group `slurm`):
+#     .venv/bin/pip install 'snakemake-executor-plugin-slurm==2.8.0'
+# Run Snakemake itself on the login node (not inside a job); it submits one SLURM job per
+# scene and runs the cheap bookkeeping rules (aggregation, figures, report) locally.
+# Keys are Snakemake's long command-line options; a command-line option overrides its key.
+#
+# ---------------------------------------------------------------- site-specific keys
+# Two values depend on your site.  Either export them before running Snakemake,
+#     export GRANULAR_SLURM_ACCOUNT=myproject      # sbatch -A: your project / allocation
+#     export GRANULAR_SLURM_PARTITION=standard     # sbatch -p: the queue for serial jobs
+#     export GRANULAR_SLURM_MPI_PARTITION=parallel # optional: queue for multi-rank LAMMPS jobs
+# or write them into the `site` table right below (a copy of this directory per site is fine).
+# Left empty, the plugin uses your default account (guessed from `sacct`) and the partition
+# `sinfo` marks as default (*).  `sacctmgr show assoc user=$USER format=account,partition`
+# lists what you may use.  Modules (`module load ...`) are not needed: the jobs run the
+# project's .venv (the LAMMPS wheel brings its own MPICH); the venv must be on a file system
+# that the compute nodes see (your home or project directory usually is).
+#
+# The expressions (`?...`) are evaluated by yte when Snakemake reads this profile.
+__use_yte__: true
+__definitions__:
+  - import os
+  - |
+    site = {
+        "account": os.environ.get("GRANULAR_SLURM_ACCOUNT", ""),
+        "partition": os.environ.get("GRANULAR_SLURM_PARTITION", ""),
+        "mpi_partition": os.environ.get("GRANULAR_SLURM_MPI_PARTITION", ""),
+    }
+
+executor: slurm
+
+# ---------------------------------------------------------------- scheduling
+jobs: 200                        # at most this many scene jobs queued or running at once
+max-jobs-per-timespan: 20/1s     # submission rate (be kind to slurmctld)
+max-status-checks-per-second: 1   # sacct queries (one query covers all jobs)
+local-cores: 1                   # the local (bookkeeping) rules on the login node
+latency-wait: 60                 # shared file systems may show a finished job's output late
+retries: 1                       # resubmit a failed job once (node failure, preemption)
+keep-going: true                 # one broken scene does not stop the campaign
+rerun-incomplete: true           # outputs of a killed job are recomputed, never trusted
+show-failed-logs: true
+printshellcmds: false
+
+# ---------------------------------------------------------------- executor plugin settings
+slurm-init-seconds-before-status-checks: 40   # the first sacct query after a submission
+slurm-status-attempts: 5
+slurm-keep-successful-logs: false             # SLURM logs: .snakemake/slurm_logs/rule_<rule>/<wildcards>/<jobid>.log
+slurm-delete-logfiles-older-than: 10          # days
+
+# ---------------------------------------------------------------- resources
+# Every job: account and partition from `site`, and, for a rule that declares none, a
+# runtime (minutes) and memory (MB).  The solver rules declare their own runtime and
+# mem_mb from config.yaml `resources:` (one place for local runs and SLURM: raise them
+# there for long `measure` windows).  To override them for one site only, add them to
+# set-resources below, e.g.   reference_scene: {runtime: 120, mem_mb: 2000}
+default-resources:
+  slurm_account: ?repr(site["account"])
+  slurm_partition: ?repr(site["partition"])
+  runtime: 30
+  mem_mb: 1000
+
+# Per rule (rule names from workflow/rules/*.smk).  LAMMPS scenes with lammps.nprocs > 1
+# are MPI jobs: the rule asks for tasks = nprocs (sbatch --ntasks) with cpus_per_task = 1,
+# and names the launcher in its `mpi` resource; a single-rank scene is an ordinary job.
+set-resources:
+  reference_scene:
+    slurm_partition: ?repr(site["partition"])
+  trajectory:
+    slurm_partition: ?repr(site["partition"])
+  lammps_scene:
+    slurm_partition: ?repr(site["mpi_partition"] or site["partition"])
+    cpus_per_task: 1
