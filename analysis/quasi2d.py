@@ -469,7 +469,7 @@ class SliceLayerProfile(LayerProfile):
         res.layer_coverage = float(np.mean(counts >= L)) if L else 0.0
         if L == 0:
             res.stacked = np.empty((0, 0))
-            res.layer_mean = np.empty((K, 0))
+            res.layer_mean = res.z = np.empty((K, 0))
             res.zbar = res.sigma = np.empty(0)
             res.summary = None
             return
@@ -491,6 +491,7 @@ class SliceLayerProfile(LayerProfile):
             layer_mean = np.nanmean(zz, axis=1)
         res.stacked = stacked
         res.layer_mean = layer_mean
+        res.z = layer_mean  # LayerProfile's name for the per-frame layer heights
         summary = summarize(stacked, self.samples_per_period, self.n_blocks)
         res.zbar = np.asarray(summary["zbar"])
         res.sigma = np.asarray(summary["sigma"])
