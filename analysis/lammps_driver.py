@@ -42,7 +42,7 @@ import re
 import shutil
 import tempfile
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -622,6 +622,171 @@ def run(scene: Scene, workdir=None, progress: bool = False) -> dict:
     return res
 
 
+# =========================================================================== experiments
+# Small LAMMPS experiments on the contact law itself (used by tests and benchmarks).
+
+
+def exact_bounce_under_gravity(v_in: float, kn: float, e: float, g: float = 1.0,
+                               m_eff: float = 1.0) -> float:
+    """Exact realized restitution of a linear spring-dashpot impact under gravity.
+
+    m delta'' = m g - kn delta - eta delta', delta(0) = 0, delta'(0) = v_in (> 0,
+    moving into the contact), eta the coeff_restitution damping of e.  The contact
+    ends when delta returns to 0; returns -delta'/v_in there, or 0 if it never
+    does (the bead comes to rest on the plate: no detachment).
+    """
+    w0 = math.sqrt(kn / m_eff)
+    zeta = damping_prefactor("hooke", e) / 2.0
+    a = zeta * w0
+    wd = w0 * math.sqrt(1.0 - zeta**2)
+    d0 = m_eff * g / kn  # static overlap
+    A, B = -d0, (v_in - a * d0) / wd  # x = delta - d0
+
+    def x(t):
+        return math.exp(-a * t) * (A * math.cos(wd * t) + B * math.sin(wd * t))
+
+    def xdot(t):
+        ea = math.exp(-a * t)
+        return ea * ((-a * A + wd * B) * math.cos(wd * t) + (-a * B - wd * A) * math.sin(wd * t))
+
+    # first return to x = -d0 from above: scan half-periods, then bisect
+    T = math.pi / wd
+    n = 400
+    prev_t, prev_f = 1e-12, x(1e-12) + d0
+    for k in range(1, 4 * n + 1):
+        t = k * T / n
+        f = x(t) + d0
+        if prev_f > 0.0 >= f:
+            lo, hi = prev_t, t
+            for _ in range(200):
+                mid = 0.5 * (lo + hi)
+                if x(mid) + d0 > 0.0:
+                    lo = mid
+                else:
+                    hi = mid
+            return -xdot(hi) / v_in
+        prev_t, prev_f = t, f
+    return 0.0
+
+
+def bounce_under_gravity(speeds, kn: float = 1e5, e_wall: float = 0.95, normal: str = "hooke",
+                         dt_fraction: float = 100.0, workdir=None) -> list[float]:
+    """Realized bead-plate restitution under gravity in LAMMPS, for impact speeds ``speeds``.
+
+    One bead starts at the contact point (overlap 0) moving down at v_in onto a
+    static plate (a = 0), g = 1.  The contact ends when the overlap returns to 0;
+    the speed there comes from the free flight after it, v_out^2 = v_z^2 + 2 g
+    (z - z_contact) (exact for velocity Verlet in a uniform field).  A bead still
+    in contact after 40 t_c rests on the plate: realized e' = 0.
+    """
+    scene = Scene.from_dict(dict(solver="lammps", N=6, a=0.0, omega=1.0, e=0.95, e_wall=e_wall,
+                                 transient=1, measure=1, effects=["gravity", "plate", "normal"],
+                                 lammps={"kn": kn, "normal": normal, "dt_fraction": dt_fraction}))
+    tm = timing(scene)
+    own = workdir is None
+    wd = Path(tempfile.mkdtemp(prefix="lammps_bounce_")) if own else Path(workdir)
+    lmp = setup(scene, wd, tm)
+    out = []
+    try:
+        lmp.command("group others id 2:6")
+        lmp.command("delete_atoms group others")
+        zc = math.ceil(scene.a) + 1.0 + 0.5  # bead centre at contact with the plate
+        chunk = max(1, int(tm.tc_wall / tm.dt / 10))
+        for v in speeds:
+            lmp.command(f"set atom 1 z {zc!r} vz {-float(v)!r}")
+            done, n = False, 0
+            while n * chunk * tm.dt < 40 * tm.tc_wall:
+                lmp.command(f"run {chunk} post no")
+                n += 1
+                z = float(lmp.numpy.extract_atom("x")[0, 2])
+                vz = float(lmp.numpy.extract_atom("v")[0, 2])
+                if z > zc and vz > 0:
+                    out.append(math.sqrt(vz**2 + 2.0 * scene.g * (z - zc)) / float(v))
+                    done = True
+                    break
+            if not done:
+                out.append(0.0)
+    finally:
+        lmp.close()
+        if own:
+            shutil.rmtree(wd, ignore_errors=True)
+    return out
+
+
+def hard_sphere_column_drop(N: int, e: float, e_wall: float, gap: float = 1e-9,
+                            max_events: int = 200_000) -> np.ndarray | None:
+    """Outgoing velocities of a hard-sphere column hitting a static plate at speed 1, no gravity.
+
+    Beads with equal tiny gaps, all moving down at 1; binary collisions in time
+    order (the paper's Eqs. 3-4, independent-collision model) until none is left.
+    Returns None if the events do not end (inelastic collapse).
+    """
+    z = 0.5 + np.arange(N) * (1.0 + gap) + gap
+    v = -np.ones(N)
+    t = 0.0
+    for _ in range(max_events):
+        best, kind = math.inf, None
+        if v[0] < 0:
+            best, kind = (z[0] - 0.5) / -v[0], -1
+        dv = v[:-1] - v[1:]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tt = np.where(dv > 0, (z[1:] - z[:-1] - 1.0) / dv, np.inf)
+        j = int(np.argmin(tt)) if N > 1 else 0
+        if N > 1 and tt[j] < best:
+            best, kind = tt[j], j
+        if kind is None:
+            return v
+        best = max(best, 0.0)
+        z = z + v * best
+        t += best
+        if kind == -1:
+            v[0] = -e_wall * v[0]
+        else:
+            a, b = v[kind], v[kind + 1]
+            v[kind] = 0.5 * ((1 - e) * a + (1 + e) * b)
+            v[kind + 1] = 0.5 * ((1 + e) * a + (1 - e) * b)
+    return None  # inelastic collapse: infinitely many collisions
+
+
+def column_drop(N: int = 10, e: float = 0.95, e_wall: float = 0.95, kn: float = 1e5,
+                normal: str = "hooke", dt_fraction: float = 100.0, workdir=None) -> np.ndarray:
+    """Outgoing velocities of a touching soft column hitting a static plate at speed 1 in LAMMPS.
+
+    No gravity; all beads start touching (overlap 0), moving down at 1; run until
+    no contact is left and no further collision can happen (velocities increase
+    upward and bead 1 moves away from the plate).
+    """
+    scene = Scene.from_dict(dict(solver="lammps", N=max(N, 6), a=0.0, omega=1.0, e=e,
+                                 e_wall=e_wall, transient=1, measure=1, effects=["plate", "normal"],
+                                 lammps={"kn": kn, "normal": normal, "dt_fraction": dt_fraction}))
+    tm = timing(scene)
+    own = workdir is None
+    wd = Path(tempfile.mkdtemp(prefix="lammps_drop_")) if own else Path(workdir)
+    lmp = setup(scene, wd, tm)
+    try:
+        if N < scene.N:
+            lmp.command(f"group extra id {N + 1}:{scene.N}")
+            lmp.command("delete_atoms group extra")
+        lmp.command("velocity all set 0.0 0.0 -1.0 units box")
+        chunk = max(1, int(tm.tc / tm.dt))
+        for _ in range(100 * N):
+            lmp.command(f"run {chunk} post no")
+            ids = np.array(lmp.numpy.extract_atom("id"))
+            order = np.argsort(ids)
+            z = np.array(lmp.numpy.extract_atom("x")[:, 2])[order]
+            v = np.array(lmp.numpy.extract_atom("v")[:, 2])[order]
+            zp = math.ceil(scene.a) + 1.0
+            if (np.all(np.diff(z) > 1.0) and z[0] - zp > 0.5 and v[0] > 0
+                    and np.all(np.diff(v) >= 0)):
+                return v
+    finally:
+        lmp.close()
+        if own:
+            shutil.rmtree(wd, ignore_errors=True)
+    raise SimulationError(scene.label, "column drop", "contacts did not end")
+
+
 __all__ = ["compose_input", "simulate", "run", "timing", "Timing", "contact_time",
            "discrete_restitution", "discrete_collision", "check_timestep", "static_overlaps", "lowest_column_frequency", "ChunkedRunner", "setup",
-           "compose", "lammps_values", "check_supported", "SUPPORTED_EFFECTS", "asdict"]
+           "compose", "lammps_values", "check_supported", "SUPPORTED_EFFECTS",
+           "exact_bounce_under_gravity", "bounce_under_gravity", "hard_sphere_column_drop", "column_drop"]
