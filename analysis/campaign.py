@@ -297,14 +297,33 @@ def _irrelevant_reset(scene: Scene, base_scene: Scene) -> Scene:
     return scene
 
 
-def _scene_or_error(where: str, data: Mapping, values: Mapping) -> Scene:
+class _FromSpec:
+    """A value shown together with the grid entry it came from (a range or a list)."""
+
+    def __init__(self, value, spec):
+        self.value, self.spec = value, spec
+
+    def __repr__(self):
+        kind = "range" if isinstance(self.spec, Mapping) else "list"
+        return f"{self.value!r} (from the {kind} {dict(self.spec) if kind == 'range' else self.spec!r})"
+
+
+def _scene_or_error(where: str, data: Mapping, values: Mapping, specs: Mapping | None = None,
+                    point_where: str = "", point: Mapping | None = None) -> Scene:
     try:
         return Scene.from_dict(data)
     except SceneError as exc:
         field = exc.field
         col = field.replace(".", "_", 1) if field.startswith(("reference.", "lammps.")) else field
-        key = f"{where}.{col}" if col in values else f"{where} -> scene.{field}"
-        raise ConfigError(key, exc.value, exc.allowed) from None
+        if point and col in point:
+            key = f"{point_where}.{col}"
+        else:
+            key = f"{where}.{col}" if col in values else f"{where} -> scene.{field}"
+        value = exc.value
+        spec = (specs or {}).get(col)
+        if isinstance(spec, (Mapping, list)):
+            value = _FromSpec(value, spec)
+        raise ConfigError(key, value, exc.allowed) from None
 
 
 def expand_grid(index: int, grid: Mapping, base: Mapping, base_scene: Scene) -> list[tuple[Scene, dict]]:
@@ -336,8 +355,8 @@ def expand_grid(index: int, grid: Mapping, base: Mapping, base_scene: Scene) -> 
             values.update({k: _canonical_value(k, v) for k, v in point.items()})
             if tie_e_wall:
                 values["e_wall"] = values.get("e", base.get("e", base_scene.e))
-            scene = _scene_or_error(where if pi == 0 and not grid.get("points") else f"{where}.points[{pi}]",
-                                    _apply(base, values), values)
+            scene = _scene_or_error(where, _apply(base, values), values, cols,
+                                    point_where=f"{where}.points[{pi}]", point=point)
             out.append((_irrelevant_reset(scene, base_scene), values))
     return out
 
@@ -544,21 +563,28 @@ def read_result(path: str | Path) -> dict | None:
     return data
 
 
-def attempt_token(path: str | Path, retry_failed: bool = True) -> str:
-    """The 'attempt' parameter of a scene job.
+def failure_history(result: str | Path) -> list[str]:
+    """Ids of the failures recorded next to a scene's result, oldest first."""
+    d = Path(result).parent / "failures"
+    return sorted(p.stem for p in d.glob("*.json")) if d.is_dir() else []
 
-    Snakemake re-runs a job whose parameters changed.  A finished scene returns
-    the token it was made with (stored in its record), so it is never re-run.
-    A failed scene returns a new token derived from its failure (when
-    ``retry_failed``), so the next start re-runs it, and only it.
+
+def attempt_token(path: str | Path, retry_failed: bool = True) -> str:
+    """The 'attempt' parameter of a scene job; Snakemake re-runs a job whose parameters changed.
+
+    It is a function of the scene's failure history only (``failures/*.json``,
+    which a re-run never deletes): ``new`` without failures, else
+    ``retry-after-<latest failure>``.  So a finished scene keeps the token it was
+    started with and is never re-run, while each new failure changes the token
+    and the next start re-runs that scene, and only it.  With ``retry_failed``
+    off, a failed scene keeps the token it was started with.
     """
-    rec = read_result(path)
-    if rec is None:
-        return "new"
-    tok = str(rec.get("attempt_token", "new"))
-    if rec["status"] == "failed" and retry_failed:
-        return f"retry-after-{rec.get('failure_id', 'unknown')}"
-    return tok
+    hist = failure_history(path)
+    if not retry_failed:
+        rec = read_result(path)
+        if rec is not None and rec["status"] == "failed":
+            hist = [h for h in hist if h != rec.get("failure_id")]
+    return f"retry-after-{hist[-1]}" if hist else "new"
 
 
 @contextlib.contextmanager
@@ -592,7 +618,7 @@ def _run_solver(scene: Scene, workdir, progress: bool):
 
 
 def execute_scene(scene_dict: Mapping, out: str | Path, *, campaign: str = "", scene_id: str = "",
-                  token: str = "new", log: str | Path | None = None, workdir: str | Path | None = None,
+                  log: str | Path | None = None, workdir: str | Path | None = None,
                   repo: str | Path = ".", progress: bool = True, keep_workdir: bool = True) -> dict:
     """Run one scene and write its record to ``out`` (atomically).  Returns the record.
 
@@ -604,7 +630,8 @@ def execute_scene(scene_dict: Mapping, out: str | Path, *, campaign: str = "", s
     rev, dirty = git_revision(repo)
     rec: dict[str, Any] = {
         "status": None, "campaign": campaign, "scene_id": scene_id, "label": scene.label,
-        "scene": scene.to_dict(), "attempt_token": token, "git_revision": rev, "git_dirty": dirty,
+        "scene": scene.to_dict(), "attempt": len(failure_history(out)) + 1,
+        "git_revision": rev, "git_dirty": dirty,
         "host": socket.gethostname(), "pid": os.getpid(),
         "started_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
@@ -615,7 +642,7 @@ def execute_scene(scene_dict: Mapping, out: str | Path, *, campaign: str = "", s
     t0 = time.perf_counter()
     c0 = os.times()
     with redirect_output(log):
-        print(f"[{rec['started_at']}] scene {scene_id or scene.label} ({scene.solver}) attempt {token}",
+        print(f"[{rec['started_at']}] scene {scene_id or scene.label} ({scene.solver}) attempt {rec['attempt']}",
               file=sys.stderr, flush=True)
         try:
             res = _run_solver(scene, wd, progress)
@@ -636,7 +663,7 @@ def execute_scene(scene_dict: Mapping, out: str | Path, *, campaign: str = "", s
             (c1.children_user - c0.children_user) + (c1.children_system - c0.children_system)
         rec["finished_at"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
         if rec["status"] == "failed":
-            rec["failure_id"] = f"{rec['finished_at']}-{os.getpid()}-{time.time_ns() % 10**9}"
+            rec["failure_id"] = f"{time.time_ns():020d}-{os.getpid()}"  # sorts by time
         print(f"[{rec['finished_at']}] status {rec['status']} in {rec['wall_seconds']:.2f} s",
               file=sys.stderr, flush=True)
     if wd is not None and not keep_workdir and rec["status"] == "ok":
@@ -645,7 +672,7 @@ def execute_scene(scene_dict: Mapping, out: str | Path, *, campaign: str = "", s
         shutil.rmtree(wd, ignore_errors=True)
     if rec["status"] == "failed":
         # Every failure is also kept on its own: Snakemake replaces result.json on a re-run.
-        write_json_atomic(Path(out).parent / "failures" / f"{_path_safe(rec['failure_id'])}.json", rec)
+        write_json_atomic(Path(out).parent / "failures" / f"{rec['failure_id']}.json", rec)
     write_json_atomic(out, rec)
     return rec
 
@@ -690,7 +717,7 @@ RESULT_COLUMNS = (
     "scene_id", "grids", "status", "error", "solver", "method", "regime",
     "beta", "beta_err", "beta_stat_err", "beta_total_err", "lambda", "lambda_err", "fit_error",
     "Gamma", "a_omega", "events", "steps", "wall_seconds", "cpu_seconds", "events_per_second",
-    "n_samples", "git_revision", "git_dirty", "versions", "finished_at", "attempt_token", "result_file",
+    "n_samples", "git_revision", "git_dirty", "versions", "finished_at", "attempt", "result_file",
     "scene",
 )
 
@@ -725,7 +752,7 @@ def aggregate(camp: Campaign, results_root: str | Path = "results"):
         else:
             row.update(status=rec["status"], git_revision=rec.get("git_revision"),
                        git_dirty=rec.get("git_dirty"), finished_at=rec.get("finished_at"),
-                       attempt_token=rec.get("attempt_token"), cpu_seconds=rec.get("cpu_seconds"))
+                       attempt=rec.get("attempt"), cpu_seconds=rec.get("cpu_seconds"))
             if rec["status"] == "failed":
                 err = rec.get("error") or {}
                 row.update(error=f"{err.get('type')}: {err.get('message')}",

@@ -50,7 +50,7 @@ def save_png(fig, path: str | Path) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=120, bbox_inches="tight")
+    fig.savefig(buf, format="png", dpi=120)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
     with os.fdopen(fd, "wb") as fh:
         fh.write(buf.getvalue())
@@ -90,7 +90,7 @@ def trajectories(paths, labels, out_png, out_csv, titles=None):
     n = len(paths)
     cols = min(3, max(n, 1))
     rows = max(1, math.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), layout="constrained", squeeze=False)
     frames = []
     for k, (p, lab) in enumerate(zip(paths, labels)):
         ax = axes[k // cols][k % cols]
@@ -183,7 +183,7 @@ def beta_map(scenes, slice_id, out_png, out_csv, grids=None, size=3, n_sigma=1.0
     and next to it the map of beta's total error."""
     plt = _mpl()
     tab = maxima_table(scenes, slice_id, grids, size, n_sigma, include_edge)
-    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11.5, 4.6))
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11.5, 4.6), layout="constrained")
     if tab.empty:
         _note_empty(ax, f"no scenes in slice {slice_id}")
         ax2.axis("off")
@@ -242,7 +242,7 @@ def maxima(tables, out_png, out_csv):
     plt = _mpl()
     allm = pd.concat([t[t["counted"]] for t in tables if len(t)], ignore_index=True) \
         if any(len(t) for t in tables) else pd.DataFrame()
-    fig, ax = plt.subplots(figsize=(6, 4.6))
+    fig, ax = plt.subplots(figsize=(6, 4.6), layout="constrained")
     if allm.empty:
         _note_empty(ax, "no local maximum of beta stands above the error bars")
     else:
@@ -296,7 +296,7 @@ def lambda_fits(maxima_df, out_png_a, out_png_aw, out_csv, min_points=3):
         pts = pts[np.isfinite(pts["lambda"].astype(float))]
     fits = []
     for xcol, out_png, xlabel in (("a", out_png_a, "a / d"), ("a_omega", out_png_aw, "a omega (units sqrt(g d))")):
-        fig, ax = plt.subplots(figsize=(6, 4.4))
+        fig, ax = plt.subplots(figsize=(6, 4.4), layout="constrained")
         rows = _fit_rows(pts, xcol, min_points) if len(pts) else []
         fits += rows
         if len(pts):
@@ -362,45 +362,61 @@ def atlas_table(scenes, profiles, grids, flat_tol=0.1, min_solid=3, dilation_rat
 
 
 def atlas(scenes, profiles, grids, out_png, out_csv, **crit):
-    """Regime atlas over (N, e): where a solid-like lower part with a dilated upper part appears,
-    and the same against N(1-e)."""
+    """Regime atlas over (N, e): one panel per forcing point, colour = solid-like fraction n_s/N,
+    cells with a solid-like lower part under a dilated upper part outlined; and the solid-like
+    fraction against N(1-e) with the onset of the two-part column."""
     plt = _mpl()
     tab = atlas_table(scenes, profiles, grids, **crit)
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
-    if tab.empty:
+    groups = list(tab.groupby(["omega", "a"], sort=True)) if len(tab) else []
+    n = max(len(groups), 1)
+    fig, axes = plt.subplots(1, n + 1, figsize=(4.6 * (n + 1), 4.4), layout="constrained", squeeze=False)
+    axes = axes[0]
+    if not groups:
         _note_empty(axes[0], "no atlas scenes")
         axes[1].axis("off")
-    else:
-        points = tab.groupby(["omega", "a"], sort=True)
-        cmap = plt.get_cmap("tab10")
-        for k, ((w, a), g) in enumerate(points):
-            ok = g[g["two_part"].notna()]
-            off = 0.12 * (k - (points.ngroups - 1) / 2)
-            yes = ok[ok["two_part"].astype(bool)]
-            no = ok[~ok["two_part"].astype(bool)]
-            axes[0].scatter(no["e"] + 0 * off, no["N"] + off * 4, marker="o", facecolors="none",
-                            edgecolors=cmap(k), s=40, label=f"omega={w:g}, a={a:g}: no")
-            axes[0].scatter(yes["e"], yes["N"] + off * 4, marker="o", color=cmap(k), s=40,
-                            label=f"omega={w:g}, a={a:g}: solid below, dilated above")
-            for _, r in ok.iterrows():
-                axes[0].annotate(str(r["regime"]), (r["e"], r["N"] + off * 4), fontsize=5,
-                                 xytext=(3, 2), textcoords="offset points")
-            fail = g[g["status"] != "ok"]
-            if len(fail):
-                axes[0].scatter(fail["e"], fail["N"] + off * 4, marker="x", c="red", s=30)
-            x = ok["N_1_minus_e"].astype(float)
-            axes[1].plot(x, ok["solid_fraction"].astype(float), "o", color=cmap(k), mfc="none", ms=5)
-            axes[1].plot(x[ok["two_part"].astype(bool)], ok["solid_fraction"][ok["two_part"].astype(bool)].astype(float),
-                         "o", color=cmap(k), ms=5, label=f"omega={w:g}, a={a:g} (filled: two-part)")
-        axes[0].set_xlabel("e = e'")
-        axes[0].set_ylabel("N")
-        axes[0].set_title("Solid-like lower part under a dilated upper part (filled)", fontsize=9)
-        axes[0].legend(fontsize=5, loc="best")
-        axes[1].set_xscale("symlog", linthresh=0.1)
-        axes[1].set_xlabel("N (1 - e)")
-        axes[1].set_ylabel("solid-like fraction n_s / N")
-        axes[1].set_title("Solid-like fraction against N(1-e)", fontsize=9)
-        axes[1].legend(fontsize=6)
+    cmap = plt.get_cmap("tab10")
+    for k, ((w, a), g) in enumerate(groups):
+        ax = axes[k]
+        es = sorted(g["e"].unique())
+        Ns = sorted(g["N"].unique())
+        F = np.full((len(Ns), len(es)), np.nan)
+        for _, r in g.iterrows():
+            i, j = Ns.index(r["N"]), es.index(r["e"])
+            if r["solid_fraction"] is not None and np.isfinite(float(r["solid_fraction"])):
+                F[i, j] = float(r["solid_fraction"])
+            label = "failed" if r["status"] != "ok" else str(r["regime"])
+            if r["two_part"] is True or r["two_part"] == 1.0:
+                ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, ec="red", lw=2))
+            ax.text(j, i, label, ha="center", va="center", fontsize=6, color="k")
+        im = ax.imshow(F, origin="lower", cmap="Blues", vmin=0, vmax=1, aspect="auto")
+        ax.set_xticks(range(len(es)), [f"{x:g}" for x in es])
+        ax.set_yticks(range(len(Ns)), [str(int(x)) for x in Ns])
+        ax.set_xlabel("e = e'")
+        ax.set_ylabel("N")
+        ax.set_title(f"omega = {w:g}, a = {a:g}: red = solid below, dilated above", fontsize=8)
+        if k == len(groups) - 1:
+            fig.colorbar(im, ax=ax, label="solid-like fraction n_s / N")
+        ok = g[g["two_part"].notna()]
+        x = ok["N_1_minus_e"].astype(float)
+        yes = ok["two_part"].astype(bool)
+        axes[-1].plot(x[~yes], ok["solid_fraction"][~yes].astype(float), "o", mfc="none", color=cmap(k), ms=6)
+        axes[-1].plot(x[yes], ok["solid_fraction"][yes].astype(float), "o", color=cmap(k), ms=6,
+                      label=f"omega={w:g}, a={a:g} (filled: two-part)")
+        from .maps import onset
+
+        _, _, _, thr = onset(x, yes)
+        if np.isfinite(thr):
+            axes[-1].axvline(thr, color=cmap(k), ls=":", lw=1)
+    if groups:
+        axes[-1].set_xscale("log")
+        from matplotlib.ticker import NullFormatter
+
+        axes[-1].xaxis.set_minor_formatter(NullFormatter())
+        axes[-1].set_xlabel("N (1 - e)")
+        axes[-1].set_ylabel("solid-like fraction n_s / N")
+        axes[-1].set_title("against N(1-e); dotted: onset estimate", fontsize=8)
+        axes[-1].legend(fontsize=6)
+    fig.suptitle("Regime atlas: solid-like lower part under a dilated upper part", fontsize=10)
     save_png(fig, out_png)
     write_csv_atomic(tab, out_csv)
     return tab
@@ -445,7 +461,7 @@ def crosscheck(scenes, profiles, grids, out_png, out_csv):
     plt = _mpl()
     tab = crosscheck_table(scenes, grids)
     n = max(len(tab), 1)
-    fig, axes = plt.subplots(1, 1 + n, figsize=(4.6 * (1 + n), 4.2), squeeze=False)
+    fig, axes = plt.subplots(1, 1 + n, figsize=(4.6 * (1 + n), 4.2), layout="constrained", squeeze=False)
     ax = axes[0][0]
     if tab.empty:
         _note_empty(ax, "no LAMMPS/reference pairs")

@@ -185,21 +185,34 @@ def test_read_result_rejects_truncated_and_unknown_records(tmp_path):
 
 def test_attempt_token_changes_only_for_failed_records(tmp_path):
     p = tmp_path / "result.json"
+
+    def fail(fid):
+        rec = {"status": "failed", "failure_id": fid}
+        C.write_json_atomic(tmp_path / "failures" / f"{fid}.json", rec)
+        C.write_json_atomic(p, rec)
+
     assert C.attempt_token(p) == "new"
-    C.write_json_atomic(p, {"status": "ok", "attempt_token": "new"})
-    assert C.attempt_token(p) == "new"  # finished: the token it was made with -> no re-run
-    C.write_json_atomic(p, {"status": "failed", "attempt_token": "new", "failure_id": "F1"})
+    C.write_json_atomic(p, {"status": "ok"})
+    assert C.attempt_token(p) == "new"  # finished first time: the token it started with
+    p.unlink()
+    fail("0001")
     t1 = C.attempt_token(p)
-    assert t1 != "new"  # failed: a new token -> Snakemake re-runs it
-    assert C.attempt_token(p, retry_failed=False) == "new"
-    C.write_json_atomic(p, {"status": "failed", "attempt_token": t1, "failure_id": "F2"})
-    assert C.attempt_token(p) not in (t1, "new")  # failed again: re-run again
-    C.write_json_atomic(p, {"status": "ok", "attempt_token": t1})
-    assert C.attempt_token(p) == t1  # the retry finished: stable from now on
+    assert t1 != "new"  # failed: a new token, so Snakemake re-runs it
+    assert C.attempt_token(p, retry_failed=False) == "new"  # ... unless retries are off
+    p.unlink()  # Snakemake removes the output before the re-run
+    assert C.attempt_token(p) == t1  # the job is started with t1
+    fail("0002")
+    t2 = C.attempt_token(p)
+    assert t2 not in (t1, "new")  # failed again: re-run again
+    assert C.attempt_token(p, retry_failed=False) == t1
+    p.unlink()
+    C.write_json_atomic(p, {"status": "ok"})
+    assert C.attempt_token(p) == t2  # the retry finished: stable from now on, nothing re-runs
+    assert C.failure_history(p) == ["0001", "0002"]
 
 
 def _record(scene, status, **res):
-    rec = {"status": status, "scene": scene.to_dict(), "attempt_token": "new", "git_revision": "abc",
+    rec = {"status": status, "scene": scene.to_dict(), "attempt": 1, "git_revision": "abc",
            "git_dirty": False, "cpu_seconds": 0.5, "wall_seconds": 0.6, "finished_at": "now"}
     if status == "ok":
         rec["result"] = {"beta": 0.5, "beta_err": 0.01, "beta_stat_err": 0.02, "beta_total_err": 0.0224,

@@ -70,7 +70,7 @@ def test_failed_scene_is_marked_failed_and_retried_alone(tmp_path):
             assert after[p] == m and _attempts(p) == 1  # untouched
     rec2 = read_result(failed_path)
     assert rec2["failure_id"] != rec["failure_id"]
-    assert rec2["attempt_token"] == f"retry-after-{rec['failure_id']}"
+    assert rec["attempt"] == 1 and rec2["attempt"] == 2
     history = sorted((failed_path.parent / "failures").glob("*.json"))
     assert len(history) == 2  # both failures kept
     assert {read_result(h)["failure_id"] for h in history} == {rec["failure_id"], rec2["failure_id"]}
@@ -79,8 +79,8 @@ def test_failed_scene_is_marked_failed_and_retried_alone(tmp_path):
 
     # with retry_failed: false the failed scene is left alone
     proc3 = run_snakemake(tmp_path, CONFIGS / "fail.yaml", "--cores", "2", "--dry-run",
-                          "--config", "retry_failed=false", timeout=300)
-    assert proc3.returncode == 0 and "Nothing to be done" in proc3.stdout + proc3.stderr
+                          "--config", "retry_failed=False", timeout=300)
+    assert proc3.returncode == 0 and "Nothing to be done" in proc3.stdout + proc3.stderr, proc3.stdout[-3000:]
 
 
 def _incomplete_outputs(workdir: Path) -> set[Path]:

@@ -7,7 +7,6 @@ execute_scene(
     sm.output.result,
     campaign=sm.wildcards.campaign,
     scene_id=sm.params.scene_id,
-    token=sm.params.attempt,
     log=sm.log[0],
     repo=sm.params.repo,
     keep_workdir=sm.params.keep_lammps_files,
