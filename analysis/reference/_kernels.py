@@ -388,8 +388,11 @@ def plate_search(t0, z, v, off, prm, lazy, r_override):
             return 0.0, K_COLLIDE, -d0
     # ---- the window where a root is possible: the bead inside the plate's band
     amp = prm[AMP]
-    hi_l = prm[PC] + amp + off
-    lo_l = prm[PC] - amp + off
+    # padded so that f < 0 strictly at the window's end (a root at a band edge, e.g.
+    # a static plate, stays inside the window)
+    pad = 1e-6 * (1.0 + amp)
+    hi_l = prm[PC] + amp + off + pad
+    lo_l = prm[PC] - amp + off - pad
     tau_exit = _exit_time(z - lo_l, v, g)
     s1a, s1b, s2a, s2b = 0.0, 0.0, INF, INF
     if z > hi_l:
@@ -535,7 +538,7 @@ def plate_search(t0, z, v, off, prm, lazy, r_override):
 # =========================================================================== exact event-driven loop
 
 # scalar state sc[...]
-S_T, S_PLT, S_PLK, S_PLW, S_TO, S_M, S_MINGAP, S_MAXE, S_ELAST, S_TMINGAP = range(10)
+S_T, S_PLT, S_PLK, S_PLW, S_TO, S_M, S_MINGAP, S_MAXE, S_TLASTC, S_TMINGAP = range(10)
 NSC = 10
 # counters cnt[...]
 C_IT, C_PAIR, C_PLATE, C_TOP, C_JOIN, C_TAKEOFF, C_STICK, C_RECHECK, C_TCEL, C_K, C_LOG, C_ZERO = range(12)
@@ -547,7 +550,7 @@ MODE_NONE, MODE_TC, MODE_CLUSTER = 0, 1, 2
 # status
 ST_OK, ST_BUDGET, ST_NAN, ST_OVERLAP = 0, 1, 2, 3
 # log kinds
-L_PAIR, L_PLATE, L_TOP, L_JOIN, L_TAKEOFF, L_STICK_PAIR, L_STICK_PLATE, L_RECHECK = 1, 2, 3, 4, 5, 6, 7, 8
+L_PAIR, L_PLATE, L_TOP, L_JOIN, L_TAKEOFF, L_STICK_PAIR, L_STICK_PLATE = 1, 2, 3, 4, 5, 6, 7
 
 OVERLAP_TOL = 1e-9
 
@@ -572,34 +575,27 @@ def _pair_time(j, t, t_ref, z_ref, v_ref, g):
 
 
 @njit(cache=True)
-def _replate(t, prm, iprm, t_ref, z_ref, v_ref, sc, N, force_full, r_override):
-    m = int(sc[S_M])
+def _plate_event(t, m, N, prm, lazy, t_ref, z_ref, v_ref, r_override):
+    """(time, kind, approach speed) of the next plate event of bead m (the lowest free one)."""
     if m >= N:
-        sc[S_PLT] = INF
-        sc[S_PLK] = K_NONE
-        sc[S_PLW] = 0.0
-        return
+        return INF, K_NONE, 0.0
     z, v = _pos(m, t, t_ref, z_ref, v_ref, prm[G])
-    lazy = 0 if force_full else iprm[I_LAZY]
     tau, kind, w = plate_search(t, z, v, m + 0.5, prm, lazy, r_override)
     if kind == K_NONE:
-        sc[S_PLT] = INF
-    else:
-        sc[S_PLT] = t + tau
-    sc[S_PLK] = kind
-    sc[S_PLW] = w
+        return INF, kind, w
+    return t + tau, kind, w
 
 
-@njit(cache=True)
-def _log(cnt, logf, logi, iprm, t, kind, bead, w, u):
-    k = cnt[C_LOG]
-    if k < iprm[I_LOGCAP]:
-        logf[k, 0] = t
-        logf[k, 1] = w
-        logf[k, 2] = u
-        logi[k, 0] = kind
-        logi[k, 1] = bead
-        cnt[C_LOG] = k + 1
+@njit(cache=True, inline="always")
+def _log(logf, logi, nlog, cap, t, kind, bead, w, u):
+    if nlog < cap:
+        logf[nlog, 0] = t
+        logf[nlog, 1] = w
+        logf[nlog, 2] = u
+        logi[nlog, 0] = kind
+        logi[nlog, 1] = bead
+        return nlog + 1
+    return nlog
 
 
 @njit(cache=True)
@@ -640,15 +636,16 @@ def _energy(t, prm, t_ref, z_ref, v_ref, m, N):
 
 
 @njit(cache=True)
-def _join(t, prm, iprm, t_ref, z_ref, v_ref, bond, pt, sc, cnt, N, logf, logi):
-    """Bead m (and, in cluster mode, the enduring chain above it) starts riding on the plate."""
-    m = int(sc[S_M])
+def _join(t, m, to_t, prm, cluster, bond, pt, N):
+    """Bead m (and, in cluster mode, the enduring chain above it) starts riding on the plate.
+
+    Returns the new number of riding beads and take-off time."""
     hi = m
-    if iprm[I_MODE] == MODE_CLUSTER:
+    if cluster:
         while hi < N - 1 and bond[hi] != 0:
             hi += 1
     if m == 0:
-        sc[S_TO] = next_takeoff(t, prm)
+        to_t = next_takeoff(t, prm)
     for q in range(m, hi + 1):
         if q < N - 1:
             bond[q] = 0
@@ -656,30 +653,55 @@ def _join(t, prm, iprm, t_ref, z_ref, v_ref, bond, pt, sc, cnt, N, logf, logi):
             pt[q - 1] = INF
     if hi < N - 1:
         pt[hi] = INF
-    sc[S_M] = hi + 1
-    cnt[C_JOIN] += 1
-    _log(cnt, logf, logi, iprm, t, L_JOIN, m, 0.0, 0.0)
-    _replate(t, prm, iprm, t_ref, z_ref, v_ref, sc, N, False, -1.0)
+    return hi + 1, to_t
 
 
 @njit(cache=True)
 def run_exact(prm, iprm, budget_rate, t_ref, z_ref, v_ref, tlast, bond, pt, sc, cnt, ts, k_stop, zs,
               en, logf, logi):
-    """Advance until sample k_stop - 1 has been taken.  Returns a status code."""
+    """Advance until sample k_stop - 1 has been taken.  Returns a status code.
+
+    The hot scalars live in locals for the duration of the call and are stored back
+    into ``sc`` and ``cnt`` before it returns (chunking does not change the result)."""
     N = z_ref.shape[0]
     g = prm[G]
-    T = prm[PER]
+    invT = 1.0 / prm[PER]
     e = prm[E]
     ew = prm[EW]
     tcm = prm[TC]
     vst = prm[VST]
     mode = iprm[I_MODE]
+    cluster = mode == MODE_CLUSTER
+    tcmode = mode == MODE_TC
+    lazy = iprm[I_LAZY]
     check = iprm[I_CHECK]
-    K = ts.shape[0]
-    k = cnt[C_K]
+    cap = iprm[I_LOGCAP]
     npair = N - 1
+    # ---- locals
+    t_now = sc[S_T]
+    plt = sc[S_PLT]
+    plk = int(sc[S_PLK])
+    plw = sc[S_PLW]
+    to_t = sc[S_TO]
+    m = int(sc[S_M])
+    mingap = sc[S_MINGAP]
+    tmingap = sc[S_TMINGAP]
+    maxe = sc[S_MAXE]
+    tlastc = sc[S_TLASTC]
+    it = cnt[C_IT]
+    n_pair = cnt[C_PAIR]
+    n_plate = cnt[C_PLATE]
+    n_top = cnt[C_TOP]
+    n_join = cnt[C_JOIN]
+    n_to = cnt[C_TAKEOFF]
+    n_stick = cnt[C_STICK]
+    n_re = cnt[C_RECHECK]
+    n_tcel = cnt[C_TCEL]
+    k = cnt[C_K]
+    nlog = cnt[C_LOG]
+    n_zero = cnt[C_ZERO]
+    status = ST_OK
     while k < k_stop:
-        t_now = sc[S_T]
         # ---- the next event: min-scan over pairs, plate, take-off, sample
         tmin = INF
         jmin = -1
@@ -688,27 +710,27 @@ def run_exact(prm, iprm, budget_rate, t_ref, z_ref, v_ref, tlast, bond, pt, sc, 
                 tmin = pt[j]
                 jmin = j
         ev = 0  # 0 pair, 1 plate, 2 take-off, 3 sample
-        if sc[S_PLT] < tmin:
-            tmin = sc[S_PLT]
+        if plt < tmin:
+            tmin = plt
             ev = 1
-        if sc[S_TO] < tmin:
-            tmin = sc[S_TO]
+        if to_t < tmin:
+            tmin = to_t
             ev = 2
-        tsk = ts[k]
-        if tsk <= tmin:
-            tmin = tsk
+        if ts[k] <= tmin:
+            tmin = ts[k]
             ev = 3
         if tmin != tmin:
-            return ST_NAN
+            status = ST_NAN
+            break
         if tmin < t_now:
             tmin = t_now  # rounding of a zero-time event
-        sc[S_T] = tmin
+        t_now = tmin
         te = tmin
         if ev == 3:
-            m = int(sc[S_M])
             zp, vp, _ = plate_state(te, prm)
             energy = 0.0
             zprev = 0.0
+            bad = False
             for j in range(N):
                 if j < m:
                     zj = zp + j + 0.5
@@ -716,40 +738,43 @@ def run_exact(prm, iprm, budget_rate, t_ref, z_ref, v_ref, tlast, bond, pt, sc, 
                 else:
                     zj, vj = _pos(j, te, t_ref, z_ref, v_ref, g)
                 if zj != zj or vj != vj:
-                    return ST_NAN
+                    bad = True
                 zs[k, j] = zj
                 energy += 0.5 * vj * vj + g * zj
                 gap = (zj - 0.5 - zp) if j == 0 else (zj - zprev - 1.0)
-                if gap < sc[S_MINGAP]:
-                    sc[S_MINGAP] = gap
-                    sc[S_TMINGAP] = te
+                if gap < mingap:
+                    mingap = gap
+                    tmingap = te
                 zprev = zj
             en[k] = energy
-            if energy > sc[S_MAXE]:
-                sc[S_MAXE] = energy
+            if energy > maxe:
+                maxe = energy
             k += 1
-            cnt[C_K] = k
-            if sc[S_MINGAP] < -OVERLAP_TOL:
-                return ST_OVERLAP
+            if bad:
+                status = ST_NAN
+                break
+            if mingap < -OVERLAP_TOL:
+                status = ST_OVERLAP
+                break
             continue
         # ---- a physical event: the hang guard first
-        cnt[C_IT] += 1
-        if cnt[C_IT] > budget_rate * (te / T + 1.0):
-            return ST_BUDGET
-        m = int(sc[S_M])
+        it += 1
+        if it > budget_rate * (te * invT + 1.0):
+            status = ST_BUDGET
+            break
         if ev == 0:
             j = jmin
             z1, v1 = _pos(j, te, t_ref, z_ref, v_ref, g)
             z2, v2 = _pos(j + 1, te, t_ref, z_ref, v_ref, g)
             w = v1 - v2
             gap = z2 - z1 - 1.0
-            if gap < sc[S_MINGAP]:
-                sc[S_MINGAP] = gap
-                sc[S_TMINGAP] = te
+            if gap < mingap:
+                mingap = gap
+                tmingap = te
             if w <= 0.0:
                 pt[j] = _pair_time(j, te, t_ref, z_ref, v_ref, g)
                 continue
-            if mode == MODE_CLUSTER and e * w < vst:
+            if cluster and e * w < vst:
                 # enduring contact (the pair would separate slower than v_stick):
                 # merge the two rigid chains at their common velocity
                 lo = j
@@ -771,19 +796,20 @@ def run_exact(prm, iprm, budget_rate, t_ref, z_ref, v_ref, tlast, bond, pt, sc, 
                 for q in range(lo, hi):
                     bond[q] = 1
                     pt[q] = INF
-                cnt[C_STICK] += 1
-                _log(cnt, logf, logi, iprm, te, L_STICK_PAIR, j, w, 0.0)
+                n_stick += 1
+                if cap > 0:
+                    nlog = _log(logf, logi, nlog, cap, te, L_STICK_PAIR, j, w, 0.0)
                 if hi < N - 1:
                     pt[hi] = _pair_time(hi, te, t_ref, z_ref, v_ref, g)
                 if lo == m:
-                    _replate(te, prm, iprm, t_ref, z_ref, v_ref, sc, N, False, -1.0)
+                    plt, plk, plw = _plate_event(te, m, N, prm, lazy, t_ref, z_ref, v_ref, -1.0)
                 elif lo > m:
                     pt[lo - 1] = _pair_time(lo - 1, te, t_ref, z_ref, v_ref, g)
             else:
                 ee = e
-                if mode == MODE_TC and (te - tlast[j] < tcm or te - tlast[j + 1] < tcm):
+                if tcmode and (te - tlast[j] < tcm or te - tlast[j + 1] < tcm):
                     ee = 1.0
-                    cnt[C_TCEL] += 1
+                    n_tcel += 1
                 u1 = 0.5 * ((1.0 - ee) * v1 + (1.0 + ee) * v2)
                 u2 = 0.5 * ((1.0 + ee) * v1 + (1.0 - ee) * v2)
                 t_ref[j] = te
@@ -794,45 +820,56 @@ def run_exact(prm, iprm, budget_rate, t_ref, z_ref, v_ref, tlast, bond, pt, sc, 
                 v_ref[j + 1] = u2
                 tlast[j] = te
                 tlast[j + 1] = te
-                bond[j] = 0
-                if j >= 1:
-                    bond[j - 1] = 0
-                if j + 1 < N - 1:
-                    bond[j + 1] = 0
-                cnt[C_PAIR] += 1
-                if te == t_now:
-                    cnt[C_ZERO] += 1
-                _log(cnt, logf, logi, iprm, te, L_PAIR, j, w, u2 - u1)
-                pt[j] = _pair_time(j, te, t_ref, z_ref, v_ref, g)
-                if j + 1 < N - 1:
+                if cluster:
+                    bond[j] = 0
+                    if j >= 1:
+                        bond[j - 1] = 0
+                    if j + 1 < N - 1:
+                        bond[j + 1] = 0
+                n_pair += 1
+                if te == tlastc:
+                    n_zero += 1
+                tlastc = te
+                if cap > 0:
+                    nlog = _log(logf, logi, nlog, cap, te, L_PAIR, j, w, u2 - u1)
+                # the pair itself separates now: no new collision of (j, j+1)
+                pt[j] = INF
+                if j + 1 < npair:
                     pt[j + 1] = _pair_time(j + 1, te, t_ref, z_ref, v_ref, g)
                 if j == m:
-                    _replate(te, prm, iprm, t_ref, z_ref, v_ref, sc, N, False, -1.0)
+                    plt, plk, plw = _plate_event(te, m, N, prm, lazy, t_ref, z_ref, v_ref, -1.0)
                 elif j > m:
                     pt[j - 1] = _pair_time(j - 1, te, t_ref, z_ref, v_ref, g)
         elif ev == 1:
-            kind = int(sc[S_PLK])
-            if kind == K_RECHECK:
-                cnt[C_RECHECK] += 1
-                _replate(te, prm, iprm, t_ref, z_ref, v_ref, sc, N, True, -1.0)
+            if plk == K_RECHECK:
+                n_re += 1
+                plt, plk, plw = _plate_event(te, m, N, prm, 0, t_ref, z_ref, v_ref, -1.0)
                 continue
-            if kind == K_JOIN:
-                _join(te, prm, iprm, t_ref, z_ref, v_ref, bond, pt, sc, cnt, N, logf, logi)
+            if plk == K_JOIN:
+                n_join += 1
+                if cap > 0:
+                    nlog = _log(logf, logi, nlog, cap, te, L_JOIN, m, 0.0, 0.0)
+                m, to_t = _join(te, m, to_t, prm, cluster, bond, pt, N)
+                plt, plk, plw = _plate_event(te, m, N, prm, lazy, t_ref, z_ref, v_ref, -1.0)
                 continue
             # a collision of bead m with the plate (m = 0) or with the riding stack's top
-            w = sc[S_PLW]
+            w = plw
             zm, vm = _pos(m, te, t_ref, z_ref, v_ref, g)
             zp, vp, ap = plate_state(te, prm)
             gap = zm - (m + 0.5) - zp
-            if gap < sc[S_MINGAP]:
-                sc[S_MINGAP] = gap
-                sc[S_TMINGAP] = te
-            if mode == MODE_CLUSTER and (ew if m == 0 else e) * w < vst:
+            if gap < mingap:
+                mingap = gap
+                tmingap = te
+            if cluster and (ew if m == 0 else e) * w < vst:
                 push = pushing_at(phase_r(te, prm), prm)
-                cnt[C_STICK] += 1
-                _log(cnt, logf, logi, iprm, te, L_STICK_PLATE, m, w, 0.0)
+                n_stick += 1
+                if cap > 0:
+                    nlog = _log(logf, logi, nlog, cap, te, L_STICK_PLATE, m, w, 0.0)
                 if push:
-                    _join(te, prm, iprm, t_ref, z_ref, v_ref, bond, pt, sc, cnt, N, logf, logi)
+                    n_join += 1
+                    if cap > 0:
+                        nlog = _log(logf, logi, nlog, cap, te, L_JOIN, m, 0.0, 0.0)
+                    m, to_t = _join(te, m, to_t, prm, cluster, bond, pt, N)
                 else:
                     # the plate falls faster than g: the chain takes the plate's velocity and leaves
                     hi = m
@@ -845,33 +882,35 @@ def run_exact(prm, iprm, budget_rate, t_ref, z_ref, v_ref, tlast, bond, pt, sc, 
                         v_ref[q] = vp
                     if hi < N - 1:
                         pt[hi] = _pair_time(hi, te, t_ref, z_ref, v_ref, g)
-                    _replate(te, prm, iprm, t_ref, z_ref, v_ref, sc, N, False, -1.0)
+                plt, plk, plw = _plate_event(te, m, N, prm, lazy, t_ref, z_ref, v_ref, -1.0)
                 continue
+            if te == tlastc:
+                n_zero += 1
+            tlastc = te
             if m == 0:
                 ee = ew
-                if mode == MODE_TC and te - tlast[0] < tcm:
+                if tcmode and te - tlast[0] < tcm:
                     ee = 1.0
-                    cnt[C_TCEL] += 1
+                    n_tcel += 1
                 u = vp + ee * w
                 t_ref[0] = te
                 z_ref[0] = zm
                 v_ref[0] = u
                 tlast[0] = te
                 bond[0] = 0
-                cnt[C_PLATE] += 1
-                if te == t_now:
-                    cnt[C_ZERO] += 1
-                _log(cnt, logf, logi, iprm, te, L_PLATE, 0, w, ee * w)
-                _replate(te, prm, iprm, t_ref, z_ref, v_ref, sc, N, False, -1.0)
-                if N > 1:
+                n_plate += 1
+                if cap > 0:
+                    nlog = _log(logf, logi, nlog, cap, te, L_PLATE, 0, w, ee * w)
+                plt, plk, plw = _plate_event(te, 0, N, prm, lazy, t_ref, z_ref, v_ref, -1.0)
+                if npair > 0:
                     pt[0] = _pair_time(0, te, t_ref, z_ref, v_ref, g)
             else:
                 # bead m hits bead m-1, which rides on the plate: Eq. (4) with v_{m-1} = v_p;
                 # bead m-1 is knocked off the stack (independent-collision model)
                 ee = e
-                if mode == MODE_TC and (te - tlast[m] < tcm or te - tlast[m - 1] < tcm):
+                if tcmode and (te - tlast[m] < tcm or te - tlast[m - 1] < tcm):
                     ee = 1.0
-                    cnt[C_TCEL] += 1
+                    n_tcel += 1
                 vme = vp - w
                 ulo = 0.5 * ((1.0 - ee) * vp + (1.0 + ee) * vme)
                 uhi = 0.5 * ((1.0 + ee) * vp + (1.0 - ee) * vme)
@@ -886,17 +925,16 @@ def run_exact(prm, iprm, budget_rate, t_ref, z_ref, v_ref, tlast, bond, pt, sc, 
                 bond[m - 1] = 0
                 if m < N - 1:
                     bond[m] = 0
-                cnt[C_TOP] += 1
-                if te == t_now:
-                    cnt[C_ZERO] += 1
-                _log(cnt, logf, logi, iprm, te, L_TOP, m, w, uhi - ulo)
-                sc[S_M] = m - 1
-                if m - 1 == 0:
-                    sc[S_TO] = INF
-                pt[m - 1] = _pair_time(m - 1, te, t_ref, z_ref, v_ref, g)
-                if m < N - 1:
-                    pt[m] = _pair_time(m, te, t_ref, z_ref, v_ref, g)
-                _replate(te, prm, iprm, t_ref, z_ref, v_ref, sc, N, False, -1.0)
+                n_top += 1
+                if cap > 0:
+                    nlog = _log(logf, logi, nlog, cap, te, L_TOP, m, w, uhi - ulo)
+                m -= 1
+                if m == 0:
+                    to_t = INF
+                pt[m] = INF  # the pair (m, m+1) just separated
+                if m + 1 < npair:
+                    pt[m + 1] = _pair_time(m + 1, te, t_ref, z_ref, v_ref, g)
+                plt, plk, plw = _plate_event(te, m, N, prm, lazy, t_ref, z_ref, v_ref, -1.0)
         else:
             # take-off: the riding stack leaves the plate together, with the plate's velocity
             zp, vp, _ = plate_state(te, prm)
@@ -905,28 +943,54 @@ def run_exact(prm, iprm, budget_rate, t_ref, z_ref, v_ref, tlast, bond, pt, sc, 
                 z_ref[q] = zp + q + 0.5
                 v_ref[q] = vp
                 if q < m - 1:
-                    bond[q] = 1 if mode == MODE_CLUSTER else 0
+                    bond[q] = 1 if cluster else 0
                     pt[q] = INF
-            sc[S_M] = 0
-            sc[S_TO] = INF
-            cnt[C_TAKEOFF] += 1
-            _log(cnt, logf, logi, iprm, te, L_TAKEOFF, m, 0.0, 0.0)
+            n_to += 1
+            if cap > 0:
+                nlog = _log(logf, logi, nlog, cap, te, L_TAKEOFF, m, 0.0, 0.0)
             if m < N:
                 bond[m - 1] = 0
                 pt[m - 1] = _pair_time(m - 1, te, t_ref, z_ref, v_ref, g)
-            _replate(te, prm, iprm, t_ref, z_ref, v_ref, sc, N, False, 0.0)
+            m = 0
+            to_t = INF
+            # exactly at the inflection phase: the first piece is the convex one
+            plt, plk, plw = _plate_event(te, 0, N, prm, lazy, t_ref, z_ref, v_ref, 0.0)
         if check != 0:
-            mg = _all_gaps(te, prm, t_ref, z_ref, v_ref, int(sc[S_M]), N)
-            if mg < sc[S_MINGAP]:
-                sc[S_MINGAP] = mg
-                sc[S_TMINGAP] = te
+            mg = _all_gaps(te, prm, t_ref, z_ref, v_ref, m, N)
+            if mg < mingap:
+                mingap = mg
+                tmingap = te
             if check > 1:
-                ee2 = _energy(te, prm, t_ref, z_ref, v_ref, int(sc[S_M]), N)
-                if ee2 > sc[S_MAXE]:
-                    sc[S_MAXE] = ee2
-        if sc[S_MINGAP] < -OVERLAP_TOL:
-            return ST_OVERLAP
-    return ST_OK
+                ee2 = _energy(te, prm, t_ref, z_ref, v_ref, m, N)
+                if ee2 > maxe:
+                    maxe = ee2
+        if mingap < -OVERLAP_TOL:
+            status = ST_OVERLAP
+            break
+    # ---- store the locals back
+    sc[S_T] = t_now
+    sc[S_PLT] = plt
+    sc[S_PLK] = plk
+    sc[S_PLW] = plw
+    sc[S_TO] = to_t
+    sc[S_M] = m
+    sc[S_MINGAP] = mingap
+    sc[S_TMINGAP] = tmingap
+    sc[S_MAXE] = maxe
+    sc[S_TLASTC] = tlastc
+    cnt[C_IT] = it
+    cnt[C_PAIR] = n_pair
+    cnt[C_PLATE] = n_plate
+    cnt[C_TOP] = n_top
+    cnt[C_JOIN] = n_join
+    cnt[C_TAKEOFF] = n_to
+    cnt[C_STICK] = n_stick
+    cnt[C_RECHECK] = n_re
+    cnt[C_TCEL] = n_tcel
+    cnt[C_K] = k
+    cnt[C_LOG] = nlog
+    cnt[C_ZERO] = n_zero
+    return status
 
 
 @njit(cache=True)
@@ -938,10 +1002,15 @@ def init_exact(prm, iprm, t0, t_ref, z_ref, v_ref, pt, sc):
     sc[S_M] = 0
     sc[S_TO] = INF
     sc[S_MINGAP] = INF
+    sc[S_TMINGAP] = t0
     sc[S_MAXE] = -INF
+    sc[S_TLASTC] = -INF
     for j in range(N - 1):
         pt[j] = _pair_time(j, t0, t_ref, z_ref, v_ref, g)
-    _replate(t0, prm, iprm, t_ref, z_ref, v_ref, sc, N, False, -1.0)
+    plt, plk, plw = _plate_event(t0, 0, N, prm, iprm[I_LAZY], t_ref, z_ref, v_ref, -1.0)
+    sc[S_PLT] = plt
+    sc[S_PLK] = plk
+    sc[S_PLW] = plw
 
 
 @njit(cache=True)

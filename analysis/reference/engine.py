@@ -174,9 +174,19 @@ def integrate_exact(col: Column, z0, v0, ts, *, t0: float = 0.0, progress=None,
     for i in range(int(cnt[kern.C_LOG])):
         log.append((float(logf[i, 0]), LOG_KINDS.get(int(logi[i, 0]), "?"), int(logi[i, 1]),
                     float(logf[i, 1]), float(logf[i, 2])))
+    # the state at the end (the riding beads move with the plate)
+    t_end = float(sc[kern.S_T])
+    m = int(sc[kern.S_M])
+    tau = t_end - t_ref
+    zf = z_ref + tau * (v_ref - 0.5 * col.g * tau)
+    vf = v_ref - col.g * tau
+    zp, vp = col.plate(t_end)
+    zf[:m] = zp + np.arange(m) + 0.5
+    vf[:m] = vp
     return RawRun(z=zs, energy=en, counts=counts, min_gap=float(sc[kern.S_MINGAP]),
                   t_min_gap=float(sc[kern.S_TMINGAP]), max_energy=float(sc[kern.S_MAXE]),
-                  wall_seconds=wall, t_end=float(sc[kern.S_T]), log=log)
+                  wall_seconds=wall, t_end=t_end, log=log,
+                  extra={"z_end": zf, "v_end": vf, "riding_end": m})
 
 
 def integrate_stepped(col: Column, z0, v0, ts, dt: float, *, progress=None,
