@@ -1,0 +1,95 @@
+"""beta = slope of ln(sigma_i) against zbar_i over beads 3..N-2; lambda = 2 pi / beta."""
+
+import math
+
+import numpy as np
+import pytest
+
+from analysis.beta import fit_beta, fit_range
+from analysis.errors import FitError
+
+
+def profile(N, beta, c=0.05, seed=None, noise=0.0):
+    rng = np.random.default_rng(seed)
+    zbar = np.arange(N) + 0.5 + (0.3 * rng.random(N) if seed is not None else 0.0)
+    sigma = c * np.exp(beta * zbar) * np.exp(noise * rng.standard_normal(N) if noise else 0.0)
+    return zbar, sigma
+
+
+@pytest.mark.parametrize("N", [6, 10, 14, 40])
+@pytest.mark.parametrize("beta", [-0.2, 0.05, 0.35, 1.3])
+def test_exact_exponential_is_recovered_exactly(N, beta):
+    zbar, sigma = profile(N, beta, c=0.07, seed=N)
+    fit = fit_beta(zbar, sigma)
+    assert fit.beta == pytest.approx(beta, abs=1e-12)
+    assert fit.intercept == pytest.approx(math.log(0.07), abs=1e-11)
+    assert fit.beta_err < 1e-12
+    assert fit.n == N - 4
+    assert fit.wavelength == pytest.approx(2 * math.pi / beta, rel=1e-12)
+
+
+def test_only_beads_3_to_N_minus_2_enter():
+    zbar, sigma = profile(10, 0.3)
+    ref = fit_beta(zbar, sigma)
+    s = sigma.copy()
+    s[[0, 1, 8, 9]] = [9.0, 1e-6, 3.0, 7.0]  # beads 1, 2, N-1, N: anything
+    assert fit_beta(zbar, s).beta == ref.beta
+    s = sigma.copy()
+    s[2] *= 1.5  # bead 3 is in the fit
+    assert fit_beta(zbar, s).beta != ref.beta
+    assert fit_range(10) == slice(2, 8)
+
+
+def test_slope_error_is_the_least_squares_standard_error():
+    zbar, sigma = profile(14, 0.4, seed=3, noise=0.05)
+    fit = fit_beta(zbar, sigma)
+    z, y = zbar[2:12], np.log(sigma[2:12])
+    (slope, icpt), cov = np.polyfit(z, y, 1, cov=True)
+    assert fit.beta == pytest.approx(slope, rel=1e-12)
+    assert fit.beta_err == pytest.approx(math.sqrt(cov[0, 0]), rel=1e-9)
+    assert fit.wavelength_err == pytest.approx(2 * math.pi * fit.beta_err / fit.beta**2)
+
+
+@pytest.mark.parametrize("N", [1, 4, 5])
+def test_fewer_than_two_beads_in_range_is_an_error(N):
+    zbar, sigma = profile(N, 0.3)
+    with pytest.raises(FitError, match="at least two beads"):
+        fit_beta(zbar, sigma)
+
+
+def test_two_beads_are_enough():
+    zbar, sigma = profile(6, 0.3)
+    fit = fit_beta(zbar, sigma)
+    assert fit.n == 2 and fit.beta == pytest.approx(0.3, abs=1e-12) and fit.beta_err == 0.0
+
+
+def test_sigma_zero_in_range_is_an_error_naming_the_bead():
+    zbar, sigma = profile(10, 0.3)
+    sigma[4] = 0.0
+    with pytest.raises(FitError, match=r"bead\(s\) \[5\]"):
+        fit_beta(zbar, sigma)
+    sigma = profile(10, 0.3)[1]
+    sigma[0] = 0.0  # outside the range: fine
+    fit_beta(zbar, sigma)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -1.0])
+def test_non_finite_or_negative_sigma_is_an_error(bad):
+    zbar, sigma = profile(10, 0.3)
+    sigma[5] = bad
+    with pytest.raises(FitError):
+        fit_beta(zbar, sigma)
+
+
+def test_shape_mismatch_and_degenerate_heights_are_errors():
+    zbar, sigma = profile(10, 0.3)
+    with pytest.raises(FitError, match="one length"):
+        fit_beta(zbar[:-1], sigma)
+    with pytest.raises(FitError, match="equal"):
+        fit_beta(np.ones(10), sigma)
+
+
+def test_zero_slope_has_infinite_wavelength():
+    zbar = np.arange(10) + 0.5
+    fit = fit_beta(zbar, np.full(10, 0.2))
+    assert fit.beta == 0.0 and math.isinf(fit.wavelength)
