@@ -23,7 +23,7 @@ base:
   geometry: column1d        # column1d (the paper's 1D column) or quasi2d
   plate_law: sin            # plate z_p = a sin(omega t) (the paper's); or one_minus_cos
   transient: 100            # periods discarded before measuring
-  measure: 200              # periods measured (the paper: "about 100 T")
+  measure: 300              # periods measured (the paper: "about 100 T")
   samples_per_period: 20    # samples per period for zbar_i and sigma_i
   seed: 1                   # random seed (initial state when initial = random)
   initial: touching         # touching column on the plate, or random gaps
@@ -32,6 +32,8 @@ base:
     method: exact           #   exact (event-driven) or stepped (the paper's dt scheme)
     regularization: tc      #   tc, cluster or none: what makes inelastic collapse well-posed
     tc: 1.0e-4              #   TC-model time
+    max_events_per_period: 1000000  # event budget: a scene needing more (Zeno state,
+                            #   inelastic collapse) is marked failed instead of running for hours
   lammps:                   # LAMMPS settings (analysis.scene.LammpsSettings)
     normal: hooke           #   hooke or hertz contact
     kn: 1.0e+5              #   normal stiffness (units m g / d)
@@ -56,14 +58,29 @@ grids:
     N: [10, 12, 14]
     e: 0.95
     e_wall: e
-    omega: {start: 0.8, stop: 1.3, step: 0.05}
-    a: {start: 1.5, stop: 5.0, step: 0.25}
+    omega: {start: 0.8, stop: 1.3, step: 0.0625}   # 9 frequencies
+    a: {start: 1.5, stop: 5.0, step: 0.35}         # 11 amplitudes (297 scenes for the 3 maps)
+
+  - name: fig3                  # the paper's Fig. 3 points at N = 10 (their regimes are compared)
+    N: 10
+    e: 0.95
+    e_wall: e
+    points:
+      - {omega: 0.9, a: 2.0}
+      - {omega: 0.925, a: 2.5}
+      - {omega: 0.975, a: 2.75}
+      - {omega: 1.15, a: 2.0}
+      - {omega: 1.15, a: 3.75}
+      - {omega: 1.2, a: 4.0}
+      - {omega: 1.1, a: 4.5}
 
   - name: atlas
     use: [atlas]
-    N: [6, 8, 10, 14, 20, 30]
+    N: [6, 8, 10, 14, 20]
     e: [0.5, 0.7, 0.8, 0.9, 0.95, 0.99]
     e_wall: e
+    transient: 50              # dense columns cost ~N T / tc events per period (TC model):
+    measure: 150               # shorter windows keep the atlas inside the laptop budget
     points:
       - {omega: 0.925, a: 2.5}   # paper Fig. 3(b): solid-like below, dilated above at N = 10
       - {omega: 1.15, a: 2.0}    # paper Fig. 3(c)

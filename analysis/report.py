@@ -71,6 +71,7 @@ def compare(scenes, maxima, fits, atlas, crosscheck, map_tables: dict) -> list[d
                    f"regime {' or '.join(expect)}", "not in this campaign", "inconclusive",
                    "regime from the stroboscope (analysis.stats.classify_regime)", "campaign.csv")
             continue
+        sel = sel.sort_values("measure", ascending=False)  # the longest window where a point repeats
         reg = str(sel["regime"].iloc[0])
         parts = [f"regime {reg}"]
         verdict = "agrees" if reg in expect else "differs"

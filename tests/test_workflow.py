@@ -45,30 +45,35 @@ def _values(spec):
     return spec if isinstance(spec, list) else [spec]
 
 
+ORACLE_COLUMNS = {"name", "use", "points", "N", "e", "e_wall", "omega", "a", "solver", "transient", "measure"}
+
+
 def expected_scenes(cfg):
-    """(solver, N, e, e', omega, a) of every scene, by plain itertools over the config."""
+    """(solver, N, e, e', omega, a, transient, measure) of every scene, by plain itertools."""
     base = cfg["base"]
     out = set()
     for g in cfg["grids"]:
         points = g.get("points") or [{}]
         for p in points:
             spec = {**g, **p}
-            e_list = _values(spec.get("e", base.get("e", 0.95)))
-            for solver, N, e, w, a in itertools.product(
+            for solver, N, e, w, a, tr, me in itertools.product(
                     _values(spec.get("solver", base.get("solver", "reference"))),
-                    _values(spec.get("N", base.get("N", 10))), e_list,
+                    _values(spec.get("N", base.get("N", 10))),
+                    _values(spec.get("e", base.get("e", 0.95))),
                     _values(spec.get("omega", base.get("omega", 0.9))),
-                    _values(spec.get("a", base.get("a", 2.0)))):
+                    _values(spec.get("a", base.get("a", 2.0))),
+                    _values(spec.get("transient", base.get("transient", 100))),
+                    _values(spec.get("measure", base.get("measure", 400)))):
                 ew = e if spec.get("e_wall") == "e" else spec.get("e_wall", base.get("e_wall", 0.95))
                 out.add((solver, int(N), round(float(e), 9), round(float(ew), 9), round(float(w), 9),
-                         round(float(a), 9)))
+                         round(float(a), 9), float(tr), float(me)))
     return out
 
 
 def test_default_campaign_dry_run_lists_expected_jobs(tmp_path):
     cfg = yaml.safe_load((REPO / "config.yaml").read_text())
     for g in cfg["grids"]:  # the oracle below reads only these columns
-        assert set(g) <= {"name", "use", "points", "N", "e", "e_wall", "omega", "a", "solver"}, g
+        assert set(g) <= ORACLE_COLUMNS, g
     scenes = expected_scenes(cfg)
     proc = run_snakemake(tmp_path, REPO / "config.yaml", "--dry-run", "--cores", "2", timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -103,8 +108,8 @@ def test_tiny_campaign_csv(tiny):
     df = pd.read_csv(wd / "results" / "tiny" / "campaign.csv")
     expect = expected_scenes(cfg)
     assert len(df) == len(expect)
-    got = {(r.solver, int(r.N), round(r.e, 9), round(r.e_wall, 9), round(r.omega, 9), round(r.a, 9))
-           for r in df.itertuples()}
+    got = {(r.solver, int(r.N), round(r.e, 9), round(r.e_wall, 9), round(r.omega, 9), round(r.a, 9),
+            float(r.transient), float(r.measure)) for r in df.itertuples()}
     assert got == expect
     assert set(df["solver"]) == {"reference", "lammps"}
     assert (df["status"] == "ok").all(), df[["scene_id", "status", "error"]]

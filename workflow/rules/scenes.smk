@@ -19,6 +19,7 @@ rule reference_scene:
     resources:
         mem_mb=rule_resource("reference", "mem_mb", 1000),
         runtime=rule_resource("reference", "runtime", 30),
+        disk_mb=1000,
     conda:
         "../envs/analysis.yaml"
     script:
@@ -43,6 +44,7 @@ rule lammps_scene:
     resources:
         mem_mb=rule_resource("lammps", "mem_mb", 2000),
         runtime=rule_resource("lammps", "runtime", 120),
+        disk_mb=5000,
         tasks=lammps_nprocs,
         cpus_per_task=1,
         mpi=lammps_mpi,
@@ -65,6 +67,7 @@ rule trajectory:
     resources:
         mem_mb=rule_resource("reference", "mem_mb", 1000),
         runtime=rule_resource("reference", "runtime", 30),
+        disk_mb=1000,
     conda:
         "../envs/analysis.yaml"
     script:
