@@ -65,9 +65,29 @@ and inelastic collapse in a dense column.
     the dynamics tend to the hard-sphere one continued through its Zeno points by
     sticking, which is the well-defined limit (e.g. a bouncing bead comes to rest
     at t_inf).  Energy is lost only in collisions and in sticking.
+    The sticking test is on the separation speed: a collision that would leave
+    the pair separating slower than v_stick (e w < v_stick; every collision when
+    e = 0) makes the contact enduring, so a perfectly inelastic column is one body
+    and needs a few events per period.  Cost: an impact on a touching chain is
+    resolved by binary collisions until every relative speed is below v_stick; for
+    N <= 14 that is 10^2 - 10^4 events per impact (growing like ln(1/v_stick) for
+    e >= 0.5, like v_stick^-0.7 at e = 0.3), but for long chains it explodes
+    (N = 50: ~4e5, N = 100: ~1e7 events per impact at e = 0.9): use ``tc`` there.
 ``none`` Neither.  A resting bead with e' < 1 is then handled only by the clock
     resolution above, and an inelastic collapse in the column runs into the event
     budget, which raises :class:`analysis.errors.SimulationError`.
+
+What they do (N = 10, omega = 0.9, a = 2.0, 100 + 400 periods, measured): at
+e = e' = 0.95 both barely act (no sticking; ~2 % of collisions made elastic by
+TC) and agree within the statistical error: an irregular column with
+beta ~ 0.037 +- 0.005 (the touching start can stay for hundreds of periods in a
+state with a much hotter top bead).  At e = e' = 0.7 they disagree
+qualitatively: ``cluster`` collapses the column into one rigid block that rides
+on the plate and takes off once per period (regime T, all sigma_i equal,
+beta = 0), identical for v_stick = 1e-3 .. 1e-5 at 800 - 1300 events per period;
+``tc`` keeps it fluid and irregular with beta ~ 0.035 (tc = 1e-3, 7.5e3 events
+per period) and ~0.05 (tc = 1e-4, 1.4e5 events per period), and tc = 1e-5 costs
+more than 1e7 events per period -- TC is neither converged nor affordable there.
 
 Event budget: the run stops with a SimulationError as soon as the number of
 events exceeds ``max_events_per_period * (t/T + 1)`` -- at most
@@ -155,6 +175,8 @@ def simulate(scene, progress: bool = False) -> Trajectory:
     else:
         raw = integrate_stepped(col, z0, v0, ts, r.dt, progress=prog)
         extra = {"dt": r.dt, "steps": raw.counts["steps"], "regularization": "none (stepped)"}
+    if prog is not None:
+        prog(total)  # the last line: 100 %
     periods = raw.t_end / scene.period if raw.t_end > 0 else float("nan")
     extra.update(
         min_gap=raw.min_gap,
