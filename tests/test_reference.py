@@ -301,3 +301,37 @@ def test_without_gravity_a_bead_flies_at_constant_speed():
     s = scene(effects=["plate", "normal"], a=0.5, transient=0, measure=3)
     res = run(s)
     assert res["min_gap"] > -OVERLAP and s.g == 0.0
+
+
+# --------------------------------------------------------------------------- the stepped scheme
+
+
+def test_stepped_scheme_converges_to_the_exact_trajectory():
+    """Single bead bouncing on a sin plate (not chaotic over this horizon): err ~ dt^p, p ~ 2
+    (the plate contact time is a linear interpolation of the gap over the step)."""
+    from analysis.reference.convergence import trajectory_convergence
+
+    col = Column(N=1, omega=1.0, a=1.0, e=0.9, e_wall=0.8, regularization="none")
+    out = trajectory_convergence(col, [2.5], [0.0], np.linspace(0, 12, 200), [1e-2, 1e-3, 1e-4])
+    err = out["max_error"]
+    assert err[0] > err[1] > err[2]
+    assert out["order"] > 1.5
+    assert err[2] < 1e-7
+
+
+def test_stepped_scheme_with_too_large_a_step_stops_with_a_clear_error():
+    s = scene(omega=2.0, a=2.5, e=0.9, e_wall=0.9, reference=dict(method="stepped", dt=0.1))
+    with pytest.raises(SimulationError) as exc:
+        run(s)
+    assert "dt = 0.1" in str(exc.value) and s.label in str(exc.value)
+
+
+def test_stepped_convergence_table_has_every_dt():
+    from analysis.reference.convergence import stepped_convergence
+
+    s = scene(initial="random", seed=3, transient=5, measure=20)
+    rows = stepped_convergence(s, [1e-2, 1e-3])
+    assert [r["dt"] for r in rows] == [None, 1e-2, 1e-3]
+    assert rows[0]["beta_diff"] == 0.0
+    assert all(r["beta"] is not None and math.isfinite(r["beta"]) for r in rows)
+    assert rows[2]["min_gap"] > rows[1]["min_gap"]  # smaller steps, smaller overlaps
