@@ -68,6 +68,8 @@ E_TOLERANCE = 0.01
 STABILITY_LIMIT = 1.0
 
 RUN_MARKER = "# @run"
+#: target wall time of one chunk of the run (chunks are whole periods; results do not depend on it)
+CHUNK_SECONDS = 2.0
 
 
 # =========================================================================== time step
@@ -563,7 +565,8 @@ def simulate(scene: Scene, workdir=None, progress: bool = False) -> Trajectory:
             prog = Progress(f"lammps {scene.label}", scene.transient + scene.measure,
                             enabled=progress)
             runner = ChunkedRunner(lmp, scene.label, scene.N, tm.steps_per_period,
-                                   step0=tm.plate_step0, progress=prog, dt=tm.dt)
+                                   step0=tm.plate_step0, progress=prog, dt=tm.dt,
+                                   chunk_seconds=CHUNK_SECONDS)
             runner.run_to(tm.last_sample)
             steps = runner.step()
             run_seconds, run_cpu = runner.run_seconds, runner.run_cpu_seconds

@@ -123,6 +123,16 @@ def test_one_rank_is_bit_identical(tmp_path):
     assert not np.array_equal(a.z, c.z)
 
 
+def test_chunking_does_not_change_the_trajectory(monkeypatch, tmp_path):
+    """One period per chunk or the whole run in one chunk: bit-identical samples."""
+    scene = lammps_scene(transient=1, measure=2, lammps={"kn": 1e4})
+    monkeypatch.setattr(drv, "CHUNK_SECONDS", 1e-9)
+    a = simulate(scene, workdir=tmp_path / "a")
+    monkeypatch.setattr(drv, "CHUNK_SECONDS", 1e9)
+    b = simulate(scene, workdir=tmp_path / "b")
+    assert np.array_equal(a.z, b.z)
+
+
 def test_samples_follow_the_sampling_contract(tmp_path):
     scene = lammps_scene(transient=1.5, measure=2, samples_per_period=7, lammps={"kn": 1e4})
     traj = simulate(scene, workdir=tmp_path)
