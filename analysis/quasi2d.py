@@ -562,14 +562,6 @@ def simulate(scene: Scene, workdir=None, progress: bool = False) -> Quasi2DTraje
         if own_tmp:
             shutil.rmtree(wd, ignore_errors=True)
         raise
-    r = prof.results
-    h, n_empty = surf.fill_empty(r.surface)
-    h_robust, _ = surf.fill_empty(r.surface_k)
-    t = tm.scene_time(tm.sample_steps())
-    np.savez_compressed(wd / "surface.npz", h=h.astype(np.float32),
-                        h_robust=h_robust.astype(np.float32), surface_rank=SURFACE_RANK, t=t,
-                        x=surf.slice_centres(scene.width, prof.n_slices),
-                        samples_per_period=scene.samples_per_period, width=scene.width)
     extra = {
         "geometry": "quasi2d", "kn": scene.lammps.kn, "dt": tm.dt, "steps": tm.steps,
         "steps_per_period": tm.M, "t_c": tm.tc, "nprocs": scene.lammps.nprocs,
@@ -582,15 +574,67 @@ def simulate(scene: Scene, workdir=None, progress: bool = False) -> Quasi2DTraje
         "settled_overlap": settled, "two_body": two_body, "effects": list(scene.effect_names),
         "workdir": None if own_tmp else str(wd),
     }
-    traj = Quasi2DTrajectory(t=t, z=r.layer_mean, events=tm.steps, wall_seconds=info["seconds"],
-                             method=f"lammps-quasi2d/{scene.lammps.normal}", extra=extra,
-                             x_slices=surf.slice_centres(scene.width, prof.n_slices), h=h,
-                             h_robust=h_robust,
-                             stacked=r.stacked, layers_used=r.layers_used,
-                             layer_coverage=r.layer_coverage, empty_slices=n_empty)
+    traj = _trajectory(scene, tm, prof, wd, extra, info["seconds"])
     if own_tmp:
         shutil.rmtree(wd, ignore_errors=True)
     return traj
+
+
+def _trajectory(scene: Scene, tm: Q2DTiming, prof, wd: Path, extra: dict,
+                seconds: float) -> Quasi2DTrajectory:
+    """The trajectory of a finished analysis; writes wd/surface.npz (surfaces and the rest one)."""
+    r = prof.results
+    h, n_empty = surf.fill_empty(r.surface)
+    h_robust, _ = surf.fill_empty(r.surface_k)
+    t = tm.scene_time(tm.sample_steps())
+    rest_top, rest_k = rest_surfaces(read_text_dump(wd / SETTLED), scene.width, prof.n_slices)
+    extra = dict(extra, rest_amplitude=surf.rest_amplitude(rest_top),
+                 rest_amplitude_robust=surf.rest_amplitude(rest_k))
+    np.savez_compressed(wd / "surface.npz", h=h.astype(np.float32),
+                        h_robust=h_robust.astype(np.float32), surface_rank=SURFACE_RANK, t=t,
+                        x=surf.slice_centres(scene.width, prof.n_slices),
+                        h_rest=rest_top.astype(np.float32), h_rest_robust=rest_k.astype(np.float32),
+                        samples_per_period=scene.samples_per_period, width=scene.width)
+    return Quasi2DTrajectory(t=t, z=r.layer_mean, events=tm.steps, wall_seconds=seconds,
+                             method=f"lammps-quasi2d/{scene.lammps.normal}", extra=extra,
+                             x_slices=surf.slice_centres(scene.width, prof.n_slices), h=h,
+                             h_robust=h_robust, stacked=r.stacked, layers_used=r.layers_used,
+                             layer_coverage=r.layer_coverage, empty_slices=n_empty)
+
+
+def rest_surfaces(xyz: np.ndarray, width: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(topmost, SURFACE_RANK-th highest) bead height per slice of one frame x y z (NaN-free)."""
+    x, z = xyz[:, 0], xyz[:, 2]
+    j = surf.slice_index(x, width, n)
+    order = np.lexsort((z, j))
+    js, zs = j[order], z[order]
+    counts = np.bincount(js, minlength=n)
+    ends = np.cumsum(counts) - 1
+    top = np.where(counts > 0, zs[np.clip(ends, 0, None)], np.nan)
+    kth = np.where(counts >= SURFACE_RANK, zs[np.clip(ends - SURFACE_RANK + 1, 0, None)], np.nan)
+    return surf.fill_empty(top)[0], surf.fill_empty(kth)[0]
+
+
+def reanalyse(scene: Scene, workdir: str | Path) -> dict:
+    """Redo the analysis of a finished run from its dump (no LAMMPS); rewrite result.json.
+
+    Use it when an analysis definition changed: the simulation is not repeated.
+    The cost keys (wall_seconds, ...) are kept from the existing result.json.
+    """
+    wd = Path(workdir)
+    old = json.loads((wd / "result.json").read_text())
+    tm = timing(scene)
+    prof = analyse_dcd(scene, wd / DUMP, tm)
+    keys = ("geometry", "kn", "dt", "steps", "steps_per_period", "t_c", "nprocs", "lammps_version",
+            "normal", "nbeads", "width", "n_slices", "bead_steps", "seconds_per_period",
+            "seconds_per_bead_step", "analysis_seconds", "settle_step", "settled_overlap",
+            "two_body", "effects", "workdir")
+    extra = {k: old.get(k) for k in keys}
+    res = _trajectory(scene, tm, prof, wd, extra, old["wall_seconds"]).result(scene)
+    tmp = wd / "result.json.part"
+    tmp.write_text(json.dumps(res, allow_nan=True))
+    os.replace(tmp, wd / "result.json")
+    return res
 
 
 def _settled_overlap(path: Path, scene: Scene) -> dict:
@@ -638,12 +682,14 @@ def quasi2d_result(scene: Scene, traj: Quasi2DTrajectory) -> dict:
     ok = np.all(np.isfinite(lm), axis=1)
     res["regime"] = classify_regime(lm[ok][::scene.samples_per_period]) if ok.sum() > 1 else "irregular"
     res["regime_basis"] = "slice-averaged layer heights, stroboscopic"
-    s = surf.analyse_surface(traj.h, scene.width, scene.samples_per_period)
+    s = surf.analyse_surface(traj.h, scene.width, scene.samples_per_period,
+                             rest_amplitude=traj.extra.get("rest_amplitude"))
     res["surface"] = s
     res["surface_robust"] = None
     if traj.h_robust is not None and np.all(np.isfinite(traj.h_robust)):
-        res["surface_robust"] = surf.analyse_surface(traj.h_robust, scene.width,
-                                                     scene.samples_per_period)
+        res["surface_robust"] = surf.analyse_surface(
+            traj.h_robust, scene.width, scene.samples_per_period,
+            rest_amplitude=traj.extra.get("rest_amplitude_robust"))
         res["surface_robust"]["rank_from_top"] = SURFACE_RANK
     measured = s["lambda"] if (s["significant"] and s["pattern"] != "flat") else None
     res.update(
@@ -863,7 +909,10 @@ def plot_spacetime(h: np.ndarray, width: float, samples_per_period: int, path: s
 
     strobe = np.asarray(h)[phase::samples_per_period * every]
     g = surf.relief(strobe)
-    lim = float(np.nanmax(np.abs(g))) if g.size else 1.0
+    # colour range: the 99th percentile of |h - <h>|, so that a few saltating beads do not
+    # wash out the relief (they saturate the scale instead)
+    lim = float(np.nanpercentile(np.abs(g), 99)) if g.size else 1.0
+    lim = lim if lim > 0 else 1.0
     fig, ax = plt.subplots(figsize=(7.0, 4.2))
     im = ax.imshow(g, aspect="auto", origin="lower", cmap="RdBu_r", vmin=-lim, vmax=lim,
                    extent=[0, width, t0, t0 + g.shape[0] * every], interpolation="nearest")
@@ -971,6 +1020,12 @@ def compare(points, outdir: str | Path, N: int = 10, width: float = 160.0, trans
                        f"{r['surface']['pattern']}")
         plot_structure_factor(s["h"], width, samples_per_period, out / "figures" / f"sq_{tag}.png",
                               phase=ph, title=f"S(q): omega={canon(omega)}, a={canon(a)}, N={N}")
+        if "h_robust" in s and r.get("surface_robust"):
+            plot_spacetime(s["h_robust"], width, samples_per_period,
+                           out / "figures" / f"spacetime_robust_{tag}.png",
+                           phase=r["surface_robust"]["phase"],
+                           title=f"{SURFACE_RANK}rd-highest bead: omega={canon(omega)}, a={canon(a)}, "
+                           f"N={N}, {r['surface_robust']['pattern']}")
     rows = comparison_rows(q2d_res, ref_res, lmp_res)
     write_csv(rows, out / "comparison.csv")
     plot_comparison(rows, out / "lambda_measured_vs_predicted.png")

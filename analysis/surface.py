@@ -54,11 +54,20 @@ least ``PROMINENCE_MIN`` (default 3).  The peak wavelength is always reported
 **Pattern classes** (:func:`classify_pattern`) from the stroboscopic relief
 ``g = h - <h>_x`` at the analysis phase:
 
-* ``A`` = rms of g over x and t (units d);  ``C(p)`` = the mean normalised
-  correlation ``<g(t+pT) . g(t)> / (|g(t+pT)| |g(t)|)`` of the relief p
-  periods apart (+1: same relief, -1: inverted relief).
-* ``flat``       A < ``flat_amplitude`` (default 0.5 d): no relief beyond
-  grain-scale roughness.
+* ``A`` = the robust rms of g over x and t (units d): 1.4826 x the median
+  absolute deviation (:func:`robust_amplitude`), which equals the rms for
+  Gaussian relief but is not pulled up by a few saltating beads far above the
+  layer (they are the topmost bead of their slice, and a single one 15 d up
+  outweighs a whole ripple in a plain rms).  ``amplitude_rms`` is reported too.
+  ``C(p)`` = the mean normalised correlation ``<g(t+pT) . g(t)> / (|g(t+pT)|
+  |g(t)|)`` of the relief p periods apart (+1: same relief, -1: inverted).
+* ``flat``       A < ``flat_amplitude``: no relief beyond grain-scale roughness.
+  The grain-scale roughness is measured, not assumed: a settled packing at
+  rest already has A_rest ~ 0.6 d with 1-d slices (slices hold N +- 1 beads),
+  so :func:`analyse_surface` takes ``rest_amplitude`` (A of the same surface
+  definition on the packing at rest) and then uses ``flat_amplitude =
+  FLAT_FACTOR * A_rest`` with FLAT_FACTOR = 2 ("at most twice as rough as at
+  rest").  Without a rest amplitude the absolute default 0.5 d applies.
 * ``f/2``        C(1) <= -c, C(2) >= c and C(4) >= c: the relief is inverted
   every T and repeats every 2T -- standing waves at half the drive frequency.
 * ``f/4``        C(2) <= -c and C(4) >= c: inverted every 2T, repeats every 4T.
@@ -86,6 +95,7 @@ LAMBDA_MIN = 3.0
 FLAT_AMPLITUDE = 0.5
 CORR_MIN = 0.5
 PROMINENCE_MIN = 3.0
+FLAT_FACTOR = 2.0
 
 
 # --------------------------------------------------------------------------- slices
@@ -271,14 +281,30 @@ def best_phase(h: np.ndarray, spp: int) -> int:
     if K == 0:
         return 0
     g = relief(h[:K]).reshape(K // spp, spp, -1)
-    amp = np.sqrt(np.nanmean(g * g, axis=(0, 2)))
+    amp = np.array([robust_amplitude(g[:, p]) for p in range(spp)])
     return int(np.nanargmax(amp)) if np.any(np.isfinite(amp)) else 0
+
+
+def robust_amplitude(g) -> float:
+    """1.4826 * median |g - median g| over the finite values: the rms of Gaussian relief, robust
+    to a few outliers (saltating beads).  NaN for no finite value."""
+    v = np.asarray(g, dtype=float).ravel()
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return math.nan
+    return float(1.482602218505602 * np.median(np.abs(v - np.median(v))))
+
+
+def rest_amplitude(h_rest) -> float:
+    """A of a surface at rest (e.g. the settled packing): robust_amplitude of its relief."""
+    return robust_amplitude(relief(np.atleast_2d(np.asarray(h_rest, dtype=float))))
 
 
 @dataclass(frozen=True)
 class Pattern:
     pattern: str
-    amplitude: float  # rms relief A (units d)
+    amplitude: float  # robust rms relief A (units d)
+    amplitude_rms: float  # plain rms relief
     corr1: float  # C(1): correlation one period apart
     corr2: float  # C(2)
     corr4: float  # C(4)
@@ -296,7 +322,8 @@ def classify_pattern(strobe: np.ndarray, flat_amplitude: float = FLAT_AMPLITUDE,
     if h.shape[0] == 0:
         raise ValueError("no finite surface frame to classify")
     g = relief(h)
-    A = float(np.sqrt(np.mean(g * g)))
+    A = robust_amplitude(g)
+    A_rms = float(np.sqrt(np.mean(g * g)))
     c1, c2, c4 = (lag_correlation(g, p) for p in (1, 2, 4))
 
     def ge(c):
@@ -315,15 +342,16 @@ def classify_pattern(strobe: np.ndarray, flat_amplitude: float = FLAT_AMPLITUDE,
         name = "f"
     else:
         name = "disordered"
-    return Pattern(name, A, c1, c2, c4, int(h.shape[0]))
+    return Pattern(name, A, A_rms, c1, c2, c4, int(h.shape[0]))
 
 
 # --------------------------------------------------------------------------- all of it
 
 
 def analyse_surface(h: np.ndarray, width: float, spp: int, phase: int | None = None,
-                    lambda_min: float = LAMBDA_MIN, flat_amplitude: float = FLAT_AMPLITUDE,
-                    corr_min: float = CORR_MIN, n_blocks: int = 10) -> dict:
+                    lambda_min: float = LAMBDA_MIN, flat_amplitude: float | None = None,
+                    corr_min: float = CORR_MIN, n_blocks: int = 10,
+                    rest_amplitude: float | None = None) -> dict:
     """Wavelength and pattern of surface samples h[k, j] taken spp times per period.
 
     ``phase`` is the phase index (0..spp-1) of the stroboscope; ``None`` picks the
@@ -331,8 +359,12 @@ def analyse_surface(h: np.ndarray, width: float, spp: int, phase: int | None = N
     ``lambda, lambda_err, lambda_stat_err, lambda_res_err, mode, resolved,
     prominence, pattern, amplitude, corr1, corr2, corr4, phase, amplitude_phase0,
     pattern_phase0, lambda_2T`` (the wavelength from the once-per-2-periods
-    stroboscope) and the counts.
+    stroboscope) and the counts.  ``flat_amplitude`` defaults to FLAT_FACTOR x
+    ``rest_amplitude`` when that is given, else to FLAT_AMPLITUDE.
     """
+    if flat_amplitude is None:
+        flat_amplitude = (FLAT_FACTOR * rest_amplitude if rest_amplitude is not None
+                          and math.isfinite(rest_amplitude) and rest_amplitude > 0 else FLAT_AMPLITUDE)
     h = np.atleast_2d(np.asarray(h, dtype=float))
     if spp < 1:
         raise ValueError(f"spp must be >= 1, got {spp}")
@@ -359,6 +391,7 @@ def analyse_surface(h: np.ndarray, width: float, spp: int, phase: int | None = N
         "lambda_2T_err": None if wl2 is None else wl2.wavelength_err,
         "pattern": pat.pattern,
         "amplitude": pat.amplitude,
+        "amplitude_rms": pat.amplitude_rms,
         "corr1": pat.corr1,
         "corr2": pat.corr2,
         "corr4": pat.corr4,
@@ -371,5 +404,6 @@ def analyse_surface(h: np.ndarray, width: float, spp: int, phase: int | None = N
         "n_slices": int(h.shape[1]),
         "lambda_min": float(lambda_min),
         "flat_amplitude": float(flat_amplitude),
+        "rest_amplitude": None if rest_amplitude is None else float(rest_amplitude),
         "corr_min": float(corr_min),
     }

@@ -249,3 +249,14 @@ def test_mpi_launcher_default_and_override(monkeypatch):
     assert cmd[:3] == [str(mpirun()), "-np", "3"] and cmd[3] == str(lmp_executable())
     monkeypatch.setenv(q.LAUNCHER_ENV, "srun --mpi=pmi2 -n {n}")
     assert q.lmp_command(sc, "in.lmp", "log.lammps")[:4] == ["srun", "--mpi=pmi2", "-n", "3"]
+
+
+def test_roughness_at_rest_sets_the_flat_threshold_and_reanalysis_reproduces(tiny_run):
+    sc, wd, res = tiny_run
+    a_rest = res["rest_amplitude"]
+    assert 0.0 < a_rest < 1.5  # grain-scale roughness of a settled packing, units d
+    assert res["surface"]["flat_amplitude"] == pytest.approx(2.0 * a_rest)
+    again = q.reanalyse(sc, wd)
+    assert again["beta"] == res["beta"]
+    assert json.dumps(again["surface"], sort_keys=True) == json.dumps(res["surface"], sort_keys=True)
+    assert again["wall_seconds"] == res["wall_seconds"]

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from analysis.surface import (analyse_surface, best_phase, classify_pattern, fill_empty, n_slices,
+                              rest_amplitude,
                               slice_centres, slice_index, structure_factor, surface_heights,
                               wavelength)
 
@@ -177,3 +178,26 @@ def test_a_noise_peak_is_not_significant_but_a_ripple_is():
     ripple = standing_wave(W / 10, K=100, spp=1, period_multiple=2, amp=1.0, noise=1.0, seed=3)
     wl = wavelength(ripple, W)
     assert wl.significant is True and wl.mode == 10
+
+
+def test_a_few_saltating_beads_do_not_make_a_flat_surface_rough():
+    rng = np.random.default_rng(8)
+    h = 10 + 0.2 * rng.standard_normal((100, NS))
+    fly = rng.random(h.shape) < 0.02
+    h[fly] += rng.uniform(5, 15, size=fly.sum())  # 2% of the slices topped by a flying bead
+    pat = classify_pattern(h)
+    assert pat.amplitude_rms > 1.0  # a plain rms would call this rough
+    assert pat.pattern == "flat" and pat.amplitude < 0.3
+
+
+def test_flat_threshold_follows_the_roughness_at_rest():
+    rng = np.random.default_rng(9)
+    rest = 10 + 0.6 * rng.standard_normal(NS)  # a settled random packing: ~0.6 d relief
+    shaken = 10 + 0.7 * rng.standard_normal((80, NS))
+    a_rest = rest_amplitude(rest)
+    assert 0.45 < a_rest < 0.75
+    assert analyse_surface(shaken, W, 1)["pattern"] == "disordered"  # absolute 0.5 d default
+    res = analyse_surface(shaken, W, 1, rest_amplitude=a_rest)
+    assert res["pattern"] == "flat" and res["flat_amplitude"] == pytest.approx(2 * a_rest)
+    waves = standing_wave(W / 10, K=80 * 4, spp=4, period_multiple=2, amp=3.0, noise=0.7)
+    assert analyse_surface(waves, W, 4, rest_amplitude=a_rest)["pattern"] == "f/2"
