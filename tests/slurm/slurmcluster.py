@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import pwd
 import shutil
 import signal
 import socket
@@ -101,20 +102,22 @@ def missing_executables() -> list[str]:
 
 
 def ensure_installed(log=print, timeout: float = 900.0) -> None:
-    """Install the Debian packages if any executable is missing.
+    """Check that a test cluster is possible here; install the Debian packages if missing.
 
-    Raises :class:`ClusterUnavailable` (with the reason) when they are missing
-    and cannot be installed: not root, no apt-get, or apt-get failed.
+    Raises :class:`ClusterUnavailable` (with the reason) when it is not: not Linux, not
+    root (slurmd must be), or packages missing and no apt-get / apt-get failing.
     """
+    if not sys.platform.startswith("linux"):
+        raise ClusterUnavailable(f"the SLURM test cluster needs Linux (this is {sys.platform})")
+    if os.geteuid() != 0:
+        # slurmd must be root to start jobs, and installing the packages needs root too
+        raise ClusterUnavailable(f"the SLURM test cluster runs slurmd, which needs root "
+                                 f"(running as uid {os.geteuid()})")
     missing = missing_executables()
     if not missing:
         return
     need = sorted({EXECUTABLES[m] for m in missing})
     what = f"missing {', '.join(missing)} (Debian packages {', '.join(need)})"
-    if not sys.platform.startswith("linux"):
-        raise ClusterUnavailable(f"SLURM test cluster needs Linux; {what}")
-    if os.geteuid() != 0:
-        raise ClusterUnavailable(f"{what}; installing them needs root (running as uid {os.geteuid()})")
     apt = shutil.which("apt-get")
     if apt is None:
         raise ClusterUnavailable(f"{what}; no apt-get on this machine to install them")
@@ -324,8 +327,12 @@ class SlurmCluster:
         for d in (self.etc, self.logdir, self.rundir, self.root / "state", self.root / "spool",
                   self.root / "tmp"):
             d.mkdir(parents=True, exist_ok=True)
-        self.ports = {"slurmctld": free_port(), "slurmd": free_port(), "slurmdbd": free_port(),
-                      "mysql": free_port()}
+        ports: list[int] = []
+        while len(ports) < 4:
+            p = free_port()
+            if p not in ports:
+                ports.append(p)
+        self.ports = dict(zip(("slurmctld", "slurmd", "slurmdbd", "mysql"), ports))
         try:
             self._write_client_shims()
             self._start_munge()
@@ -545,8 +552,6 @@ class SlurmCluster:
             self.fail(f"cluster {self.cluster_name} not registered in slurmdbd", r.stdout + r.stderr)
         self.run(sam, "-i", "add", "account", self.account, f"Cluster={self.cluster_name}",
                  "Description=granular test account", "Organization=granular-ripples", check=False)
-        user = os.environ.get("USER") or "root"
-        import pwd
         user = pwd.getpwuid(os.getuid()).pw_name
         self.run(sam, "-i", "add", "user", user, f"Account={self.account}",
                  f"Cluster={self.cluster_name}", check=False)
