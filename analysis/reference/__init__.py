@@ -94,6 +94,16 @@ events exceeds ``max_events_per_period * (t/T + 1)`` -- at most
 ``max_events_per_period`` times the number of periods in total, and never a hang
 at a Zeno point.
 
+Precision: time is one float64, so event times carry an absolute rounding of
+~eps t.  Overlaps stay at ~1e-12 d for the usual 500 periods and reach ~1e-10 d
+near 1e5 periods; a gap below -1e-9 d anywhere (checked at every collision and
+every sample) stops the run with a SimulationError.
+
+Speed (benchmarks/reference_speed.py): ~1e7 events/s at N = 10-14; what limits it
+is the per-event min-scan over N + 2 times plus branchy bookkeeping (~60-80 ns)
+and the plate root search (~250 ns, 10-15 % of events); at the paper's ~100
+events per period, 50 samples per period of N beads cost as much as the events.
+
 Initial state: ``touching``: z_i = z_p(0) + i - 1/2 at rest (v = 0, as in the
 LAMMPS input); ``random``: gaps uniform in [0, initial_gap) from
 ``numpy.random.default_rng(seed)``, at rest.  The dynamics are deterministic; the
