@@ -10,7 +10,8 @@ Then:
   a job that cannot start is reported with squeue's reason, never waited for forever;
 * a tiny standalone workflow (tests/slurm/smoke/Snakefile) runs through
   ``snakemake --executor slurm --profile workflow/profiles/slurm``: one-core jobs and
-  2-rank MPI jobs (LAMMPS through ``srun --mpi=pmi2`` and through MPICH's hydra ``mpirun``);
+  2-rank MPI jobs (MPICH's hydra ``mpirun``: LAMMPS's Python module, and the ``lmp`` command
+  line of analysis.quasi2d);
 * the project's own workflow runs a tiny campaign (tests/slurm/campaign.yaml: reference
   scenes and a LAMMPS scene) the same way; every scene job appears in ``sacct`` as
   COMPLETED under the test account, and the aggregated campaign.csv equals that of the
@@ -213,20 +214,20 @@ def test_standalone_workflow_runs_through_the_executor(cluster, tmp_path):
     by_rule = {}
     for rec in recs.values():
         by_rule.setdefault(rec["Comment"].split("_wildcards_")[0], []).append(rec)
-    assert sorted((k, len(v)) for k, v in by_rule.items()) == [("rule_hello", 2), ("rule_mpi_probe", 2)]
+    assert sorted((k, len(v)) for k, v in by_rule.items()) == [
+        ("rule_hello", 2), ("rule_mpi_lmp", 1), ("rule_mpi_python", 1)]
 
     # one-core jobs ran inside a job step (the plugin's `srun -n1`), in the job that sacct knows
     for h in summary["hello"]:
         assert h["slurm_job_id"] in ids and h["slurm_step_id"] == "0", h
         assert recs[h["slurm_job_id"]]["AllocCPUS"] == "1"
-    # MPI: 2 ranks each, in a 2-CPU allocation, with either launcher
-    for launcher in ("srun", "hydra"):
-        m = summary["mpi"][launcher]
-        assert m["world_size"] == 2 and m["natoms"] == 256, (launcher, m)
-        assert m["slurm_job_id"] in ids and recs[m["slurm_job_id"]]["AllocCPUS"] == "2", (launcher, m)
-    # srun --mpi=pmi2 makes the ranks a job step of 2 tasks, visible to accounting
-    steps = cluster.sacct([summary["mpi"]["srun"]["slurm_job_id"]], steps=True)
-    assert any(s["NTasks"] == "2" and s["State"] == "COMPLETED" for s in steps), steps
+    # MPI jobs: 2 ranks in a 2-CPU allocation, started by MPICH's hydra mpirun
+    m = summary["mpi"]["python"]
+    assert m["world_size"] == 2 and m["natoms"] == 256, m
+    assert m["slurm_job_id"] in ids and recs[m["slurm_job_id"]]["AllocCPUS"] == "2", m
+    q = summary["mpi"]["lmp"]  # the command line analysis.quasi2d uses for a 2-rank scene
+    assert q["procs"] == 2, q
+    assert q["slurm_job_id"] in ids and recs[q["slurm_job_id"]]["AllocCPUS"] == "2", q
 
 
 # --------------------------------------------------------------------------- the project's workflow

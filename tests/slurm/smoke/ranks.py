@@ -1,28 +1,16 @@
-"""MPI probe run by tests/slurm/smoke/Snakefile: LAMMPS (the PyPI wheel, through
-analysis.lammps_env) reports its world size; rank 0 writes what it saw as JSON."""
+"""MPI probe of tests/slurm/smoke/Snakefile, run under `mpirun -np 2`: LAMMPS's Python module
+(through analysis.lammps_env) reports its world size; rank 0 writes what it saw as JSON."""
 import json
 import os
 import socket
 import sys
+from pathlib import Path
 
 from analysis.lammps_env import lammps
 
 out = sys.argv[1]
 lmp = lammps()
-lmp.commands_string("""
-units lj
-atom_style atomic
-lattice fcc 0.8442
-region box block 0 4 0 4 0 4
-create_box 1 box
-create_atoms 1 box
-mass 1 1.0
-pair_style lj/cut 2.5
-pair_coeff 1 1 1.0 1.0 2.5
-velocity all create 1.0 87287
-fix 1 all nve
-run 20
-""")
+lmp.file(str(Path(__file__).with_name("in.lj")))
 rank, size = lmp.extract_setting("world_rank"), lmp.extract_setting("world_size")
 natoms = lmp.get_natoms()
 lmp.close()

@@ -61,9 +61,12 @@ default-resources:
   runtime: 30
   mem_mb: 1000
 
-# Per rule (rule names from workflow/rules/*.smk).  LAMMPS scenes with lammps.nprocs > 1
-# are MPI jobs: the rule asks for tasks = nprocs (sbatch --ntasks) with cpus_per_task = 1,
-# and names the launcher in its `mpi` resource; a single-rank scene is an ordinary job.
+# Per rule (rule names from workflow/rules/*.smk).  A LAMMPS scene is an MPI job: the rule
+# asks for tasks = lammps.nprocs (sbatch --ntasks) with cpus_per_task = 1 and declares an `mpi`
+# resource, so the plugin runs it in the batch step itself (not inside `srun -n1`), where
+# MPICH's own mpirun (hydra, from the venv) starts the ranks -- on the job's first node, hence
+# nodes = 1: all ranks of a scene on one node.  (srun --mpi=pmi2 with the PyPI MPICH is not
+# reliable under Slurm 22.05: see the README.)
 set-resources:
   reference_scene:
     slurm_partition: ?repr(site["partition"])
@@ -72,3 +75,4 @@ set-resources:
   lammps_scene:
     slurm_partition: ?repr(site["mpi_partition"] or site["partition"])
     cpus_per_task: 1
+    nodes: 1
