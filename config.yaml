@@ -117,9 +117,10 @@ figures:
   lambda:
     min_points: 3              # fewest maxima for a least-squares line
   atlas:
-    flat_tol: 0.1              # sigma within 10% of sigma_1 (plus error bars): solid-like
-    min_solid: 3               # at least 3 solid-like beads from the bottom
-    dilation_ratio: 2.0        # top bead's sigma at least 2x the solid part's
+    solid_gap: 0.35            # solid-like: mean gap between neighbours <= 0.35 d ...
+    min_solid: 3               # ... over at least 3 beads from the bottom ...
+    skip_bottom: 1             # ... above bead 1 (kicked by the plate);
+    dilated_gap: 0.5           # dilated upper part: mean gap >= 0.5 d (analysis/maps.py)
 
 # retry_failed: re-run failed scenes when the workflow starts again.
 retry_failed: true

@@ -24,18 +24,30 @@ regular cell (period T or 2T/4T, by Euclidean distance on the grid, via
 
 Regime atlas: "solid-like below, dilated above"
 -----------------------------------------------
-From the spread profile sigma_i (i = 1 lowest) of one scene:
+From the per-layer profile of one scene (zbar_i, sigma_i; i = 1 lowest), with
+the mean free gap between neighbours
 
-* the *solid-like lower part* is the longest run of beads from the bottom,
-  i = 1..n_s, whose sigma stays within ``flat_tol`` (relative) of sigma_1,
-  widened by twice the error bars: beads that keep their distances move as a
-  block and share one spread;
+    delta_i = zbar_{i+1} - zbar_i - d        (i = 1 .. N-1).
+
+Hard spheres never overlap, so delta_i >= 0 at every instant: a small *mean*
+gap means the pair keeps its distance at all times to within about delta_i --
+the two beads move as one solid block.  A large mean gap is dilation.
+
+* the *solid-like lower part* is the longest run of consecutive pairs with
+  delta_i <= ``solid_gap`` starting just above the ``skip_bottom`` lowest beads
+  (bead 1 is kicked by the plate; the paper's fit also leaves out the lowest
+  beads); ``n_solid`` is the number of beads in that run;
+* the *dilated upper part* is everything above it; it is dilated when its mean
+  gap is at least ``dilated_gap``;
 * the column *has a solid-like lower part with a dilated upper part* when
-  n_s >= ``min_solid`` beads, n_s < N, and the top bead's spread is at least
-  ``dilation_ratio`` times that of the solid part (sigma_N >= R sigma_{n_s}).
+  n_solid >= ``min_solid``, at least two beads lie above it, and that upper
+  part is dilated.
 
-A column that moves as one block (resting, or period-T/2T cluster motion) has
-n_s = N and no dilated top; a fully fluidized column has n_s < min_solid.
+Why not sigma alone: sigma_i contains the collective motion of the whole
+column (a block bouncing on the plate has a large, nearly uniform sigma), so a
+flat sigma profile cannot tell beads moving together from beads moving
+independently with similar amplitude.  The atlas CSV reports the sigma ratio
+between the top bead and the solid part next to the criterion.
 """
 
 from __future__ import annotations
@@ -204,29 +216,39 @@ def fit_line(x, y, yerr=None) -> LineFit:
 class TwoPart:
     n_solid: int
     solid_fraction: float
-    top_ratio: float  # sigma_N / sigma_{n_solid}
+    solid_gap_mean: float  # mean gap inside the solid-like part (units d)
+    upper_gap_mean: float  # mean gap above it (units d)
+    sigma_ratio: float  # sigma_N / mean sigma of the solid-like part
     two_part: bool
 
 
-def two_part_profile(sigma, sigma_err=None, flat_tol: float = 0.1, min_solid: int = 3,
-                     dilation_ratio: float = 2.0) -> TwoPart:
-    """Does the spread profile show a solid-like lower part under a dilated upper part?
+def two_part_profile(zbar, sigma=None, solid_gap: float = 0.35, dilated_gap: float = 0.5,
+                     min_solid: int = 3, skip_bottom: int = 1) -> TwoPart:
+    """Does the column have a solid-like lower part under a dilated upper part?
     (criterion in the module docstring)."""
-    s = np.asarray(sigma, dtype=float)
-    N = s.size
-    err = np.zeros(N) if sigma_err is None else np.nan_to_num(np.asarray(sigma_err, dtype=float), nan=0.0)
-    if N == 0 or not np.all(np.isfinite(s)) or s[0] <= 0:
-        return TwoPart(0, 0.0, math.nan, False)
-    n_s = 1
-    for i in range(1, N):
-        tol = flat_tol * s[0] + 2.0 * math.hypot(err[i], err[0])
-        if abs(s[i] - s[0]) <= tol:
-            n_s = i + 1
-        else:
-            break
-    ratio = float(s[-1] / s[n_s - 1]) if s[n_s - 1] > 0 else math.inf
-    two = bool(n_s >= min_solid and n_s < N and ratio >= dilation_ratio)
-    return TwoPart(n_s, n_s / N, ratio, two)
+    z = np.asarray(zbar, dtype=float)
+    N = z.size
+    nan = math.nan
+    if N < 2 or not np.all(np.isfinite(z)):
+        return TwoPart(0, 0.0, nan, nan, nan, False)
+    gaps = np.diff(z) - 1.0
+    start = min(max(int(skip_bottom), 0), N - 1)  # first pair (0-based) of the run
+    k = start
+    while k < N - 1 and gaps[k] <= solid_gap:
+        k += 1
+    n_pairs = k - start
+    n_solid = n_pairs + 1 if n_pairs > 0 else 0
+    top = start + n_solid  # 0-based index of the first bead above the solid part
+    solid_mean = float(np.mean(gaps[start:k])) if n_pairs else nan
+    upper = gaps[k:]
+    upper_mean = float(np.mean(upper)) if upper.size else nan
+    ratio = nan
+    if sigma is not None and n_solid:
+        sg = np.asarray(sigma, dtype=float)
+        m = float(np.mean(sg[start:top]))
+        ratio = float(sg[-1] / m) if m > 0 else nan
+    two = bool(n_solid >= min_solid and N - top >= 2 and upper.size and upper_mean >= dilated_gap)
+    return TwoPart(n_solid, n_solid / N, solid_mean, upper_mean, ratio, two)
 
 
 def onset(x, flag):

@@ -339,7 +339,7 @@ def lambda_fits(maxima_df, out_png_a, out_png_aw, out_csv, min_points=3):
 # --------------------------------------------------------------------------- atlas
 
 
-def atlas_table(scenes, profiles, grids, flat_tol=0.1, min_solid=3, dilation_ratio=2.0):
+def atlas_table(scenes, profiles, grids, **crit):
     import pandas as pd
 
     df = scenes[scenes["grids"].fillna("").apply(lambda g: any(x in g.split(";") for x in grids))]
@@ -350,13 +350,13 @@ def atlas_table(scenes, profiles, grids, flat_tol=0.1, min_solid=3, dilation_rat
         rec = dict(scene_id=r["scene_id"], N=int(r["N"]), e=float(r["e"]), e_wall=float(r["e_wall"]),
                    omega=float(r["omega"]), a=float(r["a"]), N_1_minus_e=int(r["N"]) * (1 - float(r["e"])),
                    status=r["status"], regime=r["regime"], beta=r["beta"], beta_total_err=r["beta_total_err"],
-                   n_solid=None, solid_fraction=None, top_ratio=None, two_part=None)
+                   n_solid=None, solid_fraction=None, solid_gap_mean=None, upper_gap_mean=None,
+                   sigma_ratio=None, two_part=None)
         p = byid.get(r["scene_id"])
         if r["status"] == "ok" and p is not None and len(p):
-            tp = M.two_part_profile(p["sigma"].to_numpy(float), p["sigma_err"].to_numpy(float),
-                                    flat_tol, min_solid, dilation_ratio)
-            rec.update(n_solid=tp.n_solid, solid_fraction=tp.solid_fraction, top_ratio=tp.top_ratio,
-                       two_part=tp.two_part)
+            tp = M.two_part_profile(p["zbar"].to_numpy(float), p["sigma"].to_numpy(float), **crit)
+            rec.update(n_solid=tp.n_solid, solid_fraction=tp.solid_fraction, solid_gap_mean=tp.solid_gap_mean,
+                       upper_gap_mean=tp.upper_gap_mean, sigma_ratio=tp.sigma_ratio, two_part=tp.two_part)
         out.append(rec)
     return pd.DataFrame(out)
 

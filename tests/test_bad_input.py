@@ -176,7 +176,7 @@ CONFIG_BASE = {
          "reference_tc": [1e-4, 1e-3]},
     ],
     "trajectories": [{"label": "x", "N": 8, "omega": 1.0, "a": 2.0}],
-    "figures": {"maxima": {"size": 3, "n_sigma": 1.0}, "atlas": {"flat_tol": 0.1}},
+    "figures": {"maxima": {"size": 3, "n_sigma": 1.0}, "atlas": {"solid_gap": 0.35}},
     "retry_failed": True,
     "resources": {"reference": {"mem_mb": 500, "runtime": 5}},
 }

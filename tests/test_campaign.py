@@ -298,19 +298,29 @@ def test_fit_line_recovers_a_line_and_its_x_intercept():
     assert abs(mc - f.x_intercept_err) / mc < 0.05
 
 
+def _column(gaps, z1=0.6):
+    return z1 + np.r_[0.0, np.cumsum(1.0 + np.asarray(gaps, dtype=float))]
+
+
 def test_two_part_profile_criterion():
-    flat = np.full(10, 0.3)
-    assert not M.two_part_profile(flat).two_part  # one block: no dilated top
-    assert M.two_part_profile(flat).n_solid == 10
-    fluid = 0.05 * np.exp(0.5 * np.arange(10))
-    assert M.two_part_profile(fluid).n_solid < 3 and not M.two_part_profile(fluid).two_part
-    two = np.r_[np.full(5, 0.2), 0.2 * np.exp(0.6 * np.arange(1, 6))]
-    tp = M.two_part_profile(two)
-    assert tp.two_part and tp.n_solid == 5 and tp.top_ratio > 2
-    # error bars widen the flat band
-    noisy = np.r_[0.2, 0.25, 0.2, 0.3, 2.0]
-    assert M.two_part_profile(noisy, np.zeros(5)).n_solid == 1
-    assert M.two_part_profile(noisy, np.full(5, 0.05)).n_solid == 4
+    # compact block from bead 2 to bead 8, then a dilated top of 3 beads
+    z = _column([0.8, 0.1, 0.2, 0.1, 0.3, 0.2, 0.1, 0.9, 1.5, 2.5])
+    tp = M.two_part_profile(z, np.linspace(1, 3, 11))
+    assert tp.two_part and tp.n_solid == 7 and tp.upper_gap_mean == pytest.approx((0.9 + 1.5 + 2.5) / 3)
+    assert tp.solid_gap_mean == pytest.approx(np.mean([0.1, 0.2, 0.1, 0.3, 0.2, 0.1]))
+    # the whole column as one block (resting, cluster motion): no dilated upper part
+    block = M.two_part_profile(_column([0.05] * 9))
+    assert block.n_solid == 9 and not block.two_part
+    # a dilute gas: no solid-like part
+    gas = M.two_part_profile(_column([1.5, 2, 2.5, 3, 3.5, 4, 4.5, 5, 6]))
+    assert gas.n_solid == 0 and not gas.two_part
+    # a top that separates only a little is not dilated
+    assert not M.two_part_profile(_column([0.5, 0.1, 0.1, 0.1, 0.1, 0.1, 0.4, 0.45])).two_part
+    # settings: bead 1 included, or a stricter solid gap
+    assert M.two_part_profile(z, skip_bottom=0).n_solid == 0
+    assert M.two_part_profile(z, solid_gap=0.15).n_solid == 2
+    # a single dilated bead on top is not an upper part
+    assert not M.two_part_profile(_column([0.5, 0.1, 0.1, 0.1, 0.1, 3.0])).two_part
 
 
 def test_onset_threshold():

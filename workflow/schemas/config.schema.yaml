@@ -214,7 +214,8 @@ properties:
         type: object
         additionalProperties: false
         properties:
-          flat_tol: {type: number, exclusiveMinimum: 0, maximum: 1, description: "relative spread of sigma inside the solid-like part, a number in (0, 1]"}
+          solid_gap: {type: number, minimum: 0, maximum: 10, description: "largest mean gap (units d) between two beads of the solid-like part, a number in [0, 10]"}
+          dilated_gap: {type: number, minimum: 0, maximum: 100, description: "smallest mean gap (units d) of a dilated upper part, a number in [0, 100]"}
           min_solid: {type: integer, minimum: 2, description: "fewest beads in the solid-like lower part, an integer >= 2"}
-          dilation_ratio: {type: number, exclusiveMinimum: 1, description: "sigma_top / sigma_solid for a dilated upper part, a number > 1"}
+          skip_bottom: {type: integer, minimum: 0, maximum: 10, description: "lowest beads left out (kicked by the plate), an integer in [0, 10]"}
 

@@ -33,8 +33,7 @@ with redirect_output(sm.log[0]):
     elif rule == "fig_atlas":
         o = sm.params.opts
         plots.atlas(pd.read_csv(sm.input.scenes), pd.read_csv(sm.input.profiles), sm.params.grids,
-                    out.png, out.csv, flat_tol=o.get("flat_tol", 0.1), min_solid=o.get("min_solid", 3),
-                    dilation_ratio=o.get("dilation_ratio", 2.0))
+                    out.png, out.csv, **o)
     elif rule == "fig_crosscheck":
         plots.crosscheck(pd.read_csv(sm.input.scenes), pd.read_csv(sm.input.profiles),
                          sm.params.grids, out.png, out.csv)
