@@ -60,22 +60,34 @@ def compare(a: dict, b: dict) -> dict:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--e", type=float, default=0.95, help="e = e'")
-    p.add_argument("--kn", type=float, nargs="+", default=[1e4, 1e5, 1e6])
+    p.add_argument("--kn", type=float, nargs="*", default=[1e4, 1e5, 1e6])
     p.add_argument("--seeds", type=int, default=8)
     p.add_argument("--measure", type=float, default=400.0)
     p.add_argument("--transient", type=float, default=100.0)
     p.add_argument("--out", default=None)
+    p.add_argument("--ref-tc", type=float, nargs="+", default=[None],
+                   help="reference TC-model times to compare (default: the scene default)")
+    p.add_argument("--ref-regularization", choices=["tc", "cluster", "none"], default=None)
     args = p.parse_args(argv)
     base = dict(N=10, omega=0.9, a=2.0, e=args.e, e_wall=args.e, transient=args.transient,
                 measure=args.measure, samples_per_period=50)
     seeds = range(1, args.seeds + 1)
     t0 = time.time()
-    ref = ensemble(base, seeds, solver="reference")
-    out = {"point": base, "seeds": args.seeds, "reference": ref, "lammps": {}}
     print(f"N=10 omega=0.9 a=2 e=e'={args.e}: ensembles of {args.seeds} runs x {args.measure:g} periods "
           f"(+{args.transient:g} transient), random initial gaps")
-    print(f"reference (hard spheres): beta = {ref['beta']:.4f} +- {ref['beta_se']:.4f}   "
-          f"sigma = {np.round(ref['sigma'], 3).tolist()}   ({ref['wall_seconds']:.0f} s)")
+    out = {"point": base, "seeds": args.seeds, "reference": {}, "lammps": {}}
+    for tc in args.ref_tc:
+        settings = {}
+        if tc is not None:
+            settings["tc"] = tc
+        if args.ref_regularization:
+            settings["regularization"] = args.ref_regularization
+        r = ensemble(base, seeds, solver="reference", reference=settings)
+        key = ",".join(f"{k}={v}" for k, v in settings.items()) or "default"
+        out["reference"][key] = r
+        print(f"reference (hard spheres, {key}): beta = {r['beta']:.4f} +- {r['beta_se']:.4f}   "
+              f"sigma = {np.round(r['sigma'], 3).tolist()}   ({r['wall_seconds']:.0f} s)", flush=True)
+    ref = next(iter(out["reference"].values()))  # LAMMPS is compared with the first
     for kn in args.kn:
         lam = ensemble(base, seeds, solver="lammps", lammps={"kn": kn})
         c = compare(lam, ref)
