@@ -353,6 +353,9 @@ class SlurmCluster:
     def _spawn(self, name: str, cmd: list, logs: list[Path] = ()) -> Daemon:
         out = self.logdir / f"{name}.stdout"
         fh = open(out, "ab")
+        setpriv = _which("setpriv")  # util-linux: SIGTERM to the daemon if we die (no orphans)
+        if setpriv:
+            cmd = [setpriv, "--pdeathsig", "TERM", *cmd]  # setpriv execs: same pid
         proc = subprocess.Popen(list(map(str, cmd)), stdout=fh, stderr=subprocess.STDOUT,
                                 stdin=subprocess.DEVNULL, env=self.env, cwd=self.root,
                                 start_new_session=True)
