@@ -604,7 +604,7 @@ def simulate(scene: Scene, workdir=None, progress: bool = False) -> Trajectory:
         "workdir": None if own_tmp else str(wd),
     }
     traj = Trajectory(t=t, z=res.z, events=int(steps - tm.plate_step0), wall_seconds=seconds,
-                      method=f"lammps/{scene.lammps.normal}", extra=extra)
+                      method=scene.lammps.normal, extra=extra)
     if own_tmp:
         shutil.rmtree(wd, ignore_errors=True)
     return traj
