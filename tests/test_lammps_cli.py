@@ -69,3 +69,36 @@ def test_json_run_fixed_command_line(tmp_path):
     res = json.loads(out.stdout)
     assert COMMON | LAMMPS_KEYS <= set(res)
     assert res["n_samples"] == 5000 and res["beta"] is not None
+
+
+def _lmp(args, cwd):
+    from analysis.lammps_env import lmp_executable, mpi_env
+
+    return subprocess.run([str(lmp_executable()), "-screen", "none", *args], cwd=cwd,
+                          capture_output=True, text=True, env=mpi_env(), timeout=600)
+
+
+def test_base_input_runs_by_hand(tmp_path):
+    """lmp -in lammps_inputs/column1d.lmp -var ...: the documented hand-run works."""
+    from pathlib import Path
+
+    from analysis.dumps import dump_header
+
+    inputs = Path(__file__).resolve().parent.parent / "lammps_inputs"
+    out = _lmp(["-in", str(inputs / "column1d.lmp"), "-var", "inputs", str(inputs),
+                "-var", "N", "8", "-var", "kn", "1e4", "-var", "transient", "1",
+                "-var", "measure", "1", "-var", "samples_per_period", "10",
+                "-var", "use_drag", "1", "-var", "drag_gamma", "0.1"], tmp_path)
+    assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
+    dump = (tmp_path / "column1d.dump").read_text()
+    assert dump.count("ITEM: TIMESTEP") == 10
+    assert dump_header(tmp_path / "column1d.dump").n_atoms == 8
+    assert "fix             drag all viscous 0.1" in (tmp_path / "log.lammps").read_text()
+
+
+def test_composed_input_runs_by_hand(tmp_path):
+    out = cli(*FIXED, "--transient", "1", "--measure", "1", "--kn", "1e4", "--print-input")
+    (tmp_path / "in.lmp").write_text(out.stdout)
+    run = _lmp(["-in", "in.lmp"], tmp_path)
+    assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+    assert (tmp_path / "column1d.dump").read_text().count("ITEM: TIMESTEP") == 50
