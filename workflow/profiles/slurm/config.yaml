@@ -11,10 +11,10 @@
 #     export GRANULAR_SLURM_ACCOUNT=myproject      # sbatch -A: your project / allocation
 #     export GRANULAR_SLURM_PARTITION=standard     # sbatch -p: the queue for serial jobs
 #     export GRANULAR_SLURM_MPI_PARTITION=parallel # optional: queue for multi-rank LAMMPS jobs
-# or write them into the `site` table right below (a copy of this directory per site is fine).
-# Left empty, the plugin uses your default account (guessed from `sacct`) and the partition
-# `sinfo` marks as default (*).  `sacctmgr show assoc user=$USER format=account,partition`
-# lists what you may use.  Modules (`module load ...`) are not needed: the jobs run the
+# or write them into the `site` table right below, as the second argument of each
+# os.environ.get (a copy of this directory per site is fine).  Left empty, sbatch uses your
+# default account and the partition `sinfo` marks as default (*).  What you may use:
+#     sacctmgr show assoc user=$USER format=account,partition      sinfo -s  Modules (`module load ...`) are not needed: the jobs run the
 # project's .venv (the LAMMPS wheel brings its own MPICH); the venv must be on a file system
 # that the compute nodes see (your home or project directory usually is).
 #
