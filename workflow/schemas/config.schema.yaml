@@ -218,4 +218,90 @@ properties:
           dilated_gap: {type: number, minimum: 0, maximum: 100, description: "smallest mean gap (units d) of a dilated upper part, a number in [0, 100]"}
           min_solid: {type: integer, minimum: 2, description: "fewest beads in the solid-like lower part, an integer >= 2"}
           skip_bottom: {type: integer, minimum: 0, maximum: 10, description: "lowest beads left out (kicked by the plate), an integer in [0, 10]"}
-
+  accuracy:
+    description: >
+      what accuracy costs in time (issue 5): scenes, ladders of methods and settings, and modes for
+      `snakemake accuracy_cost` (analysis/accuracy.py; a key left out takes its default there)
+    type: object
+    additionalProperties: false
+    properties:
+      mode: {type: string, description: "the entry of accuracy.modes that `snakemake accuracy_cost` runs (full, quick, or one of your own)"}
+      base:
+        type: object
+        description: "scene fields every accuracy scene starts from (checked by analysis.scene.Scene.from_dict)"
+      scenes:
+        description: "a mapping scene name (letters, digits, '_' and '-') -> scene fields, plus dense (true/false) and description"
+        type: object
+        minProperties: 1
+        propertyNames: {pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$"}
+        additionalProperties:
+          type: object
+          properties:
+            dense: {type: boolean, description: "true or false: a dense scene (solid-like part, enduring contacts)"}
+            description: {type: string}
+      reference_order:
+        description: "reference-solver ladders in the order they are tried as the scene's reference: a list of cluster, tc"
+        type: array
+        minItems: 1
+        items: {enum: [cluster, tc]}
+      criteria:
+        type: object
+        additionalProperties: false
+        properties:
+          rel_tol: {type: number, exclusiveMinimum: 0, maximum: 1, description: "relative tolerance on beta (and on the sigma profile), a number in (0, 1]"}
+          n_sigma: {type: number, exclusiveMinimum: 0, maximum: 10, description: "statistical floor in combined standard errors, a number in (0, 10]"}
+          beta_zero: {type: number, exclusiveMinimum: 0, description: "a |beta| below this is zero (rigid or resting column), a number > 0"}
+      modes:
+        description: "a mapping mode name -> its settings"
+        type: object
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [transient, window, seeds, ladders]
+          properties:
+            transient: {type: number, minimum: 0, description: "periods discarded before measuring, a number >= 0"}
+            window: {type: number, exclusiveMinimum: 0, description: "measured periods of every ladder run, a number > 0"}
+            seeds: {type: integer, minimum: 1, description: "independent runs (seeds) per setting, an integer >= 1"}
+            best:
+              type: object
+              additionalProperties: false
+              properties:
+                window: {type: number, exclusiveMinimum: 0, description: "measured periods of the best answer's runs, a number > 0"}
+                seeds: {type: integer, minimum: 1, description: "runs of the best answer, an integer >= 1"}
+            windows:
+              description: "windows (periods) of the window ladder: a list of numbers > 0"
+              type: array
+              items: {type: number, exclusiveMinimum: 0}
+            max_events_per_period: {type: integer, minimum: 1, description: "event budget of the reference-solver runs, an integer >= 1"}
+            max_cpu_seconds: {type: number, exclusiveMinimum: 0, description: "CPU seconds after which a setting's remaining seeds are skipped, a number > 0"}
+            scenes:
+              description: "only these scenes (names of accuracy.scenes)"
+              type: array
+              items: {type: string}
+            ladders:
+              description: "a mapping method (tc, cluster, stepped, lammps_hooke, lammps_hertz) -> its ladder"
+              type: object
+              additionalProperties: false
+              properties:
+                tc: &acc_ladder
+                  type: object
+                  additionalProperties: false
+                  required: [values]
+                  properties:
+                    values: {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}, description: "the settings (t_c, v_stick or dt), a non-empty list of numbers > 0"}
+                    seeds: {type: integer, minimum: 1}
+                    window: {type: number, exclusiveMinimum: 0}
+                    transient: {type: number, minimum: 0}
+                cluster: *acc_ladder
+                stepped: *acc_ladder
+                lammps_hooke: &acc_lammps
+                  type: object
+                  additionalProperties: false
+                  properties:
+                    kn: {type: array, items: {type: number, minimum: 1}, description: "stiffnesses, a list of numbers >= 1"}
+                    dt_fraction: {type: array, items: {type: number, minimum: 1}, description: "dt = t_c / dt_fraction, a list of numbers >= 1 (crossed with kn)"}
+                    extra: {type: array, items: {type: array, minItems: 2, maxItems: 2, items: {type: number, minimum: 1}}, description: "extra [kn, dt_fraction] pairs"}
+                    seeds: {type: integer, minimum: 1}
+                    window: {type: number, exclusiveMinimum: 0}
+                    transient: {type: number, minimum: 0}
+                lammps_hertz: *acc_lammps
