@@ -155,6 +155,7 @@ def maxima_table(scenes, slice_id: str, grids=None, size=3, n_sigma=1.0, include
         return pd.DataFrame()
     g = M.to_grid(df)
     is_max, on_edge = M.local_maxima(g.beta, g.err, size=size, n_sigma=n_sigma)
+    is_max0, _ = M.local_maxima(g.beta, g.err, size=size, n_sigma=0.0)  # by value alone
     near = M.nearest_regular(g.regime)
     dw = float(np.min(np.diff(g.omegas))) if g.omegas.size > 1 else math.nan
     da = float(np.min(np.diff(g.amps))) if g.amps.size > 1 else math.nan
@@ -171,7 +172,8 @@ def maxima_table(scenes, slice_id: str, grids=None, size=3, n_sigma=1.0, include
                             a_omega=float(w * a), Gamma=float(a * w * w), status=g.status[i, j],
                             regime=g.regime[i, j], beta=g.beta[i, j], beta_total_err=g.err[i, j],
                             **{"lambda": r.get("lambda"), "lambda_err": r.get("lambda_err")},
-                            is_max=bool(is_max[i, j]), on_edge=bool(on_edge[i, j]),
+                            is_max=bool(is_max[i, j]), is_max_by_value=bool(is_max0[i, j]),
+                            on_edge=bool(on_edge[i, j]),
                             counted=bool(is_max[i, j] and (include_edge or not on_edge[i, j])),
                             nearest_regular=near[i, j], branch=M.branch_of(near[i, j]),
                             omega_step=dw, a_step=da))
@@ -207,7 +209,7 @@ def beta_map(scenes, slice_id, out_png, out_csv, grids=None, size=3, n_sigma=1.0
                        c=st["color"], edgecolors=st["edgecolor"], linewidths=0.5, label=st["label"], zorder=3)
     bad = tab[tab["status"] != "ok"]
     if len(bad):
-        ax.scatter(bad["omega"], bad["a"], marker="x", c="red", s=30, label="failed", zorder=4)
+        ax.scatter(bad["omega"], bad["a"], marker="x", c="red", s=30, label="failed", zorder=4, clip_on=False)
     nofit = tab[(tab["status"] == "ok") & ~np.isfinite(tab["beta"].astype(float))]
     if len(nofit):
         ax.scatter(nofit["omega"], nofit["a"], marker="+", c="k", s=25, label="no beta fit", zorder=4)
@@ -240,11 +242,22 @@ def maxima(tables, out_png, out_csv):
     import pandas as pd
 
     plt = _mpl()
-    allm = pd.concat([t[t["counted"]] for t in tables if len(t)], ignore_index=True) \
-        if any(len(t) for t in tables) else pd.DataFrame()
+    tables = [t for t in tables if len(t)]
+    allm = pd.concat([t[t["counted"]] for t in tables], ignore_index=True) if tables else pd.DataFrame()
+    weak = pd.concat([t[t["is_max_by_value"] & ~t["counted"]] for t in tables], ignore_index=True) \
+        if tables else pd.DataFrame()
     fig, ax = plt.subplots(figsize=(6, 4.6), layout="constrained")
+    if tables:
+        allw = pd.concat(tables)
+        pad_w, pad_a = float(allw["omega_step"].max()), float(allw["a_step"].max())
+        ax.set_xlim(allw["omega"].min() - pad_w, allw["omega"].max() + pad_w)
+        ax.set_ylim(allw["a"].min() - pad_a, allw["a"].max() + pad_a)
+    if len(weak):
+        ax.scatter(weak["omega"], weak["a"], marker="o", facecolors="none", edgecolors="0.6", s=25,
+                   label="maximum by value only (within the error bars, or on the edge)")
     if allm.empty:
-        _note_empty(ax, "no local maximum of beta stands above the error bars")
+        ax.text(0.5, 0.95, "no local maximum of beta stands above the error bars", ha="center",
+                va="top", transform=ax.transAxes, fontsize=9, color="0.3")
     else:
         markers = {"f/2": "o", "f/4": "s", "unassigned": "^"}
         cmap = plt.get_cmap("tab10")
@@ -253,6 +266,7 @@ def maxima(tables, out_png, out_csv):
                 ax.errorbar(g2["omega"], g2["a"], xerr=g2["omega_step"] / 2, yerr=g2["a_step"] / 2,
                             fmt=markers.get(br, "o"), color=cmap(k % 10), capsize=2, ms=6,
                             label=f"N = {int(g2['N'].iloc[0])}, {br}")
+    if len(allm) or len(weak):
         ax.legend(fontsize=7)
     ax.set_xlabel("omega (units sqrt(g/d))")
     ax.set_ylabel("a / d")
@@ -265,9 +279,10 @@ def maxima(tables, out_png, out_csv):
 # --------------------------------------------------------------------------- Figs. 11/12
 
 
-def _fit_rows(pts, xcol, min_points):
+def _fit_rows(pts, xcol, min_points, extra=()):
     rows = []
-    groups = [("all maxima", pts)] + [(f"branch {b}", g) for b, g in pts.groupby("branch")]
+    groups = [("all maxima", pts)] + [(f"branch {b}", g) for b, g in pts.groupby("branch")] if len(pts) else []
+    groups += list(extra)
     for name, g in groups:
         g = g[np.isfinite(g["lambda"].astype(float))]
         if len(g) < min_points or g[xcol].nunique() < 2:
@@ -284,7 +299,7 @@ def _fit_rows(pts, xcol, min_points):
     return rows
 
 
-def lambda_fits(maxima_df, out_png_a, out_png_aw, out_csv, min_points=3):
+def lambda_fits(maxima_df, out_png_a, out_png_aw, out_csv, min_points=3, cells=None):
     """lambda = 2 pi / beta at the maxima against a (Fig. 11) and a omega (Fig. 12), with
     least-squares lines, their 1-sigma bands and x-intercepts; the paper's line on the a omega plot."""
     import pandas as pd
@@ -295,10 +310,27 @@ def lambda_fits(maxima_df, out_png_a, out_png_aw, out_csv, min_points=3):
     if len(pts):
         pts = pts[np.isfinite(pts["lambda"].astype(float))]
     fits = []
+    bg = None
+    if cells is not None and len(cells):
+        b = cells["beta"].astype(float)
+        bg = cells[(b > 2 * cells["beta_total_err"].astype(float)) & (cells["status"] == "ok")]
     for xcol, out_png, xlabel in (("a", out_png_a, "a / d"), ("a_omega", out_png_aw, "a omega (units sqrt(g d))")):
         fig, ax = plt.subplots(figsize=(6, 4.4), layout="constrained")
-        rows = _fit_rows(pts, xcol, min_points) if len(pts) else []
+        extra = [("all map cells, beta > 2 sigma", bg)] if bg is not None and len(bg) else []
+        rows = _fit_rows(pts, xcol, min_points, extra)
         fits += rows
+        if extra:
+            ax.errorbar(bg[xcol], bg["lambda"], yerr=bg["lambda_err"], fmt=".", color="0.75", ms=3,
+                        elinewidth=0.5, zorder=0, label="all map cells with beta > 2 sigma")
+            r = rows[-1]
+            if r["slope"] is not None:
+                f = M.LineFit(r["slope"], r["slope_err"], r["intercept"], r["intercept_err"], r["cov"],
+                              r["n"], r["chi2_red"] or math.nan, bool(r["weighted"]))
+                xb = np.linspace(float(bg[xcol].min()), float(bg[xcol].max()), 100)
+                ax.plot(xb, f.predict(xb), color="0.4", lw=1,
+                        label=f"LS all cells: {f.slope:.3g}({f.slope_err:.2g}) x {f.intercept:+.3g}"
+                              f"({f.intercept_err:.2g})")
+                ax.fill_between(xb, f.predict(xb) - f.band(xb), f.predict(xb) + f.band(xb), color="0.4", alpha=0.2)
         if len(pts):
             xerr = pts["a_step"] / 2 if xcol == "a" else \
                 np.hypot(pts["omega"] * pts["a_step"] / 2, pts["a"] * pts["omega_step"] / 2)
@@ -308,6 +340,8 @@ def lambda_fits(maxima_df, out_png_a, out_png_aw, out_csv, min_points=3):
             xs = np.linspace(min(pts[xcol].min(), PAPER_AOMEGA_C if xcol == "a_omega" else pts[xcol].min()),
                              pts[xcol].max(), 100)
             for r in rows:
+                if r["group"].startswith("all map cells"):
+                    continue
                 same_as_all = r["group"] != "all maxima" and r["n"] == rows[0]["n"]
                 if r["slope"] is None or same_as_all:  # a single branch: its line is the one above
                     continue
@@ -320,8 +354,9 @@ def lambda_fits(maxima_df, out_png_a, out_png_aw, out_csv, min_points=3):
         else:
             _note_empty(ax, "no maxima to fit")
         if xcol == "a_omega":
-            lo = PAPER_AOMEGA_C if not len(pts) else min(PAPER_AOMEGA_C, float(pts[xcol].min()))
-            hi = 3.5 if not len(pts) else max(float(pts[xcol].max()), lo + 0.5)
+            xs_all = pd.concat([pts[xcol]] + ([bg[xcol]] if extra else [])).astype(float)
+            lo = min(PAPER_AOMEGA_C, float(xs_all.min())) if len(xs_all) else PAPER_AOMEGA_C
+            hi = max(float(xs_all.max()), lo + 0.5) if len(xs_all) else 3.5
             xx = np.linspace(lo, hi, 50)
             ax.plot(xx, PAPER_LINE[0] * xx + PAPER_LINE[1], "k--", lw=1,
                     label="paper: lambda = -30.418 + 17.378 a omega")

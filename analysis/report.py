@@ -156,6 +156,19 @@ def compare(scenes, maxima, fits, atlas, crosscheck, map_tables: dict) -> list[d
                    f"shifts of mean a omega: {_fmt(d1, s1)} then {_fmt(d2, s2)}", verdict,
                    "difference of the two shifts beyond 2 combined standard errors", "figures/beta_maxima.csv")
 
+    # ---- lambda at the maxima against the paper's line, point by point
+    if len(mx) and mx["lambda"].notna().any():
+        g = mx[mx["lambda"].notna()]
+        pred = PAPER_LINE[0] * g["a_omega"].astype(float) + PAPER_LINE[1]
+        z = (g["lambda"].astype(float) - pred) / g["lambda_err"].astype(float)
+        pts = "; ".join(f"N={int(r.N)} (omega, a) = ({r.omega:g}, {r.a:g}): lambda = {_fmt(float(r.lambda_), float(r.lambda_err))}"
+                        f" vs {p_:.3g} ({zz:+.1f} errors)" for r, p_, zz in zip(
+                            g.rename(columns={"lambda": "lambda_"}).itertuples(), pred, z))
+        _claim(rows, "lambda_points", "The wavelength at the maxima of beta follows lambda = -30.418 + 17.378 a omega",
+               "lambda on the paper's line (Fig. 12)", pts, "agrees" if np.all(np.abs(z) <= 2) else "differs",
+               "every maximum within 2 of its error bars of the paper's line at its a omega",
+               "figures/beta_maxima.csv, figures/lambda_vs_aomega.png")
+
     # ---- lambda against a omega
     fits = fits if fits is not None else pd.DataFrame()
     fa = fits[(fits["x"] == "a_omega")] if len(fits) else fits
@@ -167,12 +180,24 @@ def compare(scenes, maxima, fits, atlas, crosscheck, map_tables: dict) -> list[d
                 pick = c.iloc[0]
                 break
     if pick is None:
+        fm = fa[fa["group"] == "all maxima"] if len(fa) else fa
+        n_max = int(fm["n"].iloc[0]) if len(fm) else 0
+        cells = fa[(fa["group"] == "all map cells, beta > 2 sigma") & fa["slope"].notna()] if len(fa) else fa
+        extra = ""
+        extra_c = ""
+        if len(cells):
+            c = cells.iloc[0]
+            extra = (f"; for comparison, the line through all {int(c['n'])} map cells with beta > 2 sigma: "
+                     f"slope {_fmt(float(c['slope']), float(c['slope_err']))}, intercept "
+                     f"{_fmt(float(c['intercept']), float(c['intercept_err']))}")
+            extra_c = (f"; all map cells with beta > 2 sigma: x-intercept "
+                       f"{_fmt(float(c['x_intercept']), float(c['x_intercept_err']))}")
         _claim(rows, "lambda_line", "lambda = -30.418 + 17.378 a omega at the maxima (f/2 ripples)",
-               "slope 17.378, intercept -30.418", "too few maxima for a line", "inconclusive",
-               "least-squares line through the maxima", "figures/lambda_fit.csv")
+               "slope 17.378, intercept -30.418", f"{n_max} maxima: too few for a line{extra}", "inconclusive",
+               "least-squares line through the maxima (needs figures.lambda.min_points)", "figures/lambda_fit.csv")
         _claim(rows, "aomega_c", "Critical (a omega)_c ~ 1.75 for the emergence of ripples",
-               "(a omega)_c ~ 1.75", "too few maxima for a line", "inconclusive",
-               "x-intercept of the least-squares line", "figures/lambda_fit.csv")
+               "(a omega)_c ~ 1.75", f"{n_max} maxima: too few for a line{extra_c}", "inconclusive",
+               "x-intercept of the least-squares line through the maxima", "figures/lambda_fit.csv")
     else:
         m, me, b, be = (float(pick[k]) for k in ("slope", "slope_err", "intercept", "intercept_err"))
         zm = abs(m - PAPER_LINE[0]) / me if me > 0 else math.inf
@@ -190,15 +215,25 @@ def compare(scenes, maxima, fits, atlas, crosscheck, map_tables: dict) -> list[d
                "(a omega)_c ~ 1.75", f"(a omega)_c = {_fmt(x0, x0e)} ({z0:.1f} errors from 1.75)",
                "agrees" if z0 <= 2 else "differs",
                "x-intercept of our line within 2 standard errors of 1.75", "figures/lambda_fit.csv")
-        fa_all = fits[(fits["group"] == "all maxima") & fits["slope"].notna()]
-        if len(fa_all) == 2 and "rel_scatter" in fa_all:
-            sa = float(fa_all[fa_all["x"] == "a"]["rel_scatter"].iloc[0])
-            saw = float(fa_all[fa_all["x"] == "a_omega"]["rel_scatter"].iloc[0])
-            _claim(rows, "lambda_scatter", "lambda scales better with a omega than with a (smaller variations)",
-                   "smaller scatter about the line against a omega (Figs. 11, 12)",
-                   f"relative rms scatter about the line: against a {sa:.3f}, against a omega {saw:.3f}",
-                   "agrees" if saw < sa else "differs", "rms residual / mean lambda, all maxima",
-                   "figures/lambda_fit.csv")
+
+    # ---- scatter of lambda against a and against a omega
+    if len(fits) and "rel_scatter" in fits:
+        for grp in ("all maxima", "all map cells, beta > 2 sigma"):
+            fg = fits[(fits["group"] == grp) & fits["slope"].notna()]
+            if len(fg) == 2:
+                sa = float(fg[fg["x"] == "a"]["rel_scatter"].iloc[0])
+                saw = float(fg[fg["x"] == "a_omega"]["rel_scatter"].iloc[0])
+                slope = fg[fg["x"] == "a_omega"].iloc[0]
+                _claim(rows, "lambda_scatter", "lambda scales better with a omega than with a (smaller variations)",
+                       "smaller scatter about the line against a omega (Figs. 11, 12)",
+                       f"{grp} ({int(slope['n'])} points): relative rms scatter about the line against a "
+                       f"{sa:.3f}, against a omega {saw:.3f}; line against a omega: slope "
+                       f"{_fmt(float(slope['slope']), float(slope['slope_err']))}, intercept "
+                       f"{_fmt(float(slope['intercept']), float(slope['intercept_err']))}",
+                       "agrees" if saw < sa else "differs",
+                       "rms residual / mean lambda of the least-squares lines (maxima if >= min_points, "
+                       "else every map cell with beta > 2 sigma)", "figures/lambda_fit.csv")
+                break
 
     # ---- exponential profile
     fl = ok[(ok["grids"].fillna("").str.contains("maps")) & ok["beta"].notna()]

@@ -68,6 +68,7 @@ rule fig_maxima:
 rule fig_lambda:
     input:
         maxima=f"{RESULTS}/{{campaign}}/figures/beta_maxima.csv",
+        maps=map_tables,
     output:
         png_a=report(
             f"{RESULTS}/{{campaign}}/figures/lambda_vs_a.png",

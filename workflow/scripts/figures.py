@@ -28,8 +28,9 @@ with redirect_output(sm.log[0]):
             mx = pd.read_csv(sm.input.maxima)
         except pd.errors.EmptyDataError:
             mx = pd.DataFrame()
+        cells = pd.concat([pd.read_csv(p) for p in sm.input.maps]) if len(sm.input.maps) else None
         plots.lambda_fits(mx, out.png_a, out.png_aw, out.csv,
-                          min_points=sm.params.opts.get("min_points", 3))
+                          min_points=sm.params.opts.get("min_points", 3), cells=cells)
     elif rule == "fig_atlas":
         o = sm.params.opts
         plots.atlas(pd.read_csv(sm.input.scenes), pd.read_csv(sm.input.profiles), sm.params.grids,
