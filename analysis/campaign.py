@@ -788,7 +788,8 @@ def write_csv_atomic(df, path: str | Path, comment: str | None = None) -> None:
 
 
 def main(argv=None) -> int:
-    """``python -m analysis.campaign CONFIG [--csv]``: check a campaign config and list its scenes."""
+    """``python -m analysis.campaign CONFIG [--csv | --aggregate [RESULTS]]``: check a campaign config and
+    list its scenes, print its scene table, or aggregate whatever results exist."""
     import argparse
 
     import yaml
@@ -798,6 +799,9 @@ def main(argv=None) -> int:
     p.add_argument("--schema", default=str(Path(__file__).resolve().parent.parent
                                            / "workflow" / "schemas" / "config.schema.yaml"))
     p.add_argument("--csv", action="store_true", help="print the scene table as CSV")
+    p.add_argument("--aggregate", metavar="RESULTS", nargs="?", const="results",
+                   help="write RESULTS/<campaign>/campaign.csv and profiles.csv from whatever records exist "
+                        "(unfinished scenes are marked missing); for a campaign whose jobs crashed hard")
     args = p.parse_args(argv)
     try:
         data = yaml.safe_load(Path(args.config).read_text())
@@ -805,7 +809,15 @@ def main(argv=None) -> int:
     except (SceneError, OSError, yaml.YAMLError) as exc:
         print(f"{args.config}: {exc}", file=sys.stderr)
         return 2
-    if args.csv:
+    if args.aggregate:
+        scenes, profiles = aggregate(camp, args.aggregate)
+        out = Path(args.aggregate) / camp.name
+        write_csv_atomic(profiles, out / "profiles.csv")
+        write_csv_atomic(scenes, out / "campaign.csv")
+        counts = scenes["status"].value_counts().to_dict()
+        print(f"{out / 'campaign.csv'}: {len(scenes)} scenes, "
+              + ", ".join(f"{n} {k}" for k, n in counts.items()))
+    elif args.csv:
         sys.stdout.write(camp.table().to_csv(index=False))
     else:
         solvers: dict[str, int] = {}

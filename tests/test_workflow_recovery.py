@@ -116,7 +116,17 @@ def test_killed_campaign_restarts_with_only_unfinished_scenes(tmp_path):
             time.sleep(0.05)
         else:
             pytest.fail("no result appeared within 300 s")
-        os.killpg(proc.pid, signal.SIGKILL)  # Snakemake and its running job, like a power cut
+        # Snakemake and every job it started (jobs may run in sessions of their own), like a power cut
+        import psutil
+
+        victims = psutil.Process(proc.pid).children(recursive=True)
+        os.killpg(proc.pid, signal.SIGKILL)
+        for v in victims:
+            try:
+                v.kill()
+            except psutil.NoSuchProcess:
+                pass
+        psutil.wait_procs(victims, timeout=30)
     finally:
         proc.wait(timeout=60)
         log.close()
@@ -133,6 +143,16 @@ def test_killed_campaign_restarts_with_only_unfinished_scenes(tmp_path):
     unfinished_dirs = [d for d in scene_dirs if d / "result.json" not in finished]
     for d in unfinished_dirs:
         (d / ".result.json.killed.partial").write_text('{"status": "ok", "result": {"beta": 0.')
+
+    # what exists can be aggregated right now: finished records count, nothing else does
+    agg = subprocess.run([sys.executable, "-m", "analysis.campaign", str(CONFIGS / "kill.yaml"), "--aggregate",
+                          "results"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert agg.returncode == 0, agg.stderr
+    partial_csv = pd.read_csv(root / "campaign.csv")
+    st = {(tmp_path / r.result_file).resolve(): r.status for r in partial_csv.itertuples()}
+    assert len(st) == 8
+    for p, s in st.items():
+        assert s == ("ok" if p in {q.resolve() for q in present} else "missing"), (p, s)
 
     unlock = run_snakemake(tmp_path, CONFIGS / "kill.yaml", "--unlock", timeout=120)
     assert unlock.returncode == 0, unlock.stderr[-2000:]
