@@ -216,6 +216,27 @@ def compare(scenes, maxima, fits, atlas, crosscheck, map_tables: dict) -> list[d
                "agrees" if z0 <= 2 else "differs",
                "x-intercept of our line within 2 standard errors of 1.75", "figures/lambda_fit.csv")
 
+    # ---- the size of lambda over the whole map, against the paper's line
+    cells = pd.concat([t for t in map_tables.values() if t is not None and len(t)]) if map_tables else None
+    if cells is not None and len(cells):
+        b = cells["beta"].astype(float)
+        sig = cells[(cells["status"] == "ok") & (b > 2 * cells["beta_total_err"].astype(float))]
+        line = PAPER_LINE[0] * sig["a_omega"].astype(float) + PAPER_LINE[1]
+        ok_line = line > 0
+        if ok_line.sum():
+            ratio = sig["lambda"].astype(float)[ok_line] / line[ok_line]
+            med = float(np.median(ratio))
+            q1, q3 = (float(x) for x in np.percentile(ratio, [25, 75]))
+            _claim(rows, "lambda_scale", "The size of lambda = 2 pi / beta set by the paper's line "
+                   "lambda = -30.418 + 17.378 a omega",
+                   "lambda of order 10 d for a omega of 2 to 3",
+                   f"over {int(ok_line.sum())} map cells with beta > 2 sigma and a positive paper line: "
+                   f"median lambda / lambda_paper = {med:.3g} (quartiles {q1:.3g}, {q3:.3g}); "
+                   f"median beta {float(np.median(sig['beta'])):.3g} / d",
+                   "agrees" if 0.5 <= med <= 2 else "differs",
+                   "median ratio of our lambda to the paper's line at the same a omega within [0.5, 2]",
+                   "figures/beta_map_*.csv, figures/lambda_vs_aomega.png")
+
     # ---- scatter of lambda against a and against a omega
     if len(fits) and "rel_scatter" in fits:
         for grp in ("all maxima", "all map cells, beta > 2 sigma"):
