@@ -1,7 +1,6 @@
 """The free surface h(x, t): extraction from beads, the FFT wavelength and the pattern classes,
 all on synthetic surfaces whose answers are known exactly."""
 
-import math
 
 import numpy as np
 import pytest
