@@ -173,9 +173,9 @@ accuracy:
         cluster: {values: [1.0e-2, 1.0e-3, 1.0e-4, 1.0e-5, 1.0e-6]}
         stepped: {values: [1.0e-2, 1.0e-3, 1.0e-4]}
         # sparse LAMMPS subsets (the full 4 x 3 product per contact law is ~3x the cost): kn at
-        # dt_fraction 50, and dt_fraction 20 and 100 at kn = 1e5; 2 seeds
-        lammps_hooke: {kn: [1.0e+4, 1.0e+5, 1.0e+6, 1.0e+7], dt_fraction: [50], extra: [[1.0e+5, 20], [1.0e+5, 100]], seeds: 2}
-        lammps_hertz: {kn: [1.0e+4, 1.0e+5, 1.0e+6, 1.0e+7], dt_fraction: [50], seeds: 2}
+        # dt_fraction 50, and dt_fraction 20 and 100 at kn = 1e5; 3 seeds x 150 periods
+        lammps_hooke: {kn: [1.0e+4, 1.0e+5, 1.0e+6, 1.0e+7], dt_fraction: [50], extra: [[1.0e+5, 20], [1.0e+5, 100]], seeds: 3, window: 150}
+        lammps_hertz: {kn: [1.0e+4, 1.0e+5, 1.0e+6, 1.0e+7], dt_fraction: [50], seeds: 3, window: 150}
     quick:
       transient: 20
       window: 30
