@@ -152,8 +152,8 @@ DEFAULT_CONFIG: dict = {
                 "cluster": {"values": [1e-2, 1e-3, 1e-4, 1e-5, 1e-6]},
                 "stepped": {"values": [1e-2, 1e-3, 1e-4]},
                 "lammps_hooke": {"kn": [1e4, 1e5, 1e6, 1e7], "dt_fraction": [50],
-                                 "extra": [[1e5, 20], [1e5, 100]], "seeds": 2},
-                "lammps_hertz": {"kn": [1e4, 1e5, 1e6, 1e7], "dt_fraction": [50], "seeds": 2},
+                                 "extra": [[1e5, 20], [1e5, 100]], "seeds": 3, "window": 150},
+                "lammps_hertz": {"kn": [1e4, 1e5, 1e6, 1e7], "dt_fraction": [50], "seeds": 3, "window": 150},
             },
         },
         "quick": {

@@ -214,7 +214,7 @@ def test_ladder_settings():
     assert sc.reference.tc == 1e-5 and sc.seed == 3 and sc.e == 0.7 and sc.reference.regularization == "tc"
     hk = A.ladder(cfg, "fluid", "lammps_hooke")
     assert [(s.value, s.value2) for s in hk] == [(1e4, 50), (1e5, 20), (1e5, 50), (1e5, 100), (1e6, 50), (1e7, 50)]
-    assert hk[0].scene(cfg.scenes["fluid"], 1).solver == "lammps" and len(hk[0].seeds) == 2
+    assert hk[0].scene(cfg.scenes["fluid"], 1).solver == "lammps" and len(hk[0].seeds) == 3
     w = A.window_ladder(cfg, tc[-1])
     assert [s.window for s in w] == [50, 100, 200, 400, 800, 1600]
     assert min(w[0].seeds) > A.WINDOW_SEED0 and min(A.best_setting(cfg, tc[-1]).seeds) > A.BEST_SEED0
