@@ -174,9 +174,6 @@ properties:
     description: "points whose z_i(t) is plotted (paper Fig. 3): a list of mappings column -> value, with an optional label"
     type: array
     items: {type: object}
-  accuracy:
-    type: object
-    description: "settings of the accuracy_cost target (issue 5), checked by analysis.accuracy"
   retry_failed:
     type: boolean
     description: "true or false: re-run failed scenes when the workflow starts again"
