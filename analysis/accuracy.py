@@ -475,6 +475,9 @@ def warm(scene: Scene) -> None:
 
         warm_up(scene.reference.method)
     elif not _LAMMPS_WARM[0]:
+        import MDAnalysis  # noqa: F401 -- the dump reader: a one-time import, not a cost of the run
+
+        from . import dumps  # noqa: F401
         from .lammps_env import lammps
 
         lmp = lammps(cmdargs=["-screen", "none", "-log", "none", "-nocite"])
