@@ -927,23 +927,28 @@ def markdown_table(headers: Sequence[str], rows: Iterable[Sequence]) -> str:
 
 
 def readme_table(df) -> str:
-    """The README table: per scene and method, the cheapest setting reaching the best answer, and its cost."""
+    """The README table: per scene and method, the cheapest setting reaching the best answer, and its cost.
+
+    ``x ref/T`` is that setting's CPU per simulated period over the reference rung's (the ladders
+    of different methods may use different windows and seeds; per period they compare directly).
+    """
     ch = cheapest(df)
     ref_cost = {}
     for scene, g in df[df["is_reference"].astype(bool) & ~df["is_best"].astype(bool)].groupby("scene"):
-        ref_cost[scene] = g["cpu_seconds"].iloc[0]
+        ref_cost[scene] = g["cpu_per_period"].iloc[0]
     rows = []
     for r in ch.itertuples():
         if r.method == "window":
             continue
-        ratio = ""
+        ratio = "-"
         if r.reached and ref_cost.get(r.scene):
-            ratio = f"{r.cpu_seconds / ref_cost[r.scene]:.3g}"
+            ratio = f"{r.cpu_per_period / ref_cost[r.scene]:.3g}"
         rows.append([r.scene, r.method, _s(r.setting), _fmt(r.cpu_seconds, ".3g") if r.reached else "-",
-                     ratio or "-", _pct(r.error) if r.reached else "-", _pct(r.floor) if r.reached else "-",
+                     _fmt(r.cpu_per_period, ".2g") if r.reached else "-", ratio,
+                     _pct(r.error) if r.reached else "-", _pct(r.floor) if r.reached else "-",
                      r.criterion or "-", r.note])
     return markdown_table(["scene", "method", "cheapest setting reaching the best answer", "CPU s",
-                           "x reference rung", "error", "stat. floor", "criterion", "note"], rows)
+                           "CPU s/T", "x ref/T", "error", "stat. floor", "criterion", "note"], rows)
 
 
 # =========================================================================== evidence
@@ -1254,8 +1259,8 @@ def summary_markdown(cfg: AccuracyConfig, df, verdict_heads: Mapping[str, str]) 
     lines.append(f"Criterion: beta within {_pct(cfg.criteria['rel_tol'])} of the best converged answer or within "
                  f"{canon(cfg.criteria['n_sigma'])} combined standard errors (sigma profile when beta_best = 0). "
                  "CPU seconds are process CPU time of the whole ensemble (transient included), measured in one "
-                 "run on one machine; 'x reference rung' is the cost over the scene's reference setting at the "
-                 "same window and seeds.")
+                 "run on one machine; CPU s/T per simulated period; 'x ref/T' is the cost per period over the "
+                 "scene's reference setting's.")
     lines.append("")
     lines.append(readme_table(df))
     lines.append("")
