@@ -672,6 +672,18 @@ def packing_overlaps(xyz: np.ndarray, width: float, plate_z: float) -> dict:
     return {"pair": max(pair_ov, 0.0), "wall": wall_ov, "n_contacts": int(len(pairs))}
 
 
+def ripple_measured(s: dict) -> bool:
+    """Does the surface analysis ``s`` measure a ripple wavelength?
+
+    Only if the structure-factor peak is significant (prominence >= 3), the
+    surface is not flat, and the peak is not the cell's longest mode n = 1 (a
+    peak at lambda = W cannot tell a ripple from a heap or tilt of the whole
+    layer: it says only lambda >= W).  Otherwise ``lambda_measured`` is empty and
+    ``lambda_peak`` still reports where the maximum of S was.
+    """
+    return bool(s.get("significant")) and s.get("pattern") != "flat" and (s.get("mode") or 0) >= 2
+
+
 def quasi2d_result(scene: Scene, traj: Quasi2DTrajectory) -> dict:
     """The result dict of a quasi-2D run: the common keys (beta of the layers) + the surface."""
     if traj.stacked is None or traj.stacked.size == 0:
@@ -691,7 +703,7 @@ def quasi2d_result(scene: Scene, traj: Quasi2DTrajectory) -> dict:
             traj.h_robust, scene.width, scene.samples_per_period,
             rest_amplitude=traj.extra.get("rest_amplitude_robust"))
         res["surface_robust"]["rank_from_top"] = SURFACE_RANK
-    measured = s["lambda"] if (s["significant"] and s["pattern"] != "flat") else None
+    measured = s["lambda"] if ripple_measured(s) else None
     res.update(
         layers_used=traj.layers_used, layer_coverage=traj.layer_coverage,
         layer_definition="height rank within slices of width W/round(W)",
@@ -744,14 +756,14 @@ def comparison_row(q2d: dict, reference_1d: dict | None = None, lammps_1d: dict 
 
     ``q2d`` is a :func:`run` result; ``reference_1d`` and ``lammps_1d`` are 1D
     column results at the same (omega, a, N) (any may be missing: None).
-    ``lambda_measured`` is the structure-factor peak only when that peak is
-    significant (prominence >= 3) and the surface is not flat; otherwise it is
-    empty and ``lambda_peak`` still says where the maximum of S was.
+    ``lambda_measured`` is the structure-factor peak only when
+    :func:`ripple_measured` (significant, not flat, not the n = 1 mode);
+    otherwise it is empty and ``lambda_peak`` still says where the maximum of S was.
     """
     sc = q2d["scene"]
     s = q2d.get("surface") or {}
     sr = q2d.get("surface_robust") or {}
-    measured = s.get("lambda") if (s.get("significant") and s.get("pattern") != "flat") else None
+    measured = s.get("lambda") if ripple_measured(s) else None
     for other in (reference_1d, lammps_1d):
         if other is not None:
             o = other["scene"]
@@ -848,7 +860,8 @@ def plot_comparison(rows, path: str | Path, title: str | None = None) -> Path:
     for key, label, mk in preds:
         xs, ys, xe, ye = [], [], [], []
         for r in rows:
-            if r.get(key) is None or r.get("lambda_measured") is None:
+            # beta <= 0 predicts no finite wavelength: nothing to plot against
+            if r.get(key) is None or r.get("lambda_measured") is None or not r[key] > 0:
                 continue
             xs.append(r[key])
             xe.append(r.get(key + "_err") or 0.0)
@@ -860,13 +873,13 @@ def plot_comparison(rows, path: str | Path, title: str | None = None) -> Path:
             lo, hi = min(lo, *xs, *ys), max(hi, *xs, *ys)
     # no significant ripple: where the maximum of S was, against each prediction, in grey
     for key, label, mk in preds:
-        xs = [r[key] for r in rows if r.get(key) is not None and r.get("lambda_measured") is None
-              and r.get("lambda_peak") is not None]
-        ys = [r["lambda_peak"] for r in rows if r.get(key) is not None
-              and r.get("lambda_measured") is None and r.get("lambda_peak") is not None]
+        sel = [r for r in rows if r.get(key) is not None and r[key] > 0
+               and r.get("lambda_measured") is None and r.get("lambda_peak") is not None]
+        xs = [r[key] for r in sel]
+        ys = [r["lambda_peak"] for r in sel]
         if xs:
             ax.plot(xs, ys, mk, color="0.6", mfc="none", ms=6,
-                    label=f"{label}: no significant peak (max of S shown)")
+                    label=f"{label}: no ripple measured (max of S shown)")
             lo, hi = min(lo, *xs, *ys), max(hi, *xs, *ys)
     for r in rows:
         if r.get("lambda_measured") is not None and r.get("pattern"):
@@ -889,7 +902,7 @@ def plot_comparison(rows, path: str | Path, title: str | None = None) -> Path:
     ax.set_xlabel(r"$\lambda$ predicted $= 2\pi d/\beta$  (d)")
     ax.set_ylabel(r"$\lambda$ measured on the quasi-2D surface  (d)")
     ax.set_title(title or r"Quasi-2D ripples: measured vs predicted $\lambda$")
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(fontsize=7, loc="lower right", framealpha=0.85)
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

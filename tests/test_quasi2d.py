@@ -260,3 +260,14 @@ def test_roughness_at_rest_sets_the_flat_threshold_and_reanalysis_reproduces(tin
     assert again["beta"] == res["beta"]
     assert json.dumps(again["surface"], sort_keys=True) == json.dumps(res["surface"], sort_keys=True)
     assert again["wall_seconds"] == res["wall_seconds"]
+
+
+@pytest.mark.parametrize("s,ok", [
+    ({"significant": True, "pattern": "f/2", "mode": 5}, True),
+    ({"significant": True, "pattern": "disordered", "mode": 2}, True),
+    ({"significant": False, "pattern": "f/2", "mode": 5}, False),
+    ({"significant": True, "pattern": "flat", "mode": 5}, False),
+    ({"significant": True, "pattern": "disordered", "mode": 1}, False),  # lambda = W: heap or tilt
+])
+def test_when_a_ripple_wavelength_counts_as_measured(s, ok):
+    assert q.ripple_measured(s) is ok
