@@ -30,8 +30,11 @@ base:
   solver: reference         # reference (event-driven hard spheres) or lammps (soft spheres)
   reference:                # reference-solver settings (analysis.scene.ReferenceSettings)
     method: exact           #   exact (event-driven) or stepped (the paper's dt scheme)
-    regularization: tc      #   tc, cluster or none: what makes inelastic collapse well-posed
-    tc: 1.0e-4              #   TC-model time
+    regularization: cluster #   cluster, tc or none: what makes inelastic collapse well-posed
+                            #   (cluster: enduring contacts below v_stick; converged, and what stiff
+                            #   LAMMPS columns approach -- see `snakemake accuracy_cost`)
+    v_stick: 1.0e-4         #   cluster threshold speed
+    tc: 1.0e-4              #   TC-model time (regularization: tc)
     max_events_per_period: 1000000  # event budget: a scene needing more (Zeno state,
                             #   inelastic collapse) is marked failed instead of running for hours
   lammps:                   # LAMMPS settings (analysis.scene.LammpsSettings)

@@ -122,13 +122,19 @@ class ReferenceSettings:
                     rigid cluster until its acceleration separates them;
                     ``none``: neither (only safe for dilute or elastic columns).
     tc              TC-model time (units sqrt(d/g)).
+
+    The default is ``cluster``: the accuracy study (issue 5, ``snakemake accuracy_cost``) found it
+    converged as v_stick -> 0 in every scene tried, and the answer stiff LAMMPS columns approach in
+    the dense regime, while TC does not converge as tc -> 0 there and exhausts any event budget on
+    a column resting on the plate.  TC stays available (and is cheaper for very long chains,
+    N ~ 100, where a cluster impact cascade costs ~1e7 events).
     v_stick         cluster threshold speed (units sqrt(g d)).
     dt              time step of the stepped method.
     max_events_per_period  event (or step) budget; exceeding it is an error.
     """
 
     method: str = "exact"
-    regularization: str = "tc"
+    regularization: str = "cluster"
     tc: float = 1e-4
     v_stick: float = 1e-4
     dt: float = 1e-3

@@ -256,13 +256,15 @@ def test_no_overlap_ever_checked_after_every_event(reg, omega, a, e):
 # --------------------------------------------------------------------------- interface
 
 
-def test_result_has_the_contract_fields_and_the_solver_extras():
-    s = scene()
+@pytest.mark.parametrize("reg,setting", [("tc", "tc"), ("cluster", "v_stick")])
+def test_result_has_the_contract_fields_and_the_solver_extras(reg, setting):
+    s = scene().replace(reference={"regularization": reg})
     res = run(s)
     for key in ("beta", "beta_err", "lambda", "zbar", "sigma", "regime", "events", "wall_seconds",
                 "events_per_second", "scene", "min_gap", "max_energy", "energy_final",
-                "events_per_period", "regularization", "tc"):
+                "events_per_period", "regularization", setting):
         assert key in res, key
+    assert res["regularization"] == reg and res[setting] == getattr(s.reference, setting)
     assert res["method"] == "exact" and res["solver"] == "reference"
     assert len(res["zbar"]) == s.N
     assert res["scene"] == s.to_dict()
