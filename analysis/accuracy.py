@@ -1245,10 +1245,17 @@ def verdict(scene_name: str, scene: Scene, description: str, dense: bool, df, pr
                       "inside enduring contacts, not a finer discretization")
     for m, lc in lam_ans.items():
         if lc.get("measured") and lc["reach"] and lc["reach"][-1] is not True:
-            others.append(f"LAMMPS {m.split('_')[1]} at the stiffest kn differs from it: soft-sphere physics "
-                          f"(the detachment effect), which no stiffness removes")
+            others.append(f"LAMMPS {m.split('_')[1]} at the stiffest kn differs from it: a soft column's impact "
+                          f"does not tend to the hard-sphere one as kn grows (the column-drop restitution above "
+                          f"is independent of kn: the detachment effect)")
     if others:
         lines.append("Differences that are physics, not numerical error: " + "; ".join(others) + ".")
+    st = _ran(d, "stepped")
+    if len(st):
+        f = st.iloc[0]
+        lines.append(f"The paper's own stepped scheme at its finest step ({f['setting']}) "
+                     f"{'reaches' if f['reach'] == True else 'does **not** reach'} this answer "  # noqa: E712
+                     f"(error {_pct(f['primary_error'])}, floor {_pct(f['primary_floor'])}, regime {f['regime']}).")
     lines.append("")
     return "\n".join(lines)
 
@@ -1282,6 +1289,11 @@ def verdict_headline(scene_name: str, df, best_doc: Mapping) -> str:
         same = (tcr.iloc[0]["reach"] == True) and (clr.iloc[0]["reach"] == True)  # noqa: E712
         parts.append("TC and cluster give one answer" if same else
                      f"TC ({tcr.iloc[0]['setting']}: beta {_fmt(tcr.iloc[0]['beta'])}) and cluster disagree")
+    st = _ran(d, "stepped")
+    if len(st):
+        parts.append(f"stepped {st.iloc[0]['setting']}: "
+                     f"{'reaches it' if st.iloc[0]['reach'] == True else 'does not reach it'} "  # noqa: E712
+                     f"({_pct(st.iloc[0]['primary_error'])})")
     for m in ("lammps_hooke", "lammps_hertz"):
         g = d[(d["method"] == m) & d["status"].isin(["ok", "partial"])].sort_values(["value", "value2"])
         if len(g):
