@@ -218,6 +218,37 @@ properties:
           dilated_gap: {type: number, minimum: 0, maximum: 100, description: "smallest mean gap (units d) of a dilated upper part, a number in [0, 100]"}
           min_solid: {type: integer, minimum: 2, description: "fewest beads in the solid-like lower part, an integer >= 2"}
           skip_bottom: {type: integer, minimum: 0, maximum: 10, description: "lowest beads left out (kicked by the plate), an integer in [0, 10]"}
+  quasi2d:
+    description: >
+      the quasi-2D vertical cell campaign (issue 8), run by `snakemake quasi2d`
+      (workflow/rules/quasi2d.smk, analysis/quasi2d.py)
+    type: object
+    additionalProperties: false
+    properties:
+      name: {type: string, pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$", description: "results folder under results/"}
+      N: {type: integer, minimum: 1, description: "layers of beads"}
+      width: {type: number, exclusiveMinimum: 0, description: "cell width W (units d)"}
+      transient: {type: number, minimum: 0, description: "periods discarded"}
+      measure: {type: number, exclusiveMinimum: 0, description: "periods measured"}
+      samples_per_period: {type: integer, minimum: 1}
+      kn: {type: number, exclusiveMinimum: 0, description: "normal stiffness"}
+      dt_fraction: {type: number, minimum: 1, description: "dt = t_c / dt_fraction"}
+      nprocs: {type: integer, minimum: 1, description: "MPI ranks per cell"}
+      e: {type: number, minimum: 0, maximum: 1}
+      e_wall: {type: number, minimum: 0, maximum: 1}
+      runtime: {type: number, exclusiveMinimum: 0, description: "minutes per cell job"}
+      mem_mb: {type: number, exclusiveMinimum: 0, description: "MB per cell job"}
+      points:
+        type: array
+        minItems: 1
+        description: "the (omega, a) points"
+        items:
+          type: object
+          additionalProperties: false
+          required: [omega, a]
+          properties:
+            omega: {type: number, exclusiveMinimum: 0}
+            a: {type: number, minimum: 0}
   accuracy:
     description: >
       what accuracy costs in time (issue 5): scenes, ladders of methods and settings, and modes for
