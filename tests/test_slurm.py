@@ -287,3 +287,36 @@ def test_campaign_on_slurm_equals_local(cluster, tmp_path):
     prof_slurm = pd.read_csv(wd_slurm / f"results/{name}/profiles.csv")
     prof_local = pd.read_csv(wd_local / f"results/{name}/profiles.csv")
     pd.testing.assert_frame_equal(prof_slurm, prof_local, check_exact=True)
+
+
+def test_quasi2d_cell_with_two_mpi_ranks_on_slurm(cluster, tmp_path):
+    """The quasi-2D target on the cluster: the cell is one SLURM job of 2 tasks (MPI), the
+    comparison a local rule; the result matches the same cell run locally."""
+    import pandas as pd
+
+    tiny = REPO / "tests/configs/quasi2d_tiny.yaml"
+    target = "results/quasi2d_tiny/comparison.csv"
+    wd = tmp_path / "q2d_slurm"
+    rc, text, uuid, ids = run_on_cluster(cluster, REPO / "Snakefile", wd, "quasi2d",
+                                         "--configfile", REPO / "config.yaml", tiny, timeout=420)
+    assert rc == 0, _fail_text(text, cluster)
+    recs = cluster.wait_accounted(ids, timeout=60)
+    cells = [r for r in recs.values() if r["Comment"].startswith("rule_quasi2d_cell_")]
+    assert len(cells) == 1 and len(ids) == 1, sorted(r["Comment"] for r in recs.values())
+    assert cells[0]["State"] == "COMPLETED" and cells[0]["Account"] == cluster.account, cells[0]
+    assert int(cells[0]["AllocCPUS"]) == 2, cells[0]
+    log = next((wd / "results/quasi2d_tiny/q2d").rglob("log.lammps")).read_text()
+    assert "2 by 1 by 1 MPI processor grid" in log or "on 2 procs" in log
+
+    wd_local = tmp_path / "q2d_local"
+    wd_local.mkdir()
+    loc = subprocess.run([sys.executable, "-m", "snakemake", "quasi2d", "--profile", str(LOCAL_PROFILE),
+                          "--cores", "2", "-s", str(REPO / "Snakefile"), "--directory", str(wd_local),
+                          "--configfile", str(REPO / "config.yaml"), str(tiny)],
+                         cwd=wd_local, env=dict(os.environ, MPLBACKEND="Agg"), capture_output=True,
+                         text=True, timeout=600)
+    assert loc.returncode == 0, loc.stdout[-3000:] + loc.stderr[-5000:]
+    a = pd.read_csv(wd / target)
+    b = pd.read_csv(wd_local / target)
+    cols = [c for c in a.columns if not c.startswith("wall_seconds")]
+    pd.testing.assert_frame_equal(a[cols], b[cols], check_exact=True)

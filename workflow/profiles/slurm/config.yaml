@@ -76,3 +76,7 @@ set-resources:
     slurm_partition: ?repr(site["mpi_partition"] or site["partition"])
     cpus_per_task: 1
     nodes: 1
+  quasi2d_cell:
+    slurm_partition: ?repr(site["mpi_partition"] or site["partition"])
+    cpus_per_task: 1
+    nodes: 1
