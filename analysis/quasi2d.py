@@ -331,6 +331,7 @@ def _run_lammps(scene: Scene, tm: Q2DTiming, wd: Path, infile: Path, progress: b
     last_step = None
     settle_step = None
     version = None
+    dangerous = 0
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, cwd=wd, env=child_env(), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, bufsize=1)
@@ -342,6 +343,8 @@ def _run_lammps(scene: Scene, tm: Q2DTiming, wd: Path, infile: Path, progress: b
             version = line.strip()
         if _ERROR.match(line):
             errors.append(line.strip())
+        if line.startswith("Dangerous builds ="):
+            dangerous += int(line.split("=")[1])
         if "quasi2d: settled at step" in line:
             settle_step = int(line.split("step")[1].split()[0])
         m = _THERMO.match(line)
@@ -359,6 +362,11 @@ def _run_lammps(scene: Scene, tm: Q2DTiming, wd: Path, infile: Path, progress: b
         raise SimulationError(scene.label, f"step {step} ({phase})",
                               f"LAMMPS failed: {what} (log: {log}; last output: "
                               f"{' | '.join(list(tail)[-3:])})")
+    if dangerous:
+        raise SimulationError(scene.label, f"step {last_step}",
+                              f"{dangerous} dangerous neighbour-list builds (a bead moved more than "
+                              f"half the skin between checks: contacts may have been missed); "
+                              f"lower neigh_every (log: {log})")
     return {"seconds": seconds, "settle_step": settle_step, "version": version}
 
 
