@@ -144,8 +144,9 @@ resources:
 # Every (scene, method, setting) is an ensemble of `seeds` independent runs (random initial gaps),
 # each `transient` + `window` periods; errors are against the scene's best converged answer (the
 # first converged ladder of reference_order at its finest setting, re-run with best.window x
-# best.seeds).  The `full` mode takes about 1-2 CPU hours (LAMMPS at kn = 1e7 dominates);
-# `quick` a few minutes.
+# best.seeds).  The `full` mode takes about 2 CPU hours (LAMMPS at kn = 1e7 dominates);
+# `precise` (the fluidized point with 8 x 800-period ensembles) about 30 CPU minutes; `quick` a few
+# minutes.
 accuracy:
   mode: full
   base: {N: 10, omega: 0.9, a: 2.0, plate_law: sin, samples_per_period: 20, initial: random, initial_gap: 0.5}
@@ -179,6 +180,21 @@ accuracy:
         # dt_fraction 50, and dt_fraction 20 and 100 at kn = 1e5; 3 seeds x 150 periods
         lammps_hooke: {kn: [1.0e+4, 1.0e+5, 1.0e+6, 1.0e+7], dt_fraction: [50], extra: [[1.0e+5, 20], [1.0e+5, 100]], seeds: 3, window: 150}
         lammps_hertz: {kn: [1.0e+4, 1.0e+5, 1.0e+6, 1.0e+7], dt_fraction: [50], seeds: 3, window: 150}
+    precise:                                   # the fluidized point only, long ensembles (beta to ~2 %)
+      scenes: [fluid]
+      transient: 100
+      window: 800
+      seeds: 8
+      best: {window: 1600, seeds: 16}
+      windows: [200, 800, 3200]
+      max_events_per_period: 3000000
+      max_cpu_seconds: 1800
+      ladders:
+        tc: {values: [1.0e-4, 1.0e-5]}
+        cluster: {values: [1.0e-4, 1.0e-6]}
+        stepped: {values: [1.0e-2, 1.0e-3, 1.0e-4]}
+        lammps_hooke: {kn: [1.0e+4, 1.0e+5, 1.0e+6], dt_fraction: [50]}   # kn = 1e7 would cost ~45 CPU min
+        lammps_hertz: {kn: [1.0e+4, 1.0e+5, 1.0e+6], dt_fraction: [50]}
     quick:
       transient: 20
       window: 30
