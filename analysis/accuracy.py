@@ -156,6 +156,20 @@ DEFAULT_CONFIG: dict = {
                 "lammps_hertz": {"kn": [1e4, 1e5, 1e6, 1e7], "dt_fraction": [50], "seeds": 3, "window": 150},
             },
         },
+        "precise": {
+            "scenes": ["fluid"], "transient": 100, "window": 800, "seeds": 8,
+            "best": {"window": 1600, "seeds": 16},
+            "windows": [200, 800, 3200],
+            "max_events_per_period": 3_000_000,
+            "max_cpu_seconds": 1800,
+            "ladders": {
+                "tc": {"values": [1e-4, 1e-5]},
+                "cluster": {"values": [1e-4, 1e-6]},
+                "stepped": {"values": [1e-2, 1e-3, 1e-4]},
+                "lammps_hooke": {"kn": [1e4, 1e5, 1e6], "dt_fraction": [50]},
+                "lammps_hertz": {"kn": [1e4, 1e5, 1e6], "dt_fraction": [50]},
+            },
+        },
         "quick": {
             "transient": 20, "window": 30, "seeds": 2,
             "best": {"window": 120, "seeds": 3},

@@ -195,6 +195,10 @@ def test_config_yaml_section_loads_and_bad_keys_are_named():
         assert {"fluid", "dense_e08", "dense_e07", "dense_e05", "resting", "p2T"} <= set(cfg.scenes)
         assert cfg.scenes["resting"].Gamma < 1 and 4.5 < cfg.scenes["p2T"].Gamma < 5.5
         assert set(cfg.methods()) == set(A.METHODS)
+    # the documented section in config.yaml and the defaults of analysis.accuracy are the same
+    for mode in sec["modes"]:
+        assert A.load_config(sec, mode).spec == A.load_config(None, mode).spec, mode
+    assert A.load_config(sec, "precise").scene_names == ["fluid"]
     with pytest.raises(SceneError, match="accuracy.modes.quick.windowz"):
         A.load_config({"modes": {"quick": {**sec["modes"]["quick"], "windowz": 3}}}, "quick")
     with pytest.raises(SceneError, match=r"accuracy.scenes.x.e"):
