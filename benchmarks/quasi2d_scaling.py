@@ -34,10 +34,10 @@ LOOP = re.compile(r"Loop time of ([\d.eE+-]+) on (\d+) procs for (\d+) steps wit
 CPU = re.compile(r"([\d.]+)% CPU use with (\d+) MPI tasks")
 
 
-def one_run(scene, wd: Path) -> dict:
+def one_run(scene, wd: Path, neigh_every: int = 1) -> dict:
     wd.mkdir(parents=True, exist_ok=True)
     infile = wd / "in.lmp"
-    infile.write_text(q.compose_input(scene, overrides={"ke_settle": 1e-2}))
+    infile.write_text(q.compose_input(scene, overrides={"ke_settle": 1e-2, "neigh_every": neigh_every}))
     t0 = time.perf_counter()
     out = subprocess.run(q.lmp_command(scene, infile.name, "log.lammps"), cwd=wd, env=q.child_env(),
                          capture_output=True, text=True)
@@ -63,6 +63,8 @@ def main(argv=None) -> int:
     p.add_argument("--periods", type=float, default=2.0, help="periods with the plate moving, per run")
     p.add_argument("--reps", type=int, default=2, help="pairs of (1 rank, 2 ranks) runs")
     p.add_argument("--kn", type=float, default=1e4)
+    p.add_argument("--neigh-every", dest="neigh_every", type=int, default=1,
+                   help="steps between neighbour-list checks (quasi2d.lmp neigh_every)")
     args = p.parse_args(argv)
 
     half = args.periods / 2
@@ -71,14 +73,14 @@ def main(argv=None) -> int:
     tm = q.timing(base)
     print(f"quasi2d scaling: {tm.nbeads} beads, W = {args.width:g}, N = {args.N}, effects "
           f"{', '.join(base.effect_names)}; {tm.steps} steps with the plate moving per run "
-          f"(dt = {tm.dt:.3g}, {tm.M} steps/period)")
+          f"(dt = {tm.dt:.3g}, {tm.M} steps/period, neighbour check every {args.neigh_every})")
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores")
     rows = {1: [], 2: []}
     with tempfile.TemporaryDirectory(prefix="q2d_bench_") as tmp:
         for r in range(args.reps):
             for k in (1, 2):
                 sc = base.replace(lammps={"nprocs": k})
-                res = one_run(sc, Path(tmp) / f"np{k}_{r}")
+                res = one_run(sc, Path(tmp) / f"np{k}_{r}", args.neigh_every)
                 rows[k].append(res)
                 print(f"  rep {r} np {k}: {res['seconds']:7.2f} s loop, {res['per_bead_step'] * 1e9:7.1f} ns "
                       f"per bead-step, LAMMPS CPU use {res['cpu_percent']:.0f}%", flush=True)
