@@ -984,9 +984,24 @@ def point_id(omega: float, a: float, N: int, width: float) -> str:
     return f"N~{N}_W~{canon(float(width))}/omega~{canon(float(omega))}_a~{canon(float(a))}"
 
 
-def _cached(path: Path, compute, force: bool = False) -> dict:
+def _same_scene(a: Scene, b: Scene) -> bool:
+    """Equal scenes, ignoring the settings of the solver a scene does not use."""
+    da, db = a.to_dict(), b.to_dict()
+    unused = "reference" if b.solver == "lammps" else "lammps"
+    da.pop(unused)
+    db.pop(unused)
+    return da == db
+
+
+def _cached(path: Path, compute, scene: Scene, force: bool = False) -> dict:
+    """The result at ``path`` if it exists and is of exactly ``scene``; else compute and write it."""
     if path.exists() and not force:
-        return json.loads(path.read_text())
+        try:
+            old = json.loads(path.read_text())
+        except ValueError:
+            old = None
+        if old is not None and _same_scene(Scene.from_dict(old["scene"]), scene):
+            return old
     res = compute()
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".part")
@@ -1003,8 +1018,8 @@ def compare(points, outdir: str | Path, N: int = 10, width: float = 160.0, trans
 
     Per point: the quasi-2D cell (``q2d/<id>/``: LAMMPS folder + result.json), the
     1D column with the reference solver and with LAMMPS at the same contact law
-    (``reference/<id>.json``, ``lammps1d/<id>.json``).  Existing results are
-    reused (delete them, or ``force``, to recompute).  Writes
+    (``reference/<id>.json``, ``lammps1d/<id>.json``).  An existing result is
+    reused only if it is of exactly the same scene (``force`` recomputes anyway).  Writes
     ``comparison.csv``, ``lambda_measured_vs_predicted.png`` and one space-time
     image and structure factor per point under ``figures/``.  Returns the rows.
     """
@@ -1026,13 +1041,13 @@ def compare(points, outdir: str | Path, N: int = 10, width: float = 160.0, trans
     for omega, a, sc, partners in plan:
         pid = point_id(omega, a, N, width)
         wd = out / "q2d" / pid
-        r = _cached(wd / "result.json", lambda: run(sc, workdir=wd, progress=progress), force)
+        r = _cached(wd / "result.json", lambda: run(sc, workdir=wd, progress=progress), sc, force)
         q2d_res.append(r)
         if partners is not None:
             ref_res.append(_cached(out / "reference" / f"{pid}.json",
-                                   lambda: run_reference(partners[0]), force))
+                                   lambda: run_reference(partners[0]), partners[0], force))
             lmp_res.append(_cached(out / "lammps1d" / f"{pid}.json",
-                                   lambda: run_lammps1d(partners[1]), force))
+                                   lambda: run_lammps1d(partners[1]), partners[1], force))
         s = load_surface(wd)
         tag = pid.replace("/", "_")
         ph = r["surface"]["phase"]

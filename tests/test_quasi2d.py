@@ -271,3 +271,23 @@ def test_roughness_at_rest_sets_the_flat_threshold_and_reanalysis_reproduces(tin
 ])
 def test_when_a_ripple_wavelength_counts_as_measured(s, ok):
     assert q.ripple_measured(s) is ok
+
+
+def test_compare_reuses_a_result_only_for_the_same_scene(tmp_path, monkeypatch):
+    calls = []
+
+    def fake_run(scene, workdir=None, progress=False):
+        calls.append(scene)
+        return {"scene": scene.to_dict()}
+
+    sc = tiny()
+    path = tmp_path / "r.json"
+    q._cached(path, lambda: fake_run(sc), sc)
+    q._cached(path, lambda: fake_run(sc), sc)
+    assert len(calls) == 1
+    other_ref = sc.replace(reference={"regularization": "none"})  # not used by a LAMMPS scene
+    q._cached(path, lambda: fake_run(other_ref), other_ref)
+    assert len(calls) == 1
+    hotter = sc.replace(e=0.7)
+    q._cached(path, lambda: fake_run(hotter), hotter)
+    assert len(calls) == 2
