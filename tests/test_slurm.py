@@ -294,7 +294,7 @@ def test_quasi2d_cell_with_two_mpi_ranks_on_slurm(cluster, tmp_path):
     comparison a local rule; the result matches the same cell run locally."""
     import pandas as pd
 
-    tiny = REPO / "tests/configs/quasi2d_tiny.yaml"
+    tiny = REPO / "tests/overlays/quasi2d_tiny.yaml"
     target = "results/quasi2d_tiny/comparison.csv"
     wd = tmp_path / "q2d_slurm"
     rc, text, uuid, ids = run_on_cluster(cluster, REPO / "Snakefile", wd, "quasi2d",

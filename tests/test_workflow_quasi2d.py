@@ -17,7 +17,7 @@ def tiny_q2d(tmp_path_factory):
     wd = tmp_path_factory.mktemp("q2d")
     cmd = [str(SNAKEMAKE), "quasi2d", "--snakefile", str(REPO / "Snakefile"), "--directory", str(wd),
            "--profile", str(REPO / "workflow/profiles/local"), "--cores", "2",
-           "--configfile", str(REPO / "config.yaml"), str(REPO / "tests/configs/quasi2d_tiny.yaml")]
+           "--configfile", str(REPO / "config.yaml"), str(REPO / "tests/overlays/quasi2d_tiny.yaml")]
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=REPO)
     assert out.returncode == 0, out.stderr[-4000:]
     return wd / "results" / "quasi2d_tiny"

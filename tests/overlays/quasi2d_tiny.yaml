@@ -1,4 +1,5 @@
-# A tiny quasi-2D campaign (merged over config.yaml): one MPI cell of 2 ranks, a few periods.
+# A tiny quasi-2D campaign, an overlay merged over config.yaml (not a campaign of its own):
+# one MPI cell of 2 ranks, a few periods.
 quasi2d:
   name: quasi2d_tiny
   N: 6
