@@ -852,8 +852,19 @@ def write_csv(rows, path: str | Path) -> Path:
     return path
 
 
+def _finite_prediction(row: dict, key: str) -> bool:
+    """A prediction 2 pi/beta worth plotting: beta > 0 by more than its error (lambda_err < lambda)."""
+    lam, err = row.get(key), row.get(key + "_err")
+    return lam is not None and lam > 0 and (err is None or err < lam)
+
+
 def plot_comparison(rows, path: str | Path, title: str | None = None) -> Path:
-    """lambda measured on the quasi-2D surface against each prediction, with the identity line."""
+    """lambda measured on the quasi-2D surface against each prediction, with the identity line.
+
+    A prediction whose beta is not positive beyond its error (a rigid or
+    inverted column: no finite 2 pi/beta) is left out of the plot; it stays in
+    the CSV.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -868,8 +879,8 @@ def plot_comparison(rows, path: str | Path, title: str | None = None) -> Path:
     for key, label, mk in preds:
         xs, ys, xe, ye = [], [], [], []
         for r in rows:
-            # beta <= 0 predicts no finite wavelength: nothing to plot against
-            if r.get(key) is None or r.get("lambda_measured") is None or not r[key] > 0:
+            # beta not significantly > 0 predicts no finite wavelength: nothing to plot against
+            if r.get(key) is None or r.get("lambda_measured") is None or not _finite_prediction(r, key):
                 continue
             xs.append(r[key])
             xe.append(r.get(key + "_err") or 0.0)
@@ -881,7 +892,7 @@ def plot_comparison(rows, path: str | Path, title: str | None = None) -> Path:
             lo, hi = min(lo, *xs, *ys), max(hi, *xs, *ys)
     # no significant ripple: where the maximum of S was, against each prediction, in grey
     for key, label, mk in preds:
-        sel = [r for r in rows if r.get(key) is not None and r[key] > 0
+        sel = [r for r in rows if r.get(key) is not None and _finite_prediction(r, key)
                and r.get("lambda_measured") is None and r.get("lambda_peak") is not None]
         xs = [r[key] for r in sel]
         ys = [r["lambda_peak"] for r in sel]
