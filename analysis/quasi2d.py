@@ -214,13 +214,10 @@ def timing(scene: Scene) -> Q2DTiming:
 
 
 def _value(v) -> str:
-    if isinstance(v, bool):
-        return "1" if v else "0"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        return str(int(v)) if v.is_integer() and abs(v) < 1e15 else repr(v)
-    return str(v)
+    """A value as LAMMPS input text, exactly as the 1D driver writes it."""
+    from .lammps_driver import _lmp_value
+
+    return _lmp_value(v)
 
 
 def lammps_values(scene: Scene, dumpfile: str = DUMP, settledfile: str = SETTLED) -> dict[str, str]:
