@@ -93,6 +93,12 @@ def main(argv=None) -> int:
     med = statistics.median(speed)
     print(f"speed-up 1 -> 2 ranks: {' '.join(f'{s:.2f}' for s in speed)} (median {med:.2f}); "
           f"target >= 1.7: {'met' if med >= 1.7 else 'NOT met'}")
+    cpu2 = [x["cpu_percent"] for x in rows[2] if x["cpu_percent"] is not None]
+    if cpu2 and statistics.median(cpu2) < 80:
+        print(f"WARNING: the 2-rank runs had {statistics.median(cpu2):.0f}% of a core per rank, not ~100%: "
+              "other jobs were using the cores (with kernel.sched_autogroup_enabled = 1 every session "
+              "gets an equal share whatever its nice value), so this speed-up measures the machine, "
+              "not the code.  Re-run on an idle machine.")
     return 0
 
 
