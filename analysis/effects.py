@@ -134,7 +134,7 @@ EFFECTS: Mapping[str, EffectSpec] = MappingProxyType(
 #: What the paper's 1D column needs, and nothing more.
 DEFAULT_EFFECTS: dict[str, tuple[str, ...]] = {
     "column1d": ("gravity", "plate", "normal"),
-    "quasi2d": ("gravity", "plate", "normal", "friction", "rotation"),
+    "quasi2d": ("gravity", "plate", "normal", "friction", "rotation", "side_walls"),
 }
 
 #: The effects without which no scene of this project makes sense.
