@@ -399,6 +399,14 @@ class Setting:
         sc = base.replace(**self.changes)
         return sc.replace(seed=int(seed), transient=self.transient, measure=self.window)
 
+    def fingerprint(self, base: Scene) -> dict:
+        """What determines this rung's runs: the scene it runs (minus the settings of the solver it
+        does not use, so that a changed default there does not re-run it), the seeds and the window."""
+        sc = self.scene(base, self.seeds[0] if self.seeds else 1).to_dict()
+        sc.pop("lammps" if sc["solver"] == "reference" else "reference")
+        sc.pop("seed")
+        return {"label": self.label, "scene": sc, "seeds": list(self.seeds)}
+
     def as_dict(self) -> dict:
         return {"method": self.method, "label": self.label, "changes": self.changes,
                 "order": list(self.order), "seeds": list(self.seeds), "transient": self.transient,
@@ -780,7 +788,12 @@ def ladder_convergence(rows: Sequence[Mapping], criteria: Mapping) -> dict:
         return {"converged": False, "finest": good[-1], "previous": None,
                 "reason": "only one rung ran: convergence cannot be judged"}
     ok, c = agrees(good[-1], good[-2], criteria)
-    reason = (f"{good[-2]['setting']['label']} vs {good[-1]['setting']['label']}: "
+    how = ""
+    if ok:
+        tight = (c["sigma_rms"] <= criteria["rel_tol"] and
+                 (not c["beta_resolved"] or c["beta_rel_err"] <= criteria["rel_tol"]))
+        how = "agree within the tolerance; " if tight else "agree only within the statistical floor; "
+    reason = (f"{how}{good[-2]['setting']['label']} vs {good[-1]['setting']['label']}: "
               f"beta {_fmt(good[-2].get('beta'))} vs {_fmt(good[-1].get('beta'))} "
               f"(diff {_fmt(c['beta_diff'])}, 2-sigma floor {_fmt(2 * c['beta_floor'])}), "
               f"sigma rms {_pct(c['sigma_rms'])} (floor {_pct(c['sigma_floor'])})")
@@ -1114,7 +1127,9 @@ def verdict(scene_name: str, scene: Scene, description: str, dense: bool, df, pr
     crit_txt = (f"A row *reaches* the best answer if beta is within {_pct(criteria['rel_tol'])} or "
                 f"{canon(criteria['n_sigma'])} combined standard errors; when beta_best = 0 (a rigid or resting "
                 f"column) the sigma profile must be within {_pct(criteria['rel_tol'])} RMS (or "
-                f"{canon(criteria['n_sigma'])} floors) and beta within {canon(criteria['n_sigma'])} errors of 0.")
+                f"{canon(criteria['n_sigma'])} floors) and |beta| within rel_tol / H_fit (ln sigma changing by "
+                f"at most {_pct(criteria['rel_tol'])} over the fit range of height H_fit) or "
+                f"{canon(criteria['n_sigma'])} errors.")
     lines.append(crit_txt)
     lines.append("")
     # ---- Q1
@@ -1417,6 +1432,45 @@ _MSTYLE = {"tc": ("o", "tab:blue"), "cluster": ("s", "tab:green"), "stepped": ("
 _PREFIX = {"lammps_hooke": "hooke ", "lammps_hertz": "hertz "}
 
 
+def _place_labels(ax, d, cost, yplot, vals, ymin, fontsize=6.5):
+    """Label every point with its setting, greedily choosing offsets that do not overlap (display space)."""
+    fig = ax.figure
+    fig.canvas.draw()
+    trans = ax.transData
+    placed = []
+    cw, ch = 0.58 * fontsize * fig.dpi / 72.0, 1.25 * fontsize * fig.dpi / 72.0  # px per char, line height
+    pt = fig.dpi / 72.0
+    cands = [(4, 3), (4, -10), (-4, 3), (-4, -10), (4, 12), (-4, 12), (4, -19), (-4, -19), (4, 21),
+             (4, 30), (4, 39), (-4, 21), (-4, 30), (4, 48), (4, 57)]
+    order = sorted(d.index, key=lambda i: (float(yplot[i]), float(cost[i])))
+    for i in order:
+        m = d.at[i, "method"]
+        txt = _PREFIX.get(m, "") + str(d.at[i, "setting"]).split(" [best")[0]
+        if bool(d.at[i, "is_best"]):
+            txt = "BEST " + txt
+        x0, y0 = trans.transform((float(cost[i]), float(yplot[i])))
+        w, h = cw * len(txt), ch
+        best = None
+        for dx, dy in cands:
+            if vals[i] <= ymin and dy < 0:
+                continue  # no room below the bottom edge
+            left = x0 + dx * pt if dx > 0 else x0 + dx * pt - w
+            box = (left, y0 + dy * pt, left + w, y0 + dy * pt + h)
+            if not any(box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3] for b in placed):
+                best = (dx, dy, box)
+                break
+        if best is None:
+            dx, dy = cands[0]
+            left = x0 + dx * pt
+            best = (dx, dy, (left, y0 + dy * pt, left + w, y0 + dy * pt + h))
+        dx, dy, box = best
+        placed.append(box)
+        ax.annotate(txt, (float(cost[i]), float(yplot[i])), textcoords="offset points", xytext=(dx, dy),
+                    fontsize=fontsize, color=_MSTYLE.get(m, ("o", "k"))[1],
+                    ha="left" if dx > 0 else "right",
+                    arrowprops=dict(arrowstyle="-", lw=0.3, color="0.6") if abs(dy) > 12 else None)
+
+
 def pareto_plot(d, path, title: str, criteria: Mapping) -> dict:
     """Log-log error against CPU time for one scene, every method and setting labelled.
 
@@ -1473,14 +1527,9 @@ def pareto_plot(d, path, title: str, criteria: Mapping) -> dict:
             if zero.any():
                 ax.scatter(cost[idx][zero], yplot[idx][zero], marker="v", color=col, s=45, zorder=3,
                            label=f"{m} (error 0)")
-            for k, i in enumerate(idx):
-                txt = _PREFIX.get(m, "") + str(d.at[i, "setting"]).split(" [best")[0]
+            for i in idx:
                 if bool(d.at[i, "is_best"]):
-                    txt = "BEST " + txt
                     ax.scatter([cost[i]], [yplot[i]], marker="*", s=160, color=col, zorder=4)
-                dy = 3 + (9 * (k % 4) if vals[i] <= ymin else 0)
-                ax.annotate(txt, (cost[i], yplot[i]), textcoords="offset points", xytext=(4, dy),
-                            fontsize=6.5, color=col)
         # the best answer's own error is 0 by definition: it is not a competitor on the front
         notbest = ~d["is_best"].astype(bool).values
         mask = np.zeros(len(d), dtype=bool)
@@ -1494,9 +1543,14 @@ def pareto_plot(d, path, title: str, criteria: Mapping) -> dict:
             ax.axhline(floor, color="k", ls="--", lw=1, label=f"statistical floor ({canon(ns)} x median SE)")
         if tol:
             ax.axhline(tol, color="tab:red", ls=":", lw=1, label=f"{_pct(tol)} tolerance")
+        elif y == "y0" and "beta_tol_abs" in d and d["beta_tol_abs"].notna().any():
+            bt = float(d["beta_tol_abs"].dropna().median())
+            ax.axhline(bt, color="tab:red", ls=":", lw=1,
+                       label=f"tolerance rel_tol / H_fit = {bt:.2g} (beta_best = 0)")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_ylim(bottom=ymin / 1.5)
+        _place_labels(ax, d, cost, yplot, vals, ymin)
         ax.set_xlabel("CPU seconds (ensemble, transient included)")
         ax.set_ylabel(ylab)
         ax.grid(True, which="both", alpha=0.25)

@@ -37,8 +37,10 @@ rule accuracy_ladder:
     log:
         f"{ACC_DIR}/logs/ladder_{{acc_scene}}_{{acc_method}}.log",
     params:
-        scene=lambda w: ACC_CFG.scenes[w.acc_scene].to_dict(),
-        settings=lambda w: [s.as_dict() for s in ACC_CFG.settings(w.acc_scene, w.acc_method)],
+        runs=lambda w: [
+            s.fingerprint(ACC_CFG.scenes[w.acc_scene])
+            for s in ACC_CFG.settings(w.acc_scene, w.acc_method)
+        ],
         caps=lambda w: [ACC_CFG.spec["max_events_per_period"], ACC_CFG.spec["max_cpu_seconds"]],
     threads: 1
     resources:
