@@ -130,6 +130,11 @@ def table(res: dict) -> str:
     ]
     if res.get("fit_error"):
         lines.append(f"fit     {res['fit_error']}")
+    if res.get("surface") is not None:  # quasi-2D cell: the free surface and its ripple
+        lines.append(f"surface pattern {res['pattern']}, structure-factor peak at {_fmt(res['lambda_peak'])} d"
+                     + (f", ripple lambda {_fmt(res['lambda_measured'])} +- {_fmt(res['lambda_measured_err'])} d"
+                        if res.get("lambda_measured") is not None else ", no ripple above the noise"))
+        lines.append(f"layers  {res['layers_used']} layers by height rank within slices; beta above is theirs")
     lines.append(" bead       zbar      sigma  sigma_err")
     for i, (z, s, se) in enumerate(zip(res["zbar"], res["sigma"], res["sigma_err"]), 1):
         lines.append(f"{i:5d} {z:10.4f} {s:10.5f} {se:10.2g}")
@@ -146,7 +151,10 @@ def main(argv=None) -> int:
     try:
         scene = scene_from_args(args)
         if args.command == "lammps" and args.print_input:
-            from .lammps_driver import compose_input
+            if scene.geometry == "quasi2d":
+                from .quasi2d import compose_input
+            else:
+                from .lammps_driver import compose_input
 
             print(compose_input(scene))
             return 0

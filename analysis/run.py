@@ -77,6 +77,10 @@ def run_scene(scene: Scene, workdir: str | Path | None = None, progress: bool = 
         from .reference import run as run_reference
 
         return run_reference(scene, progress=progress)
+    if scene.solver == "lammps" and scene.geometry == "quasi2d":
+        from .quasi2d import run as run_quasi2d
+
+        return run_quasi2d(scene, workdir=workdir, progress=progress)
     if scene.solver == "lammps":
         from .lammps_driver import run as run_lammps
 

@@ -102,3 +102,29 @@ def test_composed_input_runs_by_hand(tmp_path):
     run = _lmp(["-in", "in.lmp"], tmp_path)
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
     assert (tmp_path / "column1d.dump").read_text().count("ITEM: TIMESTEP") == 50
+
+
+Q2D = ["--geometry", "quasi2d", "--N", "6", "--width", "24", "--omega", "1.0", "--a", "1.5"]
+
+
+def test_quasi2d_print_input_is_the_cell_and_follows_effects():
+    out = cli(*Q2D, "--print-input")
+    assert out.returncode == 0, out.stderr
+    assert "composed by analysis.quasi2d" in out.stdout
+    code = "\n".join(l.split("#", 1)[0] for l in out.stdout.splitlines())
+    assert "nve/sphere" in code and "linear_history" in code and "yplane" in code  # the default cell
+    out = cli(*Q2D, "--effects", "gravity,plate,normal", "--print-input")
+    assert out.returncode == 0, out.stderr
+    code = "\n".join(l.split("#", 1)[0] for l in out.stdout.splitlines())
+    for absent in ("nve/sphere", "linear_history", "yplane"):
+        assert absent not in code
+
+
+def test_quasi2d_json_run_short(tmp_path):
+    out = cli(*Q2D, "--transient", "1", "--measure", "2", "--workdir", str(tmp_path), "--json")
+    assert out.returncode == 0, out.stderr
+    res = json.loads(out.stdout)
+    assert COMMON <= set(res)
+    assert res["method"].startswith("lammps-quasi2d") and res["surface"]["pattern"] in (
+        "flat", "f/2", "f/4", "disordered")
+    assert (tmp_path / "result.json").exists()
