@@ -144,7 +144,7 @@ resources:
 # Every (scene, method, setting) is an ensemble of `seeds` independent runs (random initial gaps),
 # each `transient` + `window` periods; errors are against the scene's best converged answer (the
 # first converged ladder of reference_order at its finest setting, re-run with best.window x
-# best.seeds).  The `full` mode takes about 2 CPU hours (LAMMPS at kn = 1e7 dominates);
+# best.seeds).  The `full` mode takes about 1.4 CPU hours (76 min on 2 cores; LAMMPS at kn = 1e7 dominates);
 # `precise` (the fluidized point with 8 x 800-period ensembles) about 30 CPU minutes; `quick` a few
 # minutes.
 accuracy:

@@ -22,8 +22,12 @@ from analysis.scene import Scene
 FRACTIONS = [0.0, 0.13, 0.25, 0.4, 0.5, 0.75, 0.9, 1.0, 2.37, 5.0]
 
 
-def probe_plate(scene, tmp_path, fractions, expected_overlap=0.1):
-    """Plate position and velocity as LAMMPS has them at t = f*T for f in fractions."""
+def probe_plate(scene, tmp_path, fractions, expected_overlap=0.1, guard_overlaps=None):
+    """Plate position and velocity as LAMMPS has them at t = f*T for f in fractions.
+
+    With a list ``guard_overlaps``, the plate guard's overlap variable
+    (effects/plate.lmp) at each probe is appended to it."""
+    guard_overlaps = [] if guard_overlaps is None else guard_overlaps
     tm = timing(scene)
     lmp = setup(scene, tmp_path, tm)
     try:
@@ -51,6 +55,7 @@ def probe_plate(scene, tmp_path, fractions, expected_overlap=0.1):
             x = lmp.numpy.extract_atom("x")
             assert x[0, 2] == zb  # the probe did not move
             t = (target - tm.plate_step0) * tm.dt
+            guard_overlaps.append(float(lmp.extract_variable("plate_overlap")))
             out.append((t, fz, zb - zoff, kn, eta))
             lmp.command(park)
         return out
@@ -85,6 +90,20 @@ def test_plate_velocity_is_the_plate_law(plate_law, tmp_path):
         delta = 0.5 - (zb - z_law)
         v_lammps = (fz - kn * delta) / eta
         assert abs(v_lammps - v_law) < 1e-6, (plate_law, t, v_lammps, v_law)
+
+
+@pytest.mark.parametrize("plate_law", ["sin", "one_minus_cos"])
+def test_plate_guard_measures_the_true_overlap(plate_law, tmp_path):
+    """The guard's own formula (plate position from the step number) gives the probe's overlap."""
+    scene = _scene(plate_law, a=2.0, omega=0.9, e_wall=1.0)
+    seen = []
+    for overlap in (0.1, 0.003):
+        got = []
+        probe_plate(scene, tmp_path, FRACTIONS, expected_overlap=overlap, guard_overlaps=got)
+        assert len(got) == len(FRACTIONS)
+        np.testing.assert_allclose(got, overlap, atol=1e-9, rtol=0)
+        seen.append(got)
+    assert not np.allclose(seen[0], seen[1])  # it follows the probe, not a constant
 
 
 def test_the_probe_can_fail_a_wrong_law(tmp_path):
