@@ -9,3 +9,4 @@ latency-wait: 5
 default-resources:
   - mem_mb=1000
   - runtime=30
+  - disk_mb=1000              # fixed: Snakemake's input-size default warns when the report is made
