@@ -150,15 +150,11 @@ def main(argv=None) -> int:
         return 0
     try:
         scene = scene_from_args(args)
-        if args.command == "lammps" and args.print_input:
-            if scene.geometry == "quasi2d":
-                from .quasi2d import compose_input
-            else:
-                from .lammps_driver import compose_input
+        from .run import lammps_backend, run_scene
 
-            print(compose_input(scene))
+        if args.command == "lammps" and args.print_input:
+            print(lammps_backend(scene).compose_input(scene))
             return 0
-        from .run import run_scene
 
         res = run_scene(scene, workdir=getattr(args, "workdir", None), progress=args.progress)
     except SceneError as exc:

@@ -71,20 +71,25 @@ def make_result(scene: Scene, z: np.ndarray, *, events: int, wall_seconds: float
     return res
 
 
+def lammps_backend(scene: Scene):
+    """The LAMMPS module of ``scene``'s geometry: ``compose_input(scene)`` and ``run(scene, ...)``."""
+    if scene.geometry == "quasi2d":
+        from . import quasi2d
+
+        return quasi2d
+    from . import lammps_driver
+
+    return lammps_driver
+
+
 def run_scene(scene: Scene, workdir: str | Path | None = None, progress: bool = False) -> dict:
     """Run ``scene`` with its solver and return the result dict."""
     if scene.solver == "reference":
         from .reference import run as run_reference
 
         return run_reference(scene, progress=progress)
-    if scene.solver == "lammps" and scene.geometry == "quasi2d":
-        from .quasi2d import run as run_quasi2d
-
-        return run_quasi2d(scene, workdir=workdir, progress=progress)
     if scene.solver == "lammps":
-        from .lammps_driver import run as run_lammps
-
-        return run_lammps(scene, workdir=workdir, progress=progress)
+        return lammps_backend(scene).run(scene, workdir=workdir, progress=progress)
     raise ValueError(scene.solver)  # unreachable: Scene validates solver
 
 
