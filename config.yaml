@@ -285,7 +285,7 @@ quasi2d_dispersion:
     - {row: pattern, omega: 1.0, gamma: [2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5, 6.0], seeds: [1]}
     - {row: pattern, omega: 1.2, gamma: [2.0, 3.0, 4.0, 5.0, 6.0], seeds: [1]}
     - {row: robust, omega: 1.0, gamma: 3.0, width: 380, seeds: [1]}                  # 2W
-    - {row: robust, omega: 1.2, gamma: 3.0, width: 320, seeds: [1]}                  # 2W
+    - {row: robust, omega: 1.0, gamma: 3.0, N: 5, width: 380, seeds: [1]}            # 2W of N = 5 (omega = 1.2 has no ripple)
     - {row: robust, omega: 1.0, gamma: 3.0, kn: 1.0e+5, seeds: [1]}                  # kn x 10
     - {row: robust, omega: 1.0, gamma: 3.0, dt_fraction: 100, seeds: [1]}            # dt / 2
     - {row: robust, omega: 1.0, gamma: 3.0, mu: 0, seeds: [1]}                       # no friction
