@@ -78,6 +78,29 @@ least ``PROMINENCE_MIN`` (default 3).  The peak wavelength is always reported
   pattern that drifts sideways (a travelling wave fails the C(2), C(4) tests).
 
 with ``c = corr_min`` (default 0.5).  The rules are tried in that order.
+
+**Second pattern rule: the band-passed relief** (:func:`classify_pattern_band`; added *after*
+seeing the study's first cells, where the rule above called every cell ``disordered`` although
+S(q) had a sharp peak 10-50x its median: saltating beads up to +-30 d above the layer are the
+topmost bead of their slice and decorrelate the whole relief).  The relief g of each stroboscopic
+frame is band-passed to the modes ``n* - 1 .. n* + 1`` of its rfft (:func:`band_pass`), n* the
+peak mode of S over lambda >= lambda_min (the mode of :func:`wavelength`, the same modes whose
+centroid gives lambda), and the same C(1), C(2), C(4) with the same threshold c and the same
+order of tests are taken on the band-passed relief.  ``flat`` is decided exactly as above, on the
+unfiltered relief.  A sparse outlier spreads its power over all modes, so the three modes of the
+band keep only a few per cent of it, while a standing wave of mode n* keeps all of its own.
+Nothing else changes: pure noise stays ``disordered`` (band-passed noise of independent frames
+does not correlate), a travelling wave still fails C(2), C(4).
+
+**Saturation** (:func:`saturation`): the measuring window is cut into its first and second half.
+Per half, the relief A (robust rms of each frame) and the height of the S(q) peak (S at the
+window's peak mode n*, in blocks of ``block`` frames) are averaged over blocks, with the standard
+error of the block means (from the variance of the block means pooled over both halves, a
+two-sample test).  A quantity is ``saturated`` when its second-half mean lies within 2 sigma
+(sigma: the two standard errors in quadrature) of its first-half mean, or differs from it by at
+most 20 % (``SATURATION_TOLERANCE``: with 5 blocks per half a 2-sigma test alone flags about one
+stationary quantity in ten, and a drift that small does not change lambda); otherwise it
+``grows`` or ``decays`` by the ratio second/first.  The window is ``saturated`` when both are.
 """
 
 from __future__ import annotations
@@ -325,6 +348,68 @@ def classify_pattern(strobe: np.ndarray, flat_amplitude: float = FLAT_AMPLITUDE,
     A = robust_amplitude(g)
     A_rms = float(np.sqrt(np.mean(g * g)))
     c1, c2, c4 = (lag_correlation(g, p) for p in (1, 2, 4))
+    name = classify_correlations(A, c1, c2, c4, flat_amplitude, corr_min)
+    return Pattern(name, A, A_rms, c1, c2, c4, int(h.shape[0]))
+
+
+def band_pass(g: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    """Frames g[k, j] keeping only their rfft modes lo..hi along x (periodic, exact)."""
+    g = np.atleast_2d(np.asarray(g, dtype=float))
+    F = np.fft.rfft(g, axis=1)
+    keep = np.zeros(F.shape[1], dtype=bool)
+    keep[max(lo, 0):max(hi, -1) + 1] = True
+    return np.fft.irfft(F * keep, n=g.shape[1], axis=1)
+
+
+@dataclass(frozen=True)
+class BandPattern:
+    """The second pattern rule (band-passed relief; see the module docstring)."""
+
+    pattern: str
+    mode: int | None  # n*, the S(q) peak mode the band is centred on
+    band_lo: int | None
+    band_hi: int | None
+    amplitude: float  # robust rms of the unfiltered relief (the flat test)
+    amplitude_band: float  # rms of the band-passed relief
+    corr1: float
+    corr2: float
+    corr4: float
+    n_frames: int
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+BAND_HALF_WIDTH = 1
+
+
+def classify_pattern_band(strobe: np.ndarray, width: float, flat_amplitude: float = FLAT_AMPLITUDE,
+                          corr_min: float = CORR_MIN, lambda_min: float = LAMBDA_MIN,
+                          half_width: int = BAND_HALF_WIDTH) -> BandPattern:
+    """Pattern class of a once-per-period stroboscope by the second rule (band-passed relief)."""
+    h = np.atleast_2d(np.asarray(strobe, dtype=float))
+    h = h[np.all(np.isfinite(h), axis=1)]
+    if h.shape[0] == 0:
+        raise ValueError("no finite surface frame to classify")
+    g = relief(h)
+    A = robust_amplitude(g)
+    _, S = structure_factor(h, width)
+    ns, _ = _peak(S, width, h.shape[1], lambda_min)
+    if ns is None:  # no power at any mode: nothing to band-pass
+        nan = math.nan
+        return BandPattern("flat", None, None, None, A, 0.0, nan, nan, nan, int(h.shape[0]))
+    lo, hi = max(1, ns - half_width), ns + half_width
+    gb = band_pass(g, lo, hi)
+    c1, c2, c4 = (lag_correlation(gb, p) for p in (1, 2, 4))
+    name = classify_correlations(A, c1, c2, c4, flat_amplitude, corr_min)
+    return BandPattern(name, int(ns), int(lo), int(hi), A, float(np.sqrt(np.mean(gb * gb))),
+                       c1, c2, c4, int(h.shape[0]))
+
+
+def classify_correlations(A: float, c1: float, c2: float, c4: float,
+                          flat_amplitude: float = FLAT_AMPLITUDE, corr_min: float = CORR_MIN) -> str:
+    """The pattern name from the relief A and C(1), C(2), C(4): the tests of the module
+    docstring in their order (the same tests as :func:`classify_pattern`)."""
 
     def ge(c):
         return math.isfinite(c) and c >= corr_min
@@ -333,16 +418,81 @@ def classify_pattern(strobe: np.ndarray, flat_amplitude: float = FLAT_AMPLITUDE,
         return math.isfinite(c) and c <= -corr_min
 
     if A < flat_amplitude:
-        name = "flat"
-    elif le(c1) and ge(c2) and ge(c4):
-        name = "f/2"
-    elif le(c2) and ge(c4):
-        name = "f/4"
-    elif ge(c1) and ge(c2) and ge(c4):
-        name = "f"
+        return "flat"
+    if le(c1) and ge(c2) and ge(c4):
+        return "f/2"
+    if le(c2) and ge(c4):
+        return "f/4"
+    if ge(c1) and ge(c2) and ge(c4):
+        return "f"
+    return "disordered"
+
+
+# --------------------------------------------------------------------------- saturation
+
+
+SATURATION_SIGMAS = 2.0
+SATURATION_TOLERANCE = 0.2  # a change of at most 20 % between the halves counts as saturated
+
+
+def _trend(first: np.ndarray, second: np.ndarray) -> dict:
+    """Means of the block values of the two halves, the standard error of each (from the pooled
+    variance of the block means of both halves: a two-sample test with 2 (n_b - 1) dof), ratio
+    second/first and the verdict of the module docstring."""
+    a, b = (np.asarray(v, dtype=float) for v in (first, second))
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    out = {"first": float(a.mean()) if a.size else math.nan,
+           "second": float(b.mean()) if b.size else math.nan, "first_err": None, "second_err": None}
+    m1, m2 = out["first"], out["second"]
+    out["ratio"] = m2 / m1 if math.isfinite(m1) and m1 != 0 else math.nan
+    dof = a.size + b.size - 2
+    if not (math.isfinite(m1) and math.isfinite(m2)) or dof < 1 or a.size < 2 or b.size < 2:
+        out["verdict"] = "undetermined"
+        return out
+    var = (np.sum((a - m1) ** 2) + np.sum((b - m2) ** 2)) / dof
+    out["first_err"], out["second_err"] = math.sqrt(var / a.size), math.sqrt(var / b.size)
+    sig = math.hypot(out["first_err"], out["second_err"])
+    if abs(m2 - m1) <= SATURATION_SIGMAS * sig or abs(out["ratio"] - 1.0) <= SATURATION_TOLERANCE:
+        out["verdict"] = "saturated"
     else:
-        name = "disordered"
-    return Pattern(name, A, A_rms, c1, c2, c4, int(h.shape[0]))
+        out["verdict"] = "grows" if m2 > m1 else "decays"
+    return out
+
+
+def saturation(strobe: np.ndarray, width: float, mode: int | None = None, block: int = 10,
+               lambda_min: float = LAMBDA_MIN) -> dict:
+    """Relief and S(q) peak height in the first vs the second half of the window (module
+    docstring).  ``mode`` defaults to the window's S(q) peak mode.  Returns a JSON-able dict."""
+    h = np.atleast_2d(np.asarray(strobe, dtype=float))
+    h = h[np.all(np.isfinite(h), axis=1)]
+    K = h.shape[0]
+    if mode is None:
+        _, S = structure_factor(h, width)
+        mode, _ = _peak(S, width, h.shape[1], lambda_min)
+    half = K // 2
+    block = max(1, min(block, half // 2)) if half >= 2 else 1
+    out = {"mode": mode, "block": block, "n_frames": K}
+    if half < 2 or mode is None:
+        out.update(verdict="undetermined", relief_verdict="undetermined",
+                   peak_verdict="undetermined")
+        return out
+    g = relief(h)
+    amp = np.array([robust_amplitude(g[k]) for k in range(K)])
+    F = np.fft.rfft(g, axis=1) / g.shape[1]
+    peak = np.abs(F[:, mode]) ** 2
+    res = {}
+    for key, v in (("relief", amp), ("peak", peak)):
+        blocks = []
+        for part in (v[:half], v[half:2 * half]):
+            nb = part.size // block
+            blocks.append(part[:nb * block].reshape(nb, block).mean(axis=1))
+        tr = _trend(*blocks)
+        res[key] = tr["verdict"]
+        out.update({f"{key}_{k}": v for k, v in tr.items()})
+    both = {res["relief"], res["peak"]}
+    out["verdict"] = ("saturated" if both == {"saturated"} else "undetermined"
+                      if "undetermined" in both else "not saturated")
+    return out
 
 
 # --------------------------------------------------------------------------- all of it

@@ -320,3 +320,87 @@ def test_compare_cli_refuses_bad_input_naming_the_parameter(tmp_path, args, name
     assert out.returncode in (1, 2) and name in out.stderr
     assert len(out.stderr.strip().splitlines()) <= 3  # a short message, no traceback
     assert not (tmp_path / "out").exists()
+
+
+# ----------------------------------------------------------------------------- robustness verdicts
+
+from analysis.quasi2d import robustness as R  # noqa: E402
+
+
+def _robust_section():
+    common = {"omega": 1.0, "gamma": 3.0, "seeds": [1]}
+    return {"physics": {"transient": 1, "measure": 2, "samples_per_period": 4},
+            "rows": [{"row": "f", "width": 120, **common},
+                     {"row": "robust", "width": 240, **common},                       # 2W
+                     {"row": "robust", "width": 120, "kn": 1.0e5, **common},          # kn x 10
+                     {"row": "robust", "width": 120, "dt_fraction": 100, **common},   # dt / 2
+                     {"row": "robust", "width": 120, "mu": 0, **common}]}             # no friction
+
+
+def _point_dir(tmp_path, p, lam, err, amp=2.0, status="ok", K=100):
+    """A synthetic committed point: summary.json + strobe.npz of an f/2 standing wave of
+    wavelength lam (amplitude amp) with saltating beads; lam None = no ripple."""
+    d = tmp_path / p.id
+    d.mkdir(parents=True)
+    s = _fake_summary(1, lam, err)
+    s.update(id=p.id, row=p.row, params=p.params(), status=status,
+             reason=None if status == "ok" else "lost atoms: 3 of 1200")
+    n = int(p.width)
+    if status == "ok":
+        m = int(round(p.width / (lam or 12.0)))
+        h = _standing(K, n=n, m=m, A=amp if lam else 0.0, signs=(1, -1), noise=0.3, seed=m)
+        rng = np.random.default_rng(1)
+        fly = rng.random(h.shape) < 0.03
+        h[fly] += rng.uniform(5, 30, size=fly.sum())
+        blob, _ = D._strobe_bytes({"h": h, "t": np.arange(K, dtype=float)}, 1, 0, None)
+        (d / "strobe.npz").write_bytes(blob)
+        s["surface"].update(mode=m, flat_amplitude=0.5, corr_min=0.5, lambda_min=3.0)
+    (d / "summary.json").write_text(json.dumps(s))
+    return d
+
+
+def _rows(tmp_path, spec):
+    """spec: point index in the plan -> (lam, err, amp, status); the rest not committed."""
+    pts = D.plan(_robust_section())
+    dirs = [_point_dir(tmp_path, pts[i], *v) for i, v in spec.items()]
+    cells = [{**collect.cell_row(s), **R.strobe_metrics(s)} for s in collect.load_summaries(dirs)]
+    return pts, cells, {r["id"]: r for r in R.robustness_rows(cells, pts)}
+
+
+def test_robustness_verdicts_on_synthetic_summaries(tmp_path):
+    pts, cells, rows = _rows(tmp_path, {0: (20.0, 0.5, 2.0, "ok"), 1: (20.0, 0.5, 2.0, "ok"),
+                                        2: (30.0, 0.5, 4.0, "ok"), 3: (20.0, 0.5, 2.0, "failed")})
+    base, twice, kn, dt, mu = (p.id for p in pts)
+    assert set(rows) == {twice, kn, dt, mu}  # one line per robustness point, the base has none
+    assert all(r["base"] == base for r in rows.values())
+    w = rows[twice]
+    assert w["lambda_verdict"] == "agrees" and (w["mode"], w["mode_base"]) == (12, 6)
+    assert w["cell_size_verdict"].startswith("independent of W")
+    assert w["peak_verdict"] == "agrees"
+    k = rows[kn]
+    assert k["lambda_verdict"] == "differs: x 1.5" and "cell_size_verdict" not in k
+    assert k["peak_verdict"].startswith("differs: x")  # S ~ A^2: x 4 up to noise
+    assert 3.0 < k["peak"] / k["peak_base"] < 5.0
+    assert rows[dt]["status"].startswith("failed") and "lost atoms" in rows[dt]["status"]
+    assert rows[mu]["status"] == "not run yet"
+    lines = R.robustness_lines(list(rows.values()))
+    assert any("not run yet" in ln and mu in ln for ln in lines)
+    assert any("μ = 0 vs 0.5" in ln for ln in lines) and any("W = 240 vs 120 d" in ln for ln in lines)
+    # rule 2 sees the f/2 wave through the saltating beads of every stored stroboscope
+    assert {c["pattern_band"] for c in cells if c["status"] == "ok"} == {"f/2"}
+    assert {c["saturation"] for c in cells if c["status"] == "ok"} == {"saturated"}
+
+
+def test_a_peak_that_follows_the_cell_and_a_base_with_too_few_modes(tmp_path):
+    pts, _, rows = _rows(tmp_path / "a", {0: (20.0, 0.5, 2.0, "ok"), 1: (40.0, 0.5, 2.0, "ok")})
+    assert rows[pts[1].id]["cell_size_verdict"] == "follows the cell"
+    pts, _, rows = _rows(tmp_path / "b", {0: (40.0, 0.5, 2.0, "ok"), 1: (40.0, 0.5, 2.0, "ok")})
+    assert rows[pts[1].id]["cell_size_verdict"] == "λ stays, mode < 5"  # mode 3 at W
+    pts, _, rows = _rows(tmp_path / "c", {0: (20.0, 0.5, 2.0, "ok"), 1: (None, None, 2.0, "ok")})
+    assert rows[pts[1].id]["cell_size_verdict"] == "not tested: no ripple in this cell"
+
+
+def test_without_a_plan_only_the_robustness_cells_that_ran_are_listed(tmp_path):
+    pts, cells, _ = _rows(tmp_path, {0: (20.0, 0.5, 2.0, "ok"), 2: (20.0, 0.5, 2.0, "ok")})
+    rows = R.robustness_rows(cells)
+    assert [r["id"] for r in rows] == [pts[2].id] and rows[0]["lambda_verdict"] == "agrees"

@@ -5,7 +5,8 @@ all on synthetic surfaces whose answers are known exactly."""
 import numpy as np
 import pytest
 
-from analysis.surface import (analyse_surface, best_phase, classify_pattern, fill_empty, n_slices,
+from analysis.surface import (analyse_surface, band_pass, best_phase, classify_pattern,
+                              classify_pattern_band, fill_empty, n_slices, saturation,
                               rest_amplitude,
                               slice_centres, slice_index, structure_factor, surface_heights,
                               wavelength)
@@ -200,3 +201,97 @@ def test_flat_threshold_follows_the_roughness_at_rest():
     assert res["pattern"] == "flat" and res["flat_amplitude"] == pytest.approx(2 * a_rest)
     waves = standing_wave(W / 10, K=80 * 4, spp=4, period_multiple=2, amp=3.0, noise=0.7)
     assert analyse_surface(waves, W, 4, rest_amplitude=a_rest)["pattern"] == "f/2"
+
+
+# ----------------------------------------------------------------------------- the second rule
+
+
+def _strobe(signs, K=100, amp=2.0, noise=0.3, seed=0, lam=W / 6):
+    """Once-per-period frames of a standing wave whose sign follows ``signs`` period by period."""
+    rng = np.random.default_rng(seed)
+    s = np.array([signs[k % len(signs)] for k in range(K)], dtype=float)
+    wave = amp * np.cos(2 * np.pi * X / lam)
+    return 10 + s[:, None] * wave[None, :] + noise * rng.standard_normal((K, NS))
+
+
+def _saltating(h, fraction=0.03, lo=5.0, hi=30.0, seed=1):
+    """Sparse large outliers: ``fraction`` of the slices topped by a bead lo..hi d above."""
+    rng = np.random.default_rng(seed)
+    h = h.copy()
+    fly = rng.random(h.shape) < fraction
+    h[fly] += rng.uniform(lo, hi, size=fly.sum())
+    return h
+
+
+def test_band_pass_keeps_exactly_the_modes_of_the_band():
+    h = 1.0 * np.cos(2 * np.pi * 6 * X / W) + 0.5 * np.cos(2 * np.pi * 20 * X / W)
+    g = band_pass(h[None], 5, 7)[0]
+    np.testing.assert_allclose(g, np.cos(2 * np.pi * 6 * X / W), atol=1e-12)
+    assert np.abs(band_pass(h[None], 8, 19)).max() < 1e-12
+
+
+@pytest.mark.parametrize("case, rule1, rule2", [
+    ("flat + noise", "flat", "flat"),
+    ("alternating every T (f/2)", "f/2", "f/2"),
+    ("alternating every 2T (f/4)", "f/4", "f/4"),
+    ("pure noise", "disordered", "disordered"),
+    # the case that made rule 2 necessary: rule 1 fails on it, rule 2 does not
+    ("f/2 + saltating beads", "disordered", "f/2"),
+])
+def test_both_pattern_rules_on_synthetic_surfaces(case, rule1, rule2):
+    rng = np.random.default_rng(4)
+    h = {"flat + noise": lambda: 10 + 0.1 * rng.standard_normal((100, NS)),
+         "alternating every T (f/2)": lambda: _strobe((1, -1)),
+         "alternating every 2T (f/4)": lambda: _strobe((1, 1, -1, -1)),
+         "pure noise": lambda: 10 + 2.0 * rng.standard_normal((100, NS)),
+         "f/2 + saltating beads": lambda: _saltating(_strobe((1, -1)))}[case]()
+    one = classify_pattern(h)
+    two = classify_pattern_band(h, W)
+    assert one.pattern == rule1, one
+    assert two.pattern == rule2, two
+    if case == "f/2 + saltating beads":
+        assert one.corr1 > -0.5  # the outliers decorrelate the whole relief
+        assert two.mode == 6 and (two.band_lo, two.band_hi) == (5, 7) and two.corr1 < -0.8
+
+
+def test_second_rule_on_the_stored_quantized_stroboscope(tmp_path):
+    """The committed strobe.npz (0.01 d, int16, one phase) is what rule 2 reads."""
+    from analysis.quasi2d import dispersion as D
+
+    spp = 4
+    full = np.repeat(_saltating(_strobe((1, -1), K=60)), spp, axis=0)  # spp samples per period
+    blob, _ = D._strobe_bytes({"h": full, "t": np.arange(full.shape[0]) / spp}, spp, 0, None)
+    (tmp_path / "strobe.npz").write_bytes(blob)
+    st = D.load_strobe(tmp_path)
+    assert st["h"].shape == (60, NS)
+    np.testing.assert_allclose(st["h"], full[::spp], atol=0.005 + 1e-9)
+    assert classify_pattern_band(st["h"], W).pattern == "f/2"
+    assert classify_pattern(st["h"]).pattern == "disordered"
+
+
+def test_second_rule_keeps_travelling_waves_disordered():
+    k = np.arange(200)[:, None]
+    h = 10 + 2.0 * np.cos(2 * np.pi * X[None, :] / 12.0 - 2 * np.pi * k / 7)
+    assert classify_pattern_band(h, W).pattern == "disordered"
+
+
+# ----------------------------------------------------------------------------- saturation
+
+
+def test_a_steady_pattern_is_saturated_and_a_growing_one_is_not():
+    steady = _strobe((1, -1), K=100, noise=0.5, seed=2)
+    s = saturation(steady, W)
+    assert s["verdict"] == "saturated" and s["mode"] == 6
+    assert s["relief_ratio"] == pytest.approx(1.0, abs=0.1) and s["peak_ratio"] == pytest.approx(1.0, abs=0.1)
+    growth = np.linspace(0.5, 2.0, 100)[:, None]  # the amplitude grows 4x over the window
+    growing = 10 + growth * (_strobe((1, -1), K=100, noise=0.0) - 10)
+    g = saturation(growing + 0.3 * np.random.default_rng(3).standard_normal(growing.shape), W)
+    assert g["verdict"] == "not saturated"
+    assert g["peak_verdict"] == "grows" and g["peak_ratio"] > 2
+    assert g["relief_verdict"] == "grows"
+    d = saturation(growing[::-1], W)
+    assert d["peak_verdict"] == "decays" and d["peak_ratio"] < 0.5
+
+
+def test_saturation_of_too_short_a_window_is_undetermined():
+    assert saturation(_strobe((1, -1), K=3), W)["verdict"] == "undetermined"

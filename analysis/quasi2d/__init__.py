@@ -13,9 +13,10 @@ One stage per module:
 * :mod:`.figures`  -- lambda measured vs predicted, h(x, t), S(q);
 * :mod:`.compare`  -- the comparison mini-campaign (``python -m analysis.quasi2d compare``);
 * :mod:`.experiment` -- the experimental dispersion relation and onsets;
-* :mod:`.dispersion`, :mod:`.collect`, :mod:`.dispersion_figures`, :mod:`.study_report` -- the
-  dispersion study (issue 14): one point, the table of all points with verdicts, its figures,
-  and writing them from the per-point summaries;
+* :mod:`.dispersion`, :mod:`.collect`, :mod:`.robustness`, :mod:`.dispersion_figures`,
+  :mod:`.study_report` -- the dispersion study (issue 14): one point, the table of all points
+  with verdicts, the checks read from each stored stroboscope (second pattern rule, saturation)
+  and the robustness verdicts, its figures, and writing them from the per-point summaries;
 * :mod:`.cli`      -- the command line.
 
 ``analysis.run.lammps_backend`` uses :func:`run` and :func:`compose_input` of this package.

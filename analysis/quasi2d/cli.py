@@ -75,10 +75,13 @@ def main(argv=None) -> int:
         from .study_report import readme_block, update_readme, write_all
 
         dirs = sorted(q.parent for q in Path(args.points).glob("*/summary.json"))
-        out = write_all(dirs, Path(args.out))
-        if args.readme:
+        planned = None
+        if args.readme or Path(args.config).exists():
             section = (yaml.safe_load(Path(args.config).read_text()) or {}).get("quasi2d_dispersion")
-            update_readme(args.readme, readme_block(out, [pt.id for pt in plan(section or {})]))
+            planned = plan(section or {})
+        out = write_all(dirs, Path(args.out), planned=planned)
+        if args.readme:
+            update_readme(args.readme, readme_block(out, [pt.id for pt in planned]))
         print(f"{len(dirs)} points; wrote {Path(args.out) / 'dispersion.csv'}, table.md, "
               f"verdicts.md and the figures")
         return 0

@@ -34,7 +34,13 @@ Gamma = 3; at least 3 N with a ripple needed), ``saturates`` if lambda differs b
 ``keeps growing`` if it grows by more.
 **Onsets**: the lowest Gamma classified f/2 (f/4) on a pattern row, against the experimental range
 (:data:`~analysis.quasi2d.experiment.ONSET_F2`, ``ONSET_F4``), ``agrees`` when it lies within the
-range widened by the row's Gamma step below and above.
+range widened by the row's Gamma step below and above.  Given for each of the two pattern rules
+(:data:`PATTERN_RULES`): rule 1, the correlations of the whole relief, fixed before the runs;
+rule 2, the same correlations on the relief band-passed around the S(q) peak
+(:func:`analysis.surface.classify_pattern_band`), added after the first cells showed that
+saltating beads decorrelate the whole relief.  Rule 2 (``pattern_band``) and the saturation
+check (``saturation``) are computed from each cell's stored stroboscope
+(:mod:`analysis.quasi2d.robustness`), so committed cells are reclassified without rerunning.
 """
 
 from __future__ import annotations
@@ -193,6 +199,8 @@ def group_rows(cells: list[dict]) -> list[dict]:
         first = rs[0]
         patterns = sorted({r["pattern"] for r in ok if r["pattern"]})
         robust = sorted({r["pattern_robust"] for r in ok if r.get("pattern_robust")})
+        band = [r.get("pattern_band") for r in ok if r.get("pattern_band")]
+        sat = [r["saturation"] for r in ok if r.get("saturation")]
         g = {k: first[k] for k in ("row", "omega", "gamma", "a", "a_omega", "N", "H", "f_sqrt_H",
                                    "width", "kn", "dt_fraction", "mu", "changed", "narrow",
                                    "wavelengths_in_cell")}
@@ -201,7 +209,8 @@ def group_rows(cells: list[dict]) -> list[dict]:
                  failed_reasons="; ".join(r["reason"] for r in rs if r["status"] != "ok"),
                  pattern="/".join(patterns) if len(patterns) == 1 else
                  ", ".join(f"{p} ({sum(r['pattern'] == p for r in ok)})" for p in patterns),
-                 pattern_robust="/".join(robust),
+                 pattern_robust="/".join(robust), pattern_band=_pooled(band),
+                 saturation=_pooled(sat),
                  peak_n2=", ".join(f"{r['lambda_peak_n2']:.3g} ({r['prominence_peak_n2']:.2g}x)"
                                    for r in ok if r.get("lambda_peak_n2") is not None),
                  lambda_measured=lam, lambda_measured_err=err,
@@ -223,6 +232,14 @@ def group_rows(cells: list[dict]) -> list[dict]:
         out.append(g)
     return sorted(out, key=lambda g: (_ROW_ORDER.get(g["row"], 9), g["N"], g["omega"], g["gamma"],
                                       g["width"], g["changed"]))
+
+
+def _pooled(names: list[str]) -> str:
+    """One name when every seed agrees, else each name with its count ('' for none)."""
+    kinds = sorted(set(names))
+    if len(kinds) <= 1:
+        return kinds[0] if kinds else ""
+    return ", ".join(f"{k} ({names.count(k)})" for k in kinds)
 
 
 _ROW_ORDER = {"f": 0, "N": 1, "pattern": 2, "robust": 3}
@@ -278,24 +295,35 @@ def scaling_claims(groups: list[dict]) -> list[str]:
     return lines
 
 
+#: the two pattern rules: key in the rows -> label (rule 2 was added after seeing the data)
+PATTERN_RULES = {"pattern": "rule 1 (whole relief)",
+                 "pattern_band": "rule 2 (band-passed relief, added after seeing the data)"}
+
+
 def onsets(groups: list[dict]) -> list[str]:
+    """The onset lines of the module docstring, for each pattern rule."""
+    return [line for key, label in PATTERN_RULES.items() for line in _onsets(groups, key, label)]
+
+
+def _onsets(groups: list[dict], key: str = "pattern", label: str = "") -> list[str]:
     out = []
+    pre = f"{label}: " if label else ""
     pat = [g for g in groups if g["row"] == "pattern" or (g["row"] == "f" and not g["changed"])]
     for omega in sorted({g["omega"] for g in pat if g["row"] == "pattern"}):
         gs = sorted((g for g in pat if g["omega"] == omega and g["N"] == 10), key=lambda g: g["gamma"])
         if not gs:
             continue
         step = min(np.diff([g["gamma"] for g in gs])) if len(gs) > 1 else 0.5
-        seen = ", ".join(f"{g['gamma']:g}: {g['pattern']}" for g in gs)
+        seen = ", ".join(f"{g['gamma']:g}: {g.get(key) or '–'}" for g in gs)
         for name, rng in (("f/2", ONSET_F2), ("f/4", ONSET_F4)):
-            hit = [g["gamma"] for g in gs if name in (g["pattern"] or "")]
+            hit = [g["gamma"] for g in gs if name in (g.get(key) or "")]
             if hit:
                 on = hit[0]
                 ok = rng[0] - step <= on <= rng[1] + step
-                out.append(f"omega = {omega:g}: {name} onset at Gamma = {on:g} (experiment "
-                           f"{rng[0]:g}-{rng[1]:g}): {'agrees' if ok else 'differs'}.")
+                out.append(f"{pre}omega = {omega:g}: {name} onset at Gamma = {on:g} (experiment "
+                           f"{rng[0]:g}-{rng[1]:g}; cells {seen}): {'agrees' if ok else 'differs'}.")
             else:
-                out.append(f"omega = {omega:g}: no {name} cell among Gamma = {seen}.")
+                out.append(f"{pre}omega = {omega:g}: no {name} cell among Gamma = {seen}.")
     return out
 
 
@@ -310,8 +338,13 @@ def _fmt(v, err=None) -> str:
     return f"{v:.3g}"
 
 
+def _sat(word: str | None) -> str:
+    return {"saturated": "yes", "not saturated": "**no**", None: "–", "": "–"}.get(word, word)
+
+
 def table_markdown(groups: list[dict]) -> str:
-    head = ["ω", "Γ", "N", "W (d)", "seeds", "pattern", "λ measured (d)",
+    head = ["ω", "Γ", "N", "W (d)", "seeds", "pattern rule 1", "pattern rule 2 (band, post hoc)",
+            "saturated", "λ measured (d)",
             "highest peak n ≥ 2 (d, × median S)", "λ exp. (d)",
             "2πd/β 1D ref. cluster", "2πd/β 1D ref. TC", "2πd/β 1D LAMMPS", "2πd/β layers",
             "paper's line", "verdicts (exp / cluster / TC / LAMMPS / layers / paper)"]
@@ -327,7 +360,8 @@ def table_markdown(groups: list[dict]) -> str:
         pat = g["pattern"] or ("failed" if g["seeds_failed"] else "–")
         if g.get("pattern_robust") and g["pattern_robust"] != g["pattern"]:
             pat += f" ({g['pattern_robust']} by the 3rd-highest bead)"
-        cells = [f"{g['omega']:g}", f"{g['gamma']:g}", f"{g['N']}{knobs}", W, seeds, pat, lam,
+        cells = [f"{g['omega']:g}", f"{g['gamma']:g}", f"{g['N']}{knobs}", W, seeds, pat,
+                 g.get("pattern_band") or "–", _sat(g.get("saturation")), lam,
                  g.get("peak_n2") or "–"]
         cells += [_fmt(g[f"lambda_{k}"], g[f"lambda_{k}_err"]) for k in PREDICTIONS]
         cells.append(" / ".join(g[f"verdict_{k}"] for k in PREDICTIONS))

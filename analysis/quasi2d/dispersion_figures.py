@@ -5,7 +5,8 @@ r"""Figures of the dispersion study, from the per-point summaries and the pooled
   the measured ripples (seeds pooled) and every finite prediction of the same points;
 * ``lambda_vs_N.png``: lambda against N at omega = 1, Gamma = 3 with the experimental curve;
 * ``pattern_diagram.png``: the pattern of every cell in the (Gamma, omega) plane with the
-  experimental onsets of f/2 and f/4;
+  experimental onsets of f/2 and f/4, one panel per pattern rule (rule 2, the band-passed relief,
+  was added after seeing the data, and says so);
 * ``figures/spacetime_<id>.png`` and ``figures/sq_<id>.png``: per cell, the stored stroboscopic
   h(x, t), S(q) with its significance band and the predicted wavelengths, and the
   relief and S(q) peak against time over the measuring window (``saturation_<id>.png``).
@@ -19,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io import save_figure
-from .collect import PREDICTIONS, predictions
+from .collect import PATTERN_RULES, PREDICTIONS, predictions
 from .experiment import ONSET_F2, ONSET_F4, experimental_lambda
 from .figures import _plt, fig_spacetime, fig_structure_factor, log_ticks
 
@@ -107,35 +108,43 @@ def fig_lambda_vs_N(groups: list[dict], omega: float = 1.0, gamma: float = 3.0):
 
 
 def fig_pattern_diagram(groups: list[dict]):
+    """Two panels, one per pattern rule (:data:`~analysis.quasi2d.collect.PATTERN_RULES`): the
+    pattern of every N = 10 point in the (Gamma, omega) plane with the experimental onsets."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(7.4, 4.2))
+    fig, axes = plt.subplots(2, 1, figsize=(7.4, 6.8))
+    cells = [g for g in groups if not g["changed"] and g["N"] == 10]
+    om = [g["omega"] for g in cells] or [1.0]
+    for ax, (key, label) in zip(axes, PATTERN_RULES.items()):
+        _pattern_panel(ax, cells, key)
+        ax.set_ylim(min(om) - 0.15, max(om) + 0.15)
+        ax.set_ylabel(r"$\omega$  ($\sqrt{g/d}$)")
+        ax.set_title(f"Pattern diagram, N = 10, {label}", fontsize=8.5)
+        ax.legend(fontsize=6.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        ax.set_xlim(1.5, 6.5)
+        ax.set_xlabel(r"$\Gamma = a\omega^2/g$")
+    fig.tight_layout()
+    return fig
+
+
+def _pattern_panel(ax, cells: list[dict], key: str) -> None:
     ax.axvspan(*ONSET_F2, color="C0", alpha=0.2, label=f"experiment: f/2 onset {ONSET_F2[0]:g}-{ONSET_F2[1]:g}")
     ax.axvspan(*ONSET_F4, color="C3", alpha=0.2, label=f"experiment: f/4 onset {ONSET_F4[0]:g}-{ONSET_F4[1]:g}")
-    cells = [g for g in groups if not g["changed"] and g["N"] == 10]
     for name, (mk, c) in PATTERN_STYLE.items():
-        sel = [g for g in cells if (g["pattern"] or ("failed" if g["seeds_failed"] else "")) == name]
+        sel = [g for g in cells if (g.get(key) or ("failed" if g["seeds_failed"] else "")) == name]
         if sel:
             ax.plot([g["gamma"] for g in sel], [g["omega"] for g in sel], mk, color=c, ms=9,
                     mfc="none" if mk not in "xX" else c, mew=1.5, label=name)
-    for g in cells:
-        if g.get("pattern_robust") and g["pattern_robust"] != g["pattern"]:
-            ax.annotate(f"3rd bead: {g['pattern_robust']}", (g["gamma"], g["omega"]), fontsize=6.5,
-                        xytext=(6, 6), textcoords="offset points", color="0.3")
-    mixed = [g for g in cells if g["pattern"] and g["pattern"] not in PATTERN_STYLE]
+    if key == "pattern":
+        for g in cells:
+            if g.get("pattern_robust") and g["pattern_robust"] != g["pattern"]:
+                ax.annotate(f"3rd bead: {g['pattern_robust']}", (g["gamma"], g["omega"]),
+                            fontsize=6.5, xytext=(6, 6), textcoords="offset points", color="0.3")
+    mixed = [g for g in cells if g.get(key) and g[key] not in PATTERN_STYLE]
     if mixed:
         ax.plot([g["gamma"] for g in mixed], [g["omega"] for g in mixed], "*", color="C1", ms=10,
                 label="seeds disagree")
     if not cells:
         _note(ax, "no cell of N = 10 has run yet")
-    ax.set_xlim(1.5, 6.5)
-    om = [g["omega"] for g in cells] or [1.0]
-    ax.set_ylim(min(om) - 0.15, max(om) + 0.15)
-    ax.set_xlabel(r"$\Gamma = a\omega^2/g$")
-    ax.set_ylabel(r"$\omega$  ($\sqrt{g/d}$)")
-    ax.set_title("Pattern diagram, N = 10 (stroboscopic surface at T and 2T)", fontsize=9)
-    ax.legend(fontsize=6.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.tight_layout()
-    return fig
 
 
 def fig_saturation(h: np.ndarray, width: float, t0: float, title: str, block: int = 5):
@@ -162,9 +171,21 @@ def fig_saturation(h: np.ndarray, width: float, t0: float, title: str, block: in
         log_ticks(a2.yaxis, lo, hi, max_ticks=4)
     a2.set_ylabel(r"max S(q) (d$^2$)")
     a2.set_xlabel("t (periods T)")
+    for ax in (a1, a2):  # the halves compared by the saturation check (analysis.surface.saturation)
+        ax.axvline(t0 + h.shape[0] // 2, color="0.5", ls=":", lw=1)
     a1.set_title(title, fontsize=8)
     fig.tight_layout()
     return fig
+
+
+def _saturation_title(s: dict, h: np.ndarray) -> str:
+    from .. import surface as surf
+
+    sat = surf.saturation(h, s["params"]["width"], mode=(s.get("surface") or {}).get("mode"))
+    if sat["verdict"] == "undetermined":
+        return f"saturation {s['id']}: undetermined"
+    return (f"saturation {s['id']}: second / first half: relief x {sat['relief_ratio']:.2g} "
+            f"({sat['relief_verdict']}), S(n*) x {sat['peak_ratio']:.2g} ({sat['peak_verdict']})")
 
 
 def _sq_predictions(s: dict) -> dict:
@@ -190,7 +211,7 @@ def write_point_figures(s: dict, outdir: Path) -> None:
         save_figure(outdir / f"spacetime_robust_{s['id']}.png",
                     fig_spacetime(st["h_robust"], p["width"], rob, t0=p["transient"]), dpi=110)
     save_figure(outdir / f"saturation_{s['id']}.png",
-                fig_saturation(st["h"], p["width"], p["transient"], f"saturation {s['id']}"),
+                fig_saturation(st["h"], p["width"], p["transient"], _saturation_title(s, st["h"])),
                 dpi=100)
     sq = s["sq"]
     surf_ = s["surface"]

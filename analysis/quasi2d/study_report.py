@@ -10,21 +10,26 @@ import pandas as pd
 from ..io import write_csv_atomic, write_text_atomic
 from .collect import cell_row, group_rows, load_summaries, scaling_claims, table_markdown
 from .dispersion_figures import write_figures
+from .robustness import robustness_lines, robustness_rows, saturation_line, strobe_metrics
 
 
-def write_all(dirs, outdir: str | Path) -> dict:
+def write_all(dirs, outdir: str | Path, planned=None) -> dict:
     """dispersion.csv (one row per cell, with cost), table.md (one row per point), verdicts.md,
-    the study's figures and one space-time plot and one S(q) per cell under figures/."""
+    the study's figures and one space-time plot and one S(q) per cell under figures/.
+
+    ``planned``: the study's points (:func:`analysis.quasi2d.dispersion.plan`), so that a
+    robustness point not committed yet is listed as such; without it only cells that ran are."""
     outdir = Path(outdir)
     summaries = load_summaries(dirs)
-    cells = [cell_row(s) for s in summaries]
+    cells = [{**cell_row(s), **strobe_metrics(s)} for s in summaries]
     groups = group_rows(cells)
     cols = list(cells[0]) if cells else ["id"]
     write_csv_atomic(outdir / "dispersion.csv", pd.DataFrame(cells, columns=cols),
                      comment="quasi-2D dispersion study (issue 14): one row per cell; "
                              "rules in analysis/quasi2d/collect.py")
     write_text_atomic(outdir / "table.md", table_markdown(groups))
-    claims = scaling_claims(groups)
+    claims = scaling_claims(groups) + [saturation_line(cells)]
+    claims += robustness_lines(robustness_rows(cells, planned))
     write_text_atomic(outdir / "verdicts.md", "\n".join(f"- {c}" for c in claims) + "\n")
     write_figures(summaries, groups, outdir)
     return {"cells": cells, "groups": groups, "claims": claims}

@@ -25,4 +25,5 @@ with redirect_output(sm.log[0]):
     else:
         from analysis.quasi2d.study_report import write_all
 
-        write_all([Path(f).parent for f in sm.input.summaries], Path(sm.output.csv).parent)
+        write_all([Path(f).parent for f in sm.input.summaries], Path(sm.output.csv).parent,
+                  planned=DISP.plan(dict(sm.config.get("quasi2d_dispersion") or {})))
