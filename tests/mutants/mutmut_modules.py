@@ -44,7 +44,11 @@ MODULES: dict[str, tuple[list[str], list[str]]] = {
     "io": (["analysis/io.py"], ["tests/test_io.py"]),
     "maps": (["analysis/maps.py", "analysis/maps/*"], ["tests/test_maps.py"]),
     "scene": (["analysis/scene.py"], ["tests/test_scene.py", "tests/test_scene_canon.py"]),
-    "campaign": (["analysis/campaign.py", "analysis/campaign/*"], ["tests/test_campaign.py"]),
+    "campaign": (["analysis/campaign.py", "analysis/campaign/*"],
+                 ["tests/test_campaign.py", "tests/test_campaign_units_records.py",
+                  "tests/test_campaign_units_batches.py", "tests/test_campaign_units_config.py",
+                  "tests/test_campaign_units_grid.py", "tests/test_campaign_units_aggregate.py",
+                  "tests/test_campaign_units_cli.py", "tests/test_campaign_units_execute.py"]),
 }
 
 #: copied into each working directory (what the tests read besides analysis/ and tests/)

@@ -1,0 +1,415 @@
+"""analysis.campaign.execute in process, with stub solvers registered in ``run.SOLVERS`` (no
+simulation runs): one scene's record and log, failures recorded as data, a batch's records,
+progress lines and counts, resume (only missing / invalid / failed records are computed), a
+scene that cannot even be read not losing its batch-mates, trajectories, output redirection."""
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import re
+import sys
+
+import numpy as np
+import pytest
+
+from analysis import run as RUN
+from analysis.campaign import execute as E
+from analysis.campaign import records as R
+from analysis.io import write_json_atomic
+from analysis.scene import Scene
+
+BASE = {"N": 6, "transient": 1, "measure": 2, "samples_per_period": 10}
+
+
+def scene_dict(**kw):
+    return Scene.from_dict({**BASE, **kw}).to_dict()
+
+
+def fake_result(scene, **extra):
+    n = scene.N
+    out = {"beta": scene.omega, "beta_err": 0.01, "beta_stat_err": 0.02, "beta_total_err": 0.03, "lambda": 12.5,
+           "lambda_err": 0.4, "regime": "T", "events": 10, "method": "exact", "solver": scene.solver,
+           "n_samples": 20, "zbar": [0.5 + i for i in range(n)], "sigma": [0.1] * n, "zbar_err": [0.01] * n,
+           "sigma_err": [0.01] * n, "wall_seconds": 0.125, "versions": {"x": "1"}}
+    out.update(extra)
+    return out
+
+
+class Stub:
+    """A solver: records its calls, raises for the omegas in ``fail``."""
+
+    def __init__(self, fail=(), exc=RuntimeError):
+        self.calls, self.fail, self.exc = [], set(fail), exc
+
+    def __call__(self, scene, workdir=None, progress=False):
+        self.calls.append((scene.omega, workdir, progress))
+        print(f"solver says hello {scene.omega}", file=sys.stderr, flush=True)
+        if scene.omega in self.fail:
+            err = self.exc(f"boom at omega {scene.omega}")
+            err.where = "event 7"
+            raise err
+        return fake_result(scene)
+
+
+@contextlib.contextmanager
+def fd_streams():
+    """sys.stdout / sys.stderr writing to file descriptors 1 and 2 themselves, as in a job: pytest's
+    capture replaces them with objects that redirect_output's dup2 does not reach.  (Set inside a
+    test's body: pytest resets sys.stdout / sys.stderr between a test's phases.)"""
+    saved = sys.stdout, sys.stderr
+    sys.stdout = open(1, "w", buffering=1, closefd=False)
+    sys.stderr = open(2, "w", buffering=1, closefd=False)
+    try:
+        yield
+    finally:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        sys.stdout, sys.stderr = saved
+
+
+@pytest.fixture
+def stub(monkeypatch):
+    s = Stub()
+    monkeypatch.setitem(RUN.SOLVERS, "reference", s)
+    monkeypatch.setitem(RUN.SOLVERS, "lammps", s)
+    return s
+
+
+# --------------------------------------------------------------------------- one scene
+
+
+def test_execute_scene_writes_a_valid_record_with_provenance(tmp_path, stub):
+    out = tmp_path / "reference" / "s" / "result.json"
+    sd = scene_dict(omega=1.25)
+    rec = E.execute_scene(sd, out, campaign="c", scene_id="reference/s", repo=tmp_path, progress=False)
+    assert stub.calls == [(1.25, None, False)]
+    assert json.loads(out.read_text()) == rec
+    assert R.inspect_record(out, Scene.from_dict(sd), "reference/s") == (rec, None, "")
+    assert rec["status"] == "ok" and rec["campaign"] == "c" and rec["scene_id"] == "reference/s"
+    assert rec["result"]["beta"] == 1.25 and rec["error"] is None and "wall_seconds" not in rec["result"]
+    prov = rec["provenance"]
+    assert prov["attempt"] == 1 and prov["git_revision"] is None and prov["git_dirty"] is None  # not in git
+    assert prov["pid"] == os.getpid() and prov["host"] == __import__("socket").gethostname()
+    assert prov["timing"] == {"wall_seconds": 0.125, "versions": {"x": "1"}}
+    assert prov["wall_seconds"] >= 0 and prov["cpu_seconds"] >= 0 and "failure_id" not in prov
+    stamp = r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d[+-]\d{4}"
+    assert re.fullmatch(stamp, prov["started_at"]) and re.fullmatch(stamp, prov["finished_at"])
+    assert not (out.parent / "failures").exists()
+    assert E.execute_scene(sd, out, progress=True)["scene_id"] == "" and stub.calls[-1][2] is True
+
+
+def test_the_log_names_the_scene_and_its_status(tmp_path, stub):
+    out, log = tmp_path / "s" / "result.json", tmp_path / "logs" / "scene.log"
+    with fd_streams():
+        E.execute_scene(scene_dict(omega=1.25), out, scene_id="reference/s", log=log, progress=False, repo=tmp_path)
+    text = log.read_text()
+    lines = text.splitlines()
+    assert re.fullmatch(r"\[.+\] scene reference/s \(reference\) attempt 1", lines[0])
+    assert "solver says hello 1.25" in lines[1]
+    assert re.fullmatch(r"\[.+\] status ok in \d+\.\d\d s", lines[-1])
+    with fd_streams():
+        E.execute_scene(scene_dict(omega=1.25), out, log=log, progress=False, repo=tmp_path)  # no id: the label
+    assert f"scene {Scene.from_dict(scene_dict(omega=1.25)).label} (reference) attempt 1" in log.read_text()
+
+
+def test_a_failed_scene_is_recorded_with_its_error_and_kept_on_its_own(tmp_path, monkeypatch):
+    stub = Stub(fail={1.25}, exc=MemoryError)
+    monkeypatch.setitem(RUN.SOLVERS, "reference", stub)
+    out, log = tmp_path / "s" / "result.json", tmp_path / "s" / "scene.log"
+    with fd_streams():
+        rec = E.execute_scene(scene_dict(omega=1.25), out, scene_id="reference/s", log=log, progress=False,
+                              repo=tmp_path)
+    assert rec["status"] == "failed" and rec["result"] is None
+    assert rec["error"] == {"type": "MemoryError", "message": "boom at omega 1.25", "where": "event 7"}
+    prov = rec["provenance"]
+    assert re.fullmatch(rf"\d{{20}}-{os.getpid()}", prov["failure_id"])
+    assert "Traceback" in prov["traceback"] and "MemoryError: boom at omega 1.25" in prov["traceback"]
+    assert json.loads(out.read_text()) == rec
+    assert json.loads((out.parent / "failures" / f"{prov['failure_id']}.json").read_text()) == rec
+    assert R.inspect_record(out)[1] is None  # a failure is a valid record
+    text = log.read_text()
+    assert "scene FAILED: MemoryError: boom at omega 1.25" in text and "Traceback" in text
+    assert re.search(r"status failed in \d+\.\d\d s", text)
+    # the next attempt counts the failures before it
+    again = E.execute_scene(scene_dict(omega=1.25), out, scene_id="reference/s", progress=False, repo=tmp_path)
+    assert again["provenance"]["attempt"] == 2
+    assert R.failure_history(out) == sorted([prov["failure_id"], again["provenance"]["failure_id"]])
+    assert prov["failure_id"] < again["provenance"]["failure_id"]  # ids sort by time
+
+
+def test_an_exception_without_where_records_none(tmp_path, monkeypatch):
+    def bad(scene, workdir=None, progress=False):
+        raise ValueError("plain")
+
+    monkeypatch.setitem(RUN.SOLVERS, "reference", bad)
+    rec = E.execute_scene(scene_dict(), tmp_path / "r.json", progress=False, repo=tmp_path)
+    assert rec["error"] == {"type": "ValueError", "message": "plain", "where": None}
+
+
+def test_lammps_scenes_get_a_work_folder_removed_only_after_success_when_asked(tmp_path, monkeypatch):
+    stub = Stub(fail={1.5})
+    monkeypatch.setitem(RUN.SOLVERS, "lammps", stub)
+    out = tmp_path / "lammps" / "s" / "result.json"
+    E.execute_scene(scene_dict(solver="lammps"), out, progress=False, repo=tmp_path)
+    assert stub.calls[-1][1] == out.parent / "lammps" and (out.parent / "lammps").is_dir()
+    E.execute_scene(scene_dict(solver="lammps"), out, progress=False, repo=tmp_path, keep_workdir=False)
+    assert not (out.parent / "lammps").exists()
+    E.execute_scene(scene_dict(solver="lammps", omega=1.5), out, progress=False, repo=tmp_path, keep_workdir=False)
+    assert (out.parent / "lammps").is_dir()  # a failed run keeps its files for a look
+    wd = tmp_path / "elsewhere" / "wd"
+    E.execute_scene(scene_dict(solver="lammps"), out, workdir=wd, progress=False, repo=tmp_path)
+    assert stub.calls[-1][1] == wd and wd.is_dir()
+    # a reference scene never gets one, and its workdir is None
+    ref = Stub()
+    monkeypatch.setitem(RUN.SOLVERS, "reference", ref)
+    out2 = tmp_path / "reference" / "s" / "result.json"
+    E.execute_scene(scene_dict(), out2, workdir=tmp_path / "unused", progress=False, repo=tmp_path,
+                    keep_workdir=False)
+    assert ref.calls[-1][1] is None and not (tmp_path / "unused").exists() and not (out2.parent / "lammps").exists()
+
+
+def test_git_revision(tmp_path):
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[1]
+    rev, dirty = E.git_revision(str(repo))
+    if rev is not None:  # a checkout (an exported tree has none)
+        assert re.fullmatch(r"[0-9a-f]{40}", rev) and isinstance(dirty, bool)
+    assert E.git_revision(str(tmp_path)) == (None, None)
+
+
+# --------------------------------------------------------------------------- batches
+
+
+def items_of(omegas, **kw):
+    return [{"scene_id": f"reference/w{w}", "scene": scene_dict(omega=w, **kw)} for w in omegas]
+
+
+def test_a_batch_writes_every_record_and_the_manifest_last(tmp_path, stub, capfd):
+    items = items_of([1.0, 1.1, 1.2])
+    manifest = tmp_path / "batches" / "b" / "manifest.json"
+    with fd_streams():
+        summary = E.run_batch(items, tmp_path, manifest, campaign="c", batch="b", repo=tmp_path)
+    assert [c[0] for c in stub.calls] == [1.0, 1.1, 1.2]
+    assert all(c[2] is False for c in stub.calls)  # progress off by default in a batch
+    for it in items:
+        rec = R.read_result(tmp_path / it["scene_id"] / "result.json", Scene.from_dict(it["scene"]))
+        assert rec["scene_id"] == it["scene_id"] and rec["campaign"] == "c"
+        assert (tmp_path / it["scene_id"] / "scene.log").read_text().count("status ok") == 1
+    assert json.loads(manifest.read_text()) == summary
+    assert set(summary) == {"batch", "campaign", "scenes", "computed", "kept", "wall_seconds", "finished_at"}
+    assert (summary["batch"], summary["campaign"], summary["computed"], summary["kept"]) == ("b", "c", 3, 0)
+    assert summary["scenes"] == [
+        {"scene_id": it["scene_id"], "status": "ok",
+         "physics_sha256": json.loads((tmp_path / it["scene_id"] / "result.json").read_text())["physics_sha256"]}
+        for it in items]
+    err = capfd.readouterr().err.splitlines()
+    assert re.fullmatch(r"\[.+\] batch b: 3 scenes", err[0])
+    assert [re.sub(r"in \d+\.\d{3} s", "in T s", line) for line in err[1:4]] == [
+        "[1/3] reference/w1.0: ok in T s", "[2/3] reference/w1.1: ok in T s", "[3/3] reference/w1.2: ok in T s"]
+    assert re.fullmatch(r"\[.+\] batch b: 3 done \(3 computed, 0 kept\) in \d+\.\d\d s", err[4])
+    assert len(err) == 5
+    E.run_batch(items[:1], tmp_path, manifest, campaign="c", batch="b", repo=tmp_path, progress=True)
+    assert len(stub.calls) == 3  # nothing to do
+
+
+def test_a_raising_scene_is_a_failure_and_its_batch_mates_are_kept(tmp_path, monkeypatch, capfd):
+    stub = Stub(fail={1.1})
+    monkeypatch.setitem(RUN.SOLVERS, "reference", stub)
+    items = items_of([1.0, 1.1, 1.2])
+    manifest = tmp_path / "m.json"
+    s = E.run_batch(items, tmp_path, manifest, campaign="c", batch="b", repo=tmp_path)
+    assert [e["status"] for e in s["scenes"]] == ["ok", "failed", "ok"] and s["computed"] == 3
+    err = capfd.readouterr().err
+    assert re.search(r"\[2/3\] reference/w1\.1: failed in \d+\.\d{3} s \(RuntimeError: boom at omega 1\.1\)", err)
+    # resume without retries: nothing computed, the failure kept
+    s = E.run_batch(items, tmp_path, manifest, campaign="c", batch="b", repo=tmp_path, retry_failed=False)
+    assert (s["computed"], s["kept"]) == (0, 3) and len(stub.calls) == 3
+    assert [e["status"] for e in s["scenes"]] == ["ok", "failed", "ok"]
+    err = capfd.readouterr().err
+    assert "[2/3] reference/w1.1: kept (failed)" in err and "[1/3] reference/w1.0: kept (ok)" in err
+    assert re.search(r"batch b: 3 done \(0 computed, 3 kept\)", err)
+    # with retries (the default): only the failed one, which now works
+    stub.fail = set()
+    s = E.run_batch(items, tmp_path, manifest, campaign="c", batch="b", repo=tmp_path)
+    assert (s["computed"], s["kept"]) == (1, 2) and [c[0] for c in stub.calls[3:]] == [1.1]
+    assert [e["status"] for e in s["scenes"]] == ["ok"] * 3
+
+
+def test_long_error_messages_are_cut_in_the_progress_line(tmp_path, monkeypatch, capfd):
+    def bad(scene, workdir=None, progress=False):
+        raise RuntimeError("x" * 300)
+
+    monkeypatch.setitem(RUN.SOLVERS, "reference", bad)
+    E.run_batch(items_of([1.0]), tmp_path, tmp_path / "m.json", campaign="c", batch="b", repo=tmp_path)
+    line = [x for x in capfd.readouterr().err.splitlines() if x.startswith("[1/1]")][0]
+    assert line.endswith("(RuntimeError: " + "x" * 120 + ")")
+
+
+def test_resume_computes_only_missing_and_invalid_records(tmp_path, stub, capfd):
+    items = items_of([1.0, 1.1, 1.2, 1.3])
+    manifest = tmp_path / "m.json"
+    E.run_batch(items, tmp_path, manifest, campaign="c", batch="b", repo=tmp_path)
+    good = (tmp_path / "reference/w1.0" / "result.json").read_bytes()
+    (tmp_path / "reference/w1.1" / "result.json").write_text("{")  # garbled
+    (tmp_path / "reference/w1.2" / "result.json").unlink()  # missing
+    rec = json.loads((tmp_path / "reference/w1.3" / "result.json").read_text())
+    rec["result"]["beta"] = 9.0
+    write_json_atomic(tmp_path / "reference/w1.3" / "result.json", rec)  # tampered
+    capfd.readouterr()
+    stub.calls.clear()
+    s = E.run_batch(items, tmp_path, manifest, campaign="c", batch="b", repo=tmp_path)
+    assert [c[0] for c in stub.calls] == [1.1, 1.2, 1.3] and (s["computed"], s["kept"]) == (3, 1)
+    assert (tmp_path / "reference/w1.0" / "result.json").read_bytes() == good
+    err = capfd.readouterr().err
+    assert "  reference/w1.1: record moved aside (garbled: not JSON" in err
+    assert "  reference/w1.3: record moved aside (tampered: " in err
+    assert "w1.2: record moved aside" not in err  # a missing record has nothing to move
+    assert len(R.quarantine_history(tmp_path / "reference/w1.1" / "result.json")) == 1
+    assert R.quarantine_history(tmp_path / "reference/w1.2" / "result.json") == []
+    for it in items:
+        assert R.read_result(tmp_path / it["scene_id"] / "result.json", Scene.from_dict(it["scene"]))
+
+
+def test_a_stale_record_is_moved_aside_and_recomputed(tmp_path, stub):
+    items = items_of([1.0])
+    E.run_batch(items, tmp_path, tmp_path / "m.json", campaign="c", batch="b", repo=tmp_path)
+    changed = [{"scene_id": "reference/w1.0", "scene": scene_dict(omega=1.0, seed=2)}]
+    s = E.run_batch(changed, tmp_path, tmp_path / "m.json", campaign="c", batch="b", repo=tmp_path)
+    assert s["computed"] == 1 and len(stub.calls) == 2
+    assert R.read_result(tmp_path / "reference/w1.0" / "result.json")["scene"]["seed"] == 2
+
+
+def test_needs_run(tmp_path, stub, monkeypatch):
+    s = Scene.from_dict(scene_dict())
+    p = tmp_path / "r.json"
+    assert E.needs_run(p, s, "x", True) == (True, "missing", f"no file {p}")
+    E.execute_scene(s.to_dict(), p, scene_id="x", progress=False, repo=tmp_path)
+    assert E.needs_run(p, s, "x", True) == (False, None, "")
+    assert E.needs_run(p, s, "y", True)[:2] == (True, "stale")
+    monkey = Stub(fail={s.omega})
+    monkeypatch.setitem(RUN.SOLVERS, "reference", monkey)
+    E.execute_scene(s.to_dict(), p, scene_id="x", progress=False, repo=tmp_path)
+    assert E.needs_run(p, s, "x", True) == (True, None, "retry of a failed scene")
+    assert E.needs_run(p, s, "x", False) == (False, None, "")
+
+
+def test_a_scene_that_cannot_be_read_does_not_lose_its_batch_mates(tmp_path, stub, capfd):
+    items = items_of([1.0, 1.2])
+    items.insert(1, {"scene_id": "reference/bad", "scene": {**scene_dict(), "omega": -1.0}})
+    items.append({"scene_id": "reference/bad2", "scene": {"N": "many"}})
+    manifest = tmp_path / "m.json"
+    with pytest.raises(RuntimeError) as info:
+        E.run_batch(items, tmp_path, manifest, campaign="c", batch="b", repo=tmp_path)
+    assert str(info.value) == "batch b: 2 scene(s) without a record: reference/bad, reference/bad2"
+    assert not manifest.exists()  # the batch is not taken as finished
+    assert [c[0] for c in stub.calls] == [1.0, 1.2]
+    assert R.read_result(tmp_path / "reference/w1.0" / "result.json") and R.read_result(
+        tmp_path / "reference/w1.2" / "result.json")
+    err = capfd.readouterr().err
+    assert "[2/4] reference/bad: ERROR SceneError: omega: got -1.0" in err
+    assert re.search(r"batch b: 4 done \(2 computed, 0 kept, 2 broken\)", err)
+
+
+def test_many_broken_scenes_name_the_first_five(tmp_path, stub):
+    items = [{"scene_id": f"reference/bad{k}", "scene": {"omega": -1.0}} for k in range(7)]
+    with pytest.raises(RuntimeError) as info:
+        E.run_batch(items, tmp_path, tmp_path / "m.json", campaign="c", batch="z", repo=tmp_path)
+    assert str(info.value) == ("batch z: 7 scene(s) without a record: "
+                               + ", ".join(f"reference/bad{k}" for k in range(5)))
+
+
+# --------------------------------------------------------------------------- trajectories
+
+
+class Traj:
+    def __init__(self, t, z, events=42):
+        self.t, self.z, self.events = t, z, events
+
+
+def test_a_trajectory_csv(tmp_path, monkeypatch):
+    import analysis.reference as REF
+
+    calls = []
+
+    def simulate(scene, progress=False):
+        calls.append(progress)
+        t = np.array([0.0, 0.5, 1.0])
+        return Traj(t, np.array([[0.5 + k, 1.5 + k] for k in range(3)]) + np.zeros((3, 1)))
+
+    monkeypatch.setattr(REF, "simulate", simulate)
+    sd6 = sd = scene_dict(N=6)
+    out = tmp_path / "trajectories" / "x" / "trajectory.csv"
+    assert E.execute_trajectory(sd6, out, progress=False) is True
+    s = Scene.from_dict(sd)
+    lines = out.read_text().splitlines()
+    assert lines[0] == f"# scene {s.label}; period T = {s.period!r}; events 42"
+    assert lines[1] == "t,plate,z1,z2"
+    zp, _ = s.plate(np.array([0.0, 0.5, 1.0]))
+    assert lines[2:] == [f"0.0,{float(zp[0])!r},0.5,1.5", f"0.5,{float(zp[1])!r},1.5,2.5",
+                         f"1.0,{float(zp[2])!r},2.5,3.5"]
+    assert calls == [False]
+    assert E.execute_trajectory(sd6, out) is True and calls[-1] is True
+
+
+def test_a_failed_trajectory_keeps_its_failure(tmp_path, monkeypatch):
+    import analysis.reference as REF
+
+    def simulate(scene, progress=False):
+        raise RuntimeError("no luck")
+
+    monkeypatch.setattr(REF, "simulate", simulate)
+    out = tmp_path / "t" / "trajectory.csv"
+    log = tmp_path / "t" / "log.txt"
+    with fd_streams():
+        assert E.execute_trajectory(scene_dict(), out, log=log, progress=False) is False
+    assert out.read_text() == "# failed: RuntimeError: no luck\nt,plate," + ",".join(f"z{i}" for i in range(1, 7)) + "\n"
+    (fid,) = R.failure_history(out)
+    assert re.fullmatch(rf"\d{{20}}-{os.getpid()}", fid)
+    info = json.loads((out.parent / "failures" / f"{fid}.json").read_text())
+    assert set(info) == {"failure_id", "type", "message", "scene", "at"}
+    assert (info["failure_id"], info["type"], info["message"]) == (fid, "RuntimeError", "no luck")
+    assert info["scene"] == json.loads(json.dumps(Scene.from_dict(scene_dict()).to_dict()))
+    assert "Traceback" in log.read_text() and "no luck" in log.read_text()
+
+
+def test_a_lammps_trajectory_runs_in_its_work_folder(tmp_path, monkeypatch):
+    import analysis.lammps_driver as LD
+
+    seen = []
+
+    def simulate(scene, workdir=None, progress=False):
+        seen.append((workdir, progress))
+        return Traj(np.array([0.0]), np.zeros((1, scene.N)))
+
+    monkeypatch.setattr(LD, "simulate", simulate)
+    out = tmp_path / "t" / "trajectory.csv"
+    assert E.execute_trajectory(scene_dict(solver="lammps"), out, progress=False) is True
+    assert seen == [(out.parent / "lammps", False)] and (out.parent / "lammps").is_dir()
+    wd = tmp_path / "w"
+    assert E.execute_trajectory(scene_dict(solver="lammps"), out, workdir=wd) is True
+    assert seen[-1] == (wd, True) and wd.is_dir()
+
+
+# --------------------------------------------------------------------------- output redirection
+
+
+def test_redirect_output_sends_both_descriptors_to_the_log_and_restores_them(tmp_path, capfd):
+    log = tmp_path / "deep" / "x.log"
+    with fd_streams():
+        print("before", flush=True)
+        with E.redirect_output(log):
+            print("to stdout")
+            print("to stderr", file=sys.stderr)
+            os.write(1, b"fd one\n")
+            os.write(2, b"fd two\n")
+        print("after", flush=True)
+        with E.redirect_output(log):
+            print("second")
+    assert log.read_text().splitlines() == ["to stdout", "to stderr", "fd one", "fd two", "second"]
+    out, err = capfd.readouterr()
+    assert "before" in out and "after" in out and "to stdout" not in out and "fd two" not in err
+    with E.redirect_output(None):
+        print("plain")
+    assert "plain" in capfd.readouterr().out
