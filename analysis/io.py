@@ -5,6 +5,19 @@ name next to ``path`` (so two writers of the same file never share a temporary),
 fsyncs it, then renames it into place.  A crash or an exception at any point leaves ``path``
 either absent or exactly as it was before, and removes the temporary file.
 
+Durability.  By default every file is fsynced before its rename, so it survives an OS crash or a
+power cut as soon as the writer returns.  ``durable=False`` skips that fsync (about 7 ms per file
+on this project's ext4 disk, as long as a cheap scene takes to compute): the file is still
+written whole to the temporary and renamed, so every reader, and every later process after this
+one is killed (SIGKILL, the OOM killer: the kernel's page cache survives the process), sees the
+old file or the whole new one, never a part.  Only an OS crash or a power cut before the kernel
+writes the data back (Linux: within about 30 s, or at :func:`sync_to_disk`) can leave such a
+file empty or cut short under its final name; the scene records of a batch
+(``analysis.campaign.execute.run_batch``) are the only files written this way, and a torn record
+fails validation and is recomputed.  A batch of scenes
+calls :func:`sync_to_disk` every few seconds and before its manifest, so a manifest on disk means
+its records are on disk (durability at batch granularity, one sync instead of one per file).
+
 Files are created with ``os.open(..., 0o666)``, so the process umask decides their mode (0644
 under umask 022): collaborators on a shared cluster file system can read them.  ``tempfile.mkstemp``
 is not used because it creates files 0600.
@@ -13,21 +26,23 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import json
 import os
 import secrets
 from pathlib import Path
 
 __all__ = ["write_bytes_atomic", "write_text_atomic", "write_json_atomic", "write_csv_atomic",
-           "save_figure", "json_default", "dumps_json"]
+           "save_figure", "json_default", "dumps_json", "sync_to_disk"]
 
 
 def _temporary_name(path: Path) -> Path:
     return path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.partial")
 
 
-def write_bytes_atomic(path: str | Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a unique temporary file, fsync and rename."""
+def write_bytes_atomic(path: str | Path, data: bytes, *, durable: bool = True) -> None:
+    """Write ``data`` to ``path`` through a unique temporary file, fsync (unless ``durable`` is
+    false: see the module's docstring) and rename."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = _temporary_name(path)
@@ -36,7 +51,8 @@ def write_bytes_atomic(path: str | Path, data: bytes) -> None:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
-            os.fsync(fh.fileno())
+            if durable:
+                os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):
@@ -44,9 +60,9 @@ def write_bytes_atomic(path: str | Path, data: bytes) -> None:
         raise
 
 
-def write_text_atomic(path: str | Path, text: str) -> None:
+def write_text_atomic(path: str | Path, text: str, *, durable: bool = True) -> None:
     """Write ``text`` (UTF-8) to ``path`` atomically."""
-    write_bytes_atomic(path, text.encode("utf-8"))
+    write_bytes_atomic(path, text.encode("utf-8"), durable=durable)
 
 
 def json_default(o):
@@ -72,9 +88,42 @@ def dumps_json(data) -> str:
     return json.dumps(data, indent=1, allow_nan=True, default=json_default) + "\n"
 
 
-def write_json_atomic(path: str | Path, data) -> None:
+def write_json_atomic(path: str | Path, data, *, durable: bool = True) -> None:
     """Write ``data`` as JSON to ``path`` atomically."""
-    write_text_atomic(path, dumps_json(data))
+    write_text_atomic(path, dumps_json(data), durable=durable)
+
+
+@functools.lru_cache(maxsize=1)
+def _syncfs():
+    """glibc's ``syncfs(2)`` (Linux), or None where there is none."""
+    try:
+        import ctypes
+
+        fn = ctypes.CDLL(None, use_errno=True).syncfs
+    except (OSError, AttributeError):
+        return None
+    fn.argtypes = [ctypes.c_int]
+    return fn
+
+
+def sync_to_disk(path: str | Path) -> None:
+    """Write every file written so far on the file system that holds ``path`` (a file or a
+    folder that exists) to disk: data and renames, with one ``syncfs(2)`` (Linux; ``os.sync()``
+    elsewhere).  Makes the ``durable=False`` writes before it as durable as fsynced ones.
+    Raises OSError if the file system reports a write error."""
+    fn = _syncfs()
+    if fn is None:
+        os.sync()
+        return
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        if fn(fd) != 0:
+            import ctypes
+
+            err = ctypes.get_errno()
+            raise OSError(err, f"syncfs: {os.strerror(err)}", str(path))
+    finally:
+        os.close(fd)
 
 
 def write_csv_atomic(path: str | Path, df, comment: str | None = None) -> None:

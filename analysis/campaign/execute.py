@@ -2,8 +2,10 @@
 (:func:`run_batch`), a short trajectory (:func:`execute_trajectory`).  No Snakemake in here.
 
 Every scene's record is written atomically to ``<scene>/result.json`` as soon as that scene
-ends.  A run that fails (any exception of the solver) is recorded as data: ``status: failed``
-with the error, and a copy in ``failures/<failure_id>.json``; the batch goes on.  A batch computes
+ends (inside a batch not fsynced one by one: the batch syncs the file system every
+:data:`SYNC_SECONDS` and before its manifest; see :mod:`analysis.io`, "Durability").  A run that
+fails (any exception of the solver) is recorded as data: ``status: failed`` with the error, and a
+copy in ``failures/<failure_id>.json``; the batch goes on.  A batch computes
 only the scenes whose record is missing or not valid (see :mod:`.records`), plus the failed ones
 when ``retry_failed``, so a batch that was killed, or rerun because one record was damaged,
 recomputes nothing else.
@@ -22,7 +24,7 @@ import traceback
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from ..io import write_json_atomic, write_text_atomic
+from ..io import sync_to_disk, write_json_atomic, write_text_atomic
 from ..scene import Scene
 from .records import failure_history, inspect_record, make_record, quarantine
 
@@ -79,8 +81,10 @@ def _now() -> str:
 
 def execute_scene(scene_dict: Mapping, out: str | Path, *, campaign: str = "", scene_id: str = "",
                   log: str | Path | None = None, workdir: str | Path | None = None,
-                  repo: str | Path = ".", progress: bool = True, keep_workdir: bool = True) -> dict:
-    """Run one scene and write its record to ``out`` (atomically).  Returns the record.
+                  repo: str | Path = ".", progress: bool = True, keep_workdir: bool = True,
+                  durable: bool = True) -> dict:
+    """Run one scene and write its record to ``out`` (atomically; fsynced unless ``durable`` is
+    false, for a caller that syncs itself).  Returns the record.
 
     Never raises for a failed simulation: the record then has ``status: failed``
     and the error.  Raises only for a bad scene (SceneError), which the workflow
@@ -128,11 +132,15 @@ def execute_scene(scene_dict: Mapping, out: str | Path, *, campaign: str = "", s
     if status == "failed":
         # Every failure is also kept on its own: a retry replaces result.json.
         write_json_atomic(Path(out).parent / "failures" / f"{prov['failure_id']}.json", rec)
-    write_json_atomic(out, rec)
+    write_json_atomic(out, rec, durable=durable)
     return rec
 
 
 # --------------------------------------------------------------------------- batches
+
+#: A batch syncs its records to disk at least this often (and before its manifest), so an OS
+#: crash loses at most the records of the last few seconds (they are recomputed).
+SYNC_SECONDS = 5.0
 
 
 def needs_run(path: str | Path, scene: Scene, scene_id: str, retry_failed: bool) -> tuple[bool, str | None, str]:
@@ -154,11 +162,13 @@ def run_batch(scenes: Sequence[Mapping], results_dir: str | Path, manifest: str 
     record is on disk is kept (a failed one too unless ``retry_failed``); a damaged record is
     moved aside first.  One line per finished scene goes to stderr with the count done / total.
     Raises RuntimeError at the end (after every scene was tried) if some scene has no valid
-    record, so the batch is not taken as finished.
+    record, so the batch is not taken as finished.  The records are synced to disk every
+    :data:`SYNC_SECONDS` and before the manifest, not one by one.
     """
     results_dir = Path(results_dir)
+    results_dir.mkdir(parents=True, exist_ok=True)
     total = len(scenes)
-    t0 = time.perf_counter()
+    t0 = last_sync = time.perf_counter()
     entries, computed, kept, broken = [], 0, 0, []
     print(f"[{_now()}] batch {batch}: {total} scenes", file=sys.stderr, flush=True)
     for k, item in enumerate(scenes, 1):
@@ -173,8 +183,11 @@ def run_batch(scenes: Sequence[Mapping], results_dir: str | Path, manifest: str 
             if run:
                 rec = execute_scene(item["scene"], out, campaign=campaign, scene_id=sid,
                                     log=out.parent / "scene.log", repo=repo, progress=progress,
-                                    keep_workdir=keep_workdir)
+                                    keep_workdir=keep_workdir, durable=False)
                 computed += 1
+                if time.perf_counter() - last_sync >= SYNC_SECONDS:
+                    sync_to_disk(results_dir)
+                    last_sync = time.perf_counter()
                 what = f"{rec['status']} in {rec['provenance']['wall_seconds']:.3f} s"
                 if rec["status"] == "failed":
                     what += f" ({rec['error']['type']}: {rec['error']['message'][:120]})"
@@ -193,6 +206,7 @@ def run_batch(scenes: Sequence[Mapping], results_dir: str | Path, manifest: str 
                "wall_seconds": wall, "finished_at": _now()}
     print(f"[{_now()}] batch {batch}: {total} done ({computed} computed, {kept} kept"
           f"{', ' + str(len(broken)) + ' broken' if broken else ''}) in {wall:.2f} s", file=sys.stderr, flush=True)
+    sync_to_disk(results_dir)  # every record on disk before the manifest says the batch is done
     if broken:
         raise RuntimeError(f"batch {batch}: {len(broken)} scene(s) without a record: {', '.join(broken[:5])}")
     write_json_atomic(manifest, summary)
