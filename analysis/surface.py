@@ -98,8 +98,8 @@ window's peak mode n*, in blocks of ``block`` frames) are averaged over blocks, 
 error of the block means (from the variance of the block means pooled over both halves, a
 two-sample test).  A quantity is ``saturated`` when its second-half mean lies within 2 sigma
 (sigma: the two standard errors in quadrature) of its first-half mean, or differs from it by at
-most 20 % (``SATURATION_TOLERANCE``: with 5 blocks per half a 2-sigma test alone flags about one
-stationary quantity in ten, and a drift that small does not change lambda); otherwise it
+most 20 % (``SATURATION_TOLERANCE``: with 5 blocks per half a 2-sigma test alone flagged 34 of
+200 synthetic stationary cells, with the tolerance none; tests/test_surface.py); otherwise it
 ``grows`` or ``decays`` by the ratio second/first.  The window is ``saturated`` when both are.
 """
 

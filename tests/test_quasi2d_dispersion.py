@@ -259,6 +259,8 @@ def test_comparison_figure_says_no_significant_ripple():
 def test_spacetime_and_saturation_figures_are_readable():
     assert_readable(F.fig_spacetime(_standing(20, signs=(1, -1)), 120.0, "h(x, t)"))
     assert_readable(DF.fig_saturation(_standing(20, signs=(1, -1), noise=0.2), 120.0, 50.0, "sat"))
+    assert_readable(DF.fig_saturation(_standing(20, signs=(1, -1), noise=0.2), 120.0, 50.0, "sat",
+                                      mode=6))
 
 
 # ----------------------------------------------------------------------------- end to end

@@ -295,3 +295,32 @@ def test_a_steady_pattern_is_saturated_and_a_growing_one_is_not():
 
 def test_saturation_of_too_short_a_window_is_undetermined():
     assert saturation(_strobe((1, -1), K=3), W)["verdict"] == "undetermined"
+
+
+def test_saturation_false_alarms_on_stationary_cells(monkeypatch):
+    """Why the 20 % tolerance: 200 stationary synthetic cells (an f/2 wave of mode 6 with
+    saltating beads, 100 periods, W = 190 d).  A 2-sigma test alone flagged 34 of them, with the
+    tolerance none (the README quotes these counts; -s prints them).  A 4x growth is still caught
+    (above)."""
+    from analysis import surface
+
+    xs = (np.arange(190) + 0.5)
+
+    def flagged():
+        bad = 0
+        for seed in range(200):
+            rng = np.random.default_rng(seed)
+            s = np.where(np.arange(100) % 2 == 0, 1.0, -1.0)
+            h = 10 + 2.0 * s[:, None] * np.cos(2 * np.pi * 6 * xs / 190)[None, :]
+            h = h + 0.3 * rng.standard_normal(h.shape)
+            fly = rng.random(h.shape) < 0.03
+            h[fly] += rng.uniform(5, 30, size=fly.sum())
+            bad += saturation(h, 190.0)["verdict"] != "saturated"
+        return bad
+
+    with_tolerance = flagged()
+    monkeypatch.setattr(surface, "SATURATION_TOLERANCE", 0.0)
+    sigma_only = flagged()
+    assert with_tolerance <= 4  # <= 2 %
+    assert sigma_only >= 10  # >= 5 %: the 2-sigma test alone is too eager with 5 blocks per half
+    print(f"flagged of 200 stationary cells: 2 sigma alone {sigma_only}, with 20 % {with_tolerance}")

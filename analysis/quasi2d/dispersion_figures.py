@@ -147,10 +147,12 @@ def _pattern_panel(ax, cells: list[dict], key: str) -> None:
         _note(ax, "no cell of N = 10 has run yet")
 
 
-def fig_saturation(h: np.ndarray, width: float, t0: float, title: str, block: int = 5):
-    """Surface relief (robust rms per period) and the S(q) peak height (max over lambda >= 3 d,
-    per block of ``block`` periods) against time over the measuring window: is the window past
-    saturation?  (The dump starts after the transient, so the transient itself is not shown.)"""
+def fig_saturation(h: np.ndarray, width: float, t0: float, title: str, block: int = 5,
+                   mode: int | None = None):
+    """Surface relief (robust rms per period) and the S(q) peak height (S at the peak mode
+    ``mode`` of the whole window, or the max over lambda >= 3 d without one, per block of ``block``
+    periods) against time over the measuring window: is the window past saturation?  (The dump
+    starts after the transient, so the transient itself is not shown.)"""
     from .. import surface as surf
 
     plt = _plt()
@@ -158,8 +160,8 @@ def fig_saturation(h: np.ndarray, width: float, t0: float, title: str, block: in
     amp = [surf.robust_amplitude(surf.relief(h[k:k + 1])) for k in range(h.shape[0])]
     n_hi = max(1, min(int(width // surf.LAMBDA_MIN), h.shape[1] // 2))
     nb = max(1, h.shape[0] // block)
-    peaks = [float(surf.structure_factor(h[b * block:(b + 1) * block], width)[1][1:n_hi + 1].max())
-             for b in range(nb)]
+    spectra = [surf.structure_factor(h[b * block:(b + 1) * block], width)[1] for b in range(nb)]
+    peaks = [float(S[mode] if mode else S[1:n_hi + 1].max()) for S in spectra]
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 5.0))
     a1.plot(t0 + np.arange(len(amp)), amp, ".-", ms=3)
     a1.set_ylabel("relief A (d)")
@@ -169,7 +171,7 @@ def fig_saturation(h: np.ndarray, width: float, t0: float, title: str, block: in
     lo, hi = min(peaks), max(peaks)
     if hi > lo * 1.01:
         log_ticks(a2.yaxis, lo, hi, max_ticks=4)
-    a2.set_ylabel(r"max S(q) (d$^2$)")
+    a2.set_ylabel(rf"S(n* = {mode}) (d$^2$)" if mode else r"max S(q) (d$^2$)")
     a2.set_xlabel("t (periods T)")
     for ax in (a1, a2):  # the halves compared by the saturation check (analysis.surface.saturation)
         ax.axvline(t0 + h.shape[0] // 2, color="0.5", ls=":", lw=1)
@@ -211,7 +213,8 @@ def write_point_figures(s: dict, outdir: Path) -> None:
         save_figure(outdir / f"spacetime_robust_{s['id']}.png",
                     fig_spacetime(st["h_robust"], p["width"], rob, t0=p["transient"]), dpi=110)
     save_figure(outdir / f"saturation_{s['id']}.png",
-                fig_saturation(st["h"], p["width"], p["transient"], _saturation_title(s, st["h"])),
+                fig_saturation(st["h"], p["width"], p["transient"], _saturation_title(s, st["h"]),
+                               mode=(s.get("surface") or {}).get("mode")),
                 dpi=100)
     sq = s["sq"]
     surf_ = s["surface"]
