@@ -640,15 +640,16 @@ def test_aggregate_into_a_read_only_directory_is_one_line(tmp_path, monkeypatch,
     assert not (tmp_path / "fail" / "campaign.csv").exists()
 
 
-def test_local_runs_cut_small_campaigns_finer_so_every_core_gets_work():
-    from analysis.campaign.batches import MIN_LOCAL_TARGET, local_target
+def test_local_runs_deal_small_campaigns_to_every_core():
+    from analysis.campaign.batches import MIN_LOCAL_TARGET, local_ways
 
-    assert local_target(30.0, 1000.0, 2) == 30.0  # plenty of work: the configured target
-    assert local_target(30.0, 100.0, 2) == 30.0  # 100 s >= one batch per core of 30 s
-    assert local_target(30.0, 40.0, 2) == 15.0  # 40 s: 15 s batches
-    assert local_target(30.0, 100.0, None) == 30.0  # no core count (cluster, CLI): no change
-    assert local_target(30.0, 1e-6, 8) == 30 / 8 >= MIN_LOCAL_TARGET  # never below the floor
-    assert local_target(1e4, 1e-6, 8) == 1e4 / 64  # at most six halvings
+    assert local_ways(30.0, 1000.0, 2) == 1  # plenty of work: cut at the configured target
+    assert local_ways(30.0, 240.0, 2) == 1  # four targets per core: cut at the target
+    assert local_ways(30.0, 100.0, 2) == 4  # two rounds of one batch per core
+    assert local_ways(30.0, 40.0, 2) == 2  # less than a target per core: one batch per core
+    assert local_ways(30.0, 100.0, None) == 1 and local_ways(30.0, 10.0, 1) == 1  # cluster, CLI, one core
+    assert local_ways(30.0, 1.5 * MIN_LOCAL_TARGET, 8) == 2  # no batch of less work than the floor
+    assert local_ways(30.0, 1e-6, 8) == 1
     settings = {"target_seconds": 1000, "cluster_target_seconds": 240, "cluster": False,
                 "reference": {"max_scenes": 2000}, "lammps": {"max_scenes": 1}}
     c = cfg(grids=[{"name": "g", "N": 20, "e": 0.6, "e_wall": "e", "omega": [0.9, 1.0, 1.1, 1.2],

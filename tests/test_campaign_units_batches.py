@@ -98,18 +98,20 @@ def test_batch_key_is_a_hash_of_ids_and_scenes_in_order():
 # --------------------------------------------------------------------------- local targets
 
 
-def test_local_target_halves_until_every_core_has_a_batch():
-    assert B.MIN_LOCAL_TARGET == 2.0
-    assert B.local_target(30.0, 10.0, None) == 30.0
-    assert B.local_target(30.0, 10.0, 0) == 30.0
-    assert B.local_target(30.0, 60.0, 2) == 30.0  # total == cores * target: one batch per core, kept
-    assert B.local_target(30.0, 59.9, 2) == 15.0
-    assert B.local_target(30.0, 30.0, 2) == 15.0
-    assert B.local_target(30.0, 29.9, 2) == 7.5
-    assert B.local_target(8.0, 0.0, 100) == 2.0  # floor: 4, 2, then 1 < 2 stops
-    assert B.local_target(4.0, 0.0, 100) == 2.0  # exactly the floor is allowed
-    assert B.local_target(3.9, 0.0, 100) == 3.9
-    assert B.local_target(2.0 ** 10, 0.0, 1000) == 2.0 ** 4  # at most six halvings
+def test_local_ways_deals_small_campaigns_to_the_cores():
+    assert B.MIN_LOCAL_TARGET == 2.0 and B.DEAL_ROUNDS == 4
+    assert B.local_ways(30.0, 10.0, None) == 1
+    assert B.local_ways(30.0, 10.0, 0) == 1
+    assert B.local_ways(30.0, 10.0, 1) == 1  # one core: nothing to share
+    assert B.local_ways(30.0, 59.9, 2) == 2  # under one target per core: one batch per core
+    assert B.local_ways(30.0, 4.0, 8) == 2  # ... but none of less work than the floor: ceil(4 / 2)
+    assert B.local_ways(30.0, 4.1, 8) == 3
+    assert B.local_ways(30.0, 0.0, 8) == 1
+    assert B.local_ways(30.0, 60.0, 2) == 2  # one target per core: one round
+    assert B.local_ways(30.0, 60.1, 2) == 4  # rounds of one batch per core, none above a target
+    assert B.local_ways(30.0, 239.9, 2) == 8
+    assert B.local_ways(30.0, 240.0, 2) == 1  # DEAL_ROUNDS targets per core: cut at the target
+    assert B.local_ways(10.0, 100.0, 3) == 12
 
 
 # --------------------------------------------------------------------------- the cuts
@@ -181,18 +183,48 @@ def test_cluster_uses_the_cluster_target_and_local_runs_the_local_one():
     assert len(B.plan_batches(rows, settings, cluster=True)) == 1
 
 
-def test_local_cores_cut_finer_but_not_on_a_cluster_nor_for_one_scene_jobs():
+def assert_dealt(batches, rows, ways, limit=1000):
+    """Every batch holds the scenes the hash deals to one hand, in identifier order (cut only at
+    max_scenes); the hands in order; keys, estimates and memory as for cut batches."""
+    hands = [[] for _ in range(ways)]
+    for r in sorted(rows, key=lambda r: r.scene_id):
+        u = B._unit(r.scene_id + json.dumps(r.scene.to_dict(), sort_keys=True))
+        hands[int(u * ways)].append(r)
+    want = [h[i:i + limit] for h in hands for i in range(0, len(h), limit)]
+    assert [b.scene_ids for b in batches] == [tuple(r.scene_id for r in w) for w in want]
+    for b, w in zip(batches, want):
+        assert b.key == B.batch_key(b.solver, [(r.scene_id, r.scene.to_dict()) for r in w])
+        assert b.estimate == pytest.approx(sum(B.estimate_seconds(r.scene) for r in w), rel=1e-12)
+        assert b.mem_mb == max(B.sample_mem_mb(r.scene) for r in w)
+
+
+def test_local_cores_deal_small_campaigns_but_not_on_a_cluster_nor_for_one_scene_jobs():
     rows = rows_of(30, N=20, e=0.5, e_wall=0.5, transient=100, measure=400)  # ~17 s each
     total = sum(B.estimate_seconds(r.scene) for r in rows)
-    settings = {"target_seconds": 2 * total, "cluster_target_seconds": 2 * total, "reference": {"max_scenes": 1000}}
+    settings = {"target_seconds": 2 * total, "cluster_target_seconds": 2 * total, "reference": {"max_scenes": 1000},
+                "lammps": {"max_scenes": 1}}
     assert len(B.plan_batches(rows, settings)) == 1
-    # the local target is halved to total/2 (2 cores): the rule at that target
-    target = B.local_target(2 * total, total, 2)
-    assert target < total
     fine = B.plan_batches(rows, settings, cores=2)
-    assert_follows_the_rule(fine, rows, target, 1000)
-    assert len(fine) >= 2
+    assert len(fine) == 2 and all(5 <= len(b.scene_ids) <= 25 for b in fine)
+    assert_dealt(fine, rows, 2)
     assert len(B.plan_batches(rows, settings, cluster=True, cores=2)) == 1
+    # rounds: 1.5 targets per core on 4 cores, 8 hands; max_scenes still bounds each batch
+    settings["target_seconds"] = total / 6
+    rounds = B.plan_batches(rows, settings, cores=4)
+    assert_dealt(rounds, rows, 8)
+    settings["reference"]["max_scenes"] = 2
+    assert_dealt(B.plan_batches(rows, settings, cores=4), rows, 8, limit=2)
+    # a point added changes the key of the one batch it is dealt to; the order of rows nothing
+    settings["reference"]["max_scenes"] = 1000
+    extra = S(N=20, e=0.5, e_wall=0.5, omega=1.005, transient=100, measure=400)
+    new = B.plan_batches(rows + [R("reference/N~20/omega~1.005", extra)], settings, cores=4)
+    assert len({b.key for b in new} - {b.key for b in rounds}) == 1
+    assert len({b.key for b in rounds} - {b.key for b in new}) == 1
+    assert [b.key for b in B.plan_batches(list(reversed(rows)), settings, cores=4)] == [b.key for b in rounds]
+    # LAMMPS scenes stay one job each
+    lam = [R(f"lammps/k{k}", S(N=8, solver="lammps", omega=1.0 + 0.1 * k, transient=1, measure=2,
+                                samples_per_period=10)) for k in range(3)]
+    assert [len(b.scene_ids) for b in B.plan_batches(lam, settings, cores=4)] == [1, 1, 1]
 
 
 def test_solvers_and_mpi_sizes_get_their_own_batches_in_sorted_order():

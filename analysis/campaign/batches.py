@@ -15,6 +15,18 @@ batch's key is a hash of its scenes (identifiers and full scene dicts).  So addi
 reordering grids, changes the batch the new point falls into (and at most a neighbour or two
 until the cuts meet again); every other batch keeps its key and is not rerun.
 
+Small local campaigns
+---------------------
+A local run knows its cores.  When a solver's whole estimate is small (less than
+:data:`DEAL_ROUNDS` targets per core), cutting at the target would leave cores idle, and cuts
+between half and twice a target are too uneven to share few batches fairly.  Its scenes are then
+dealt, by the same hash of each scene, into one batch per core (or a whole number of rounds of
+them, each batch at most about a target; :func:`local_ways`): about equal shares, and a batch of
+less than :data:`MIN_LOCAL_TARGET` of work does not get a process of its own.  Adding a point
+changes the key of the one batch it is dealt to; the others keep theirs.  (A campaign that grows
+into another number of rounds, or another ``--cores``, is dealt anew: the renamed batches keep
+every valid record and recompute nothing.)
+
 Cost
 ----
 :func:`estimate_seconds` is a model of one scene's wall time: per period, a fixed cost plus the
@@ -91,27 +103,31 @@ def batch_key(solver: str, items: Sequence[tuple[str, Mapping]]) -> str:
     return f"{solver}-{h.hexdigest()[:12]}"
 
 
-#: A batch job's fixed cost (Python, imports, numba's cache) is ~1-2 s: local targets are not cut
-#: below this.
+#: A batch job's fixed cost (Python, imports, numba's cache) is ~2 s: a small local campaign is
+#: not dealt into batches of less estimated work than this.
 MIN_LOCAL_TARGET = 2.0
 
 
-def local_target(target: float, total: float, cores: int | None) -> float:
-    """The target of a local run on ``cores`` cores: ``target``, halved (at most 6 times, never
-    below :data:`MIN_LOCAL_TARGET`) until the work makes at least one batch per core, so small
-    campaigns still use every core.  Powers of two keep the keys stable unless the campaign
-    crosses a doubling."""
-    if not cores:
-        return target
-    k = 0
-    while k < 6 and total < cores * target / 2**k and target / 2 ** (k + 1) >= MIN_LOCAL_TARGET:
-        k += 1
-    return target / 2**k
+#: A local campaign of less than this many targets per core is dealt to the cores.
+DEAL_ROUNDS = 4
+
+
+def local_ways(target: float, total: float, cores: int | None) -> int:
+    """Into how many batches a local run on ``cores`` cores deals a solver's scenes of ``total``
+    estimated seconds: ``min(cores, ceil(total / MIN_LOCAL_TARGET))`` when ``total`` is less than
+    one ``target`` per core; ``cores x ceil(total / (cores x target))`` (rounds of one batch per
+    core, none above the target on average) when it is less than :data:`DEAL_ROUNDS` targets per
+    core; else 1: cut at the target (enough batches for the cores to share them out)."""
+    if not cores or cores < 2 or total >= DEAL_ROUNDS * cores * target:
+        return 1
+    if total < cores * target:
+        return max(1, min(int(cores), math.ceil(total / MIN_LOCAL_TARGET)))
+    return int(cores) * math.ceil(total / (cores * target))
 
 
 def plan_batches(rows, settings: Mapping, *, cluster: bool = False, cores: int | None = None) -> list[Batch]:
     """Cut the rows (objects with ``scene_id`` and ``scene``) of each solver into batches
-    (``cores``: of a local run, see :func:`local_target`)."""
+    (``cores``: of a local run; a small campaign is dealt to the cores, see :func:`local_ways`)."""
     base_target = float(settings["cluster_target_seconds"] if cluster else settings["target_seconds"])
     by_solver: dict[str, list] = {}
     for r in rows:
@@ -119,16 +135,27 @@ def plan_batches(rows, settings: Mapping, *, cluster: bool = False, cores: int |
     out: list[Batch] = []
     for solver in sorted(by_solver):
         limit = int(settings[solver]["max_scenes"])
-        target = base_target
+        ways = 1
         if not cluster and limit > 1:
-            target = local_target(base_target, sum(estimate_seconds(r.scene) for r in by_solver[solver]), cores)
+            ways = local_ways(base_target, sum(estimate_seconds(r.scene) for r in by_solver[solver]), cores)
         # one batch holds scenes of one MPI size only (its job asks for that many tasks)
         groups: dict[int, list] = {}
         for r in sorted(by_solver[solver], key=lambda r: r.scene_id):
             groups.setdefault(int(r.scene.lammps.nprocs) if solver == "lammps" else 1, []).append(r)
         for nprocs, group in sorted(groups.items()):
-            out += _cut(solver, group, target, limit, nprocs)
+            if ways == 1:
+                out += _cut(solver, group, base_target, limit, nprocs)
+                continue
+            hands: list[list] = [[] for _ in range(ways)]
+            for r in group:
+                hands[min(int(_unit(_hash_text(r)) * ways), ways - 1)].append(r)
+            for hand in hands:  # each in identifier order, cut only at max_scenes
+                out += _cut(solver, hand, math.inf, limit, nprocs) if hand else []
     return out
+
+
+def _hash_text(r) -> str:
+    return r.scene_id + json.dumps(r.scene.to_dict(), sort_keys=True)
 
 
 def _cut(solver: str, rows: Sequence, target: float, limit: int, nprocs: int) -> list[Batch]:
@@ -145,7 +172,7 @@ def _cut(solver: str, rows: Sequence, target: float, limit: int, nprocs: int) ->
         cost += c
         # past half the target, a cut with probability c / (target / 2): batches of about the
         # target, between half and twice it
-        natural = cost >= target / 2 and _unit(r.scene_id + json.dumps(r.scene.to_dict(), sort_keys=True)) < 2 * c / target
+        natural = cost >= target / 2 and _unit(_hash_text(r)) < 2 * c / target
         if len(cur) >= limit or cost >= 2 * target or natural:
             close()
             cur, cost = [], 0.0
