@@ -198,7 +198,14 @@ def test_a_batch_writes_every_record_and_the_manifest_last(tmp_path, stub, capfd
         assert rec["scene_id"] == it["scene_id"] and rec["campaign"] == "c"
         assert (tmp_path / it["scene_id"] / "scene.log").read_text().count("status ok") == 1
     assert json.loads(manifest.read_text()) == summary
-    assert set(summary) == {"batch", "campaign", "scenes", "computed", "kept", "wall_seconds", "finished_at"}
+    assert set(summary) == {"batch", "campaign", "scenes", "computed", "kept", "wall_seconds", "finished_at",
+                            "timing"}
+    timing = summary["timing"]
+    parts = ("startup", "check", "first_scene", "solver", "record", "sync")
+    assert set(timing) == {"process_started", "started", "finished"} | {f"{k}_seconds" for k in parts}
+    assert timing["process_started"] <= timing["started"] <= timing["finished"]
+    assert all(timing[f"{k}_seconds"] >= 0 for k in parts)
+    assert sum(timing[f"{k}_seconds"] for k in parts[1:]) <= summary["wall_seconds"]
     assert (summary["batch"], summary["campaign"], summary["computed"], summary["kept"]) == ("b", "c", 3, 0)
     assert summary["scenes"] == [
         {"scene_id": it["scene_id"], "status": "ok",
@@ -208,7 +215,9 @@ def test_a_batch_writes_every_record_and_the_manifest_last(tmp_path, stub, capfd
     assert re.fullmatch(r"\[.+\] batch b: 3 scenes", err[0])
     assert [re.sub(r"in \d+\.\d{3} s", "in T s", line) for line in err[1:4]] == [
         "[1/3] reference/w1.0: ok in T s", "[2/3] reference/w1.1: ok in T s", "[3/3] reference/w1.2: ok in T s"]
-    assert re.fullmatch(r"\[.+\] batch b: 3 done \(3 computed, 0 kept\) in \d+\.\d\d s", err[4])
+    assert re.fullmatch(r"\[.+\] batch b: 3 done \(3 computed, 0 kept\) in \d+\.\d\d s; start-up \d+\.\d\d s, "
+                        r"first scene \d+\.\d\d s, then solver \d+\.\d\d s, records \d+\.\d\d s, "
+                        r"checks \d+\.\d\d s, syncs \d+\.\d\d s", err[4])
     assert len(err) == 5
     E.run_batch(items[:1], tmp_path, manifest, campaign="c", batch="b", repo=tmp_path, progress=True)
     assert len(stub.calls) == 3  # nothing to do

@@ -153,6 +153,57 @@ def needs_run(path: str | Path, scene: Scene, scene_id: str, retry_failed: bool)
     return False, None, ""
 
 
+def _process_started() -> float | None:
+    """When this process started (seconds since the epoch), or None without psutil."""
+    try:
+        import psutil
+
+        return psutil.Process().create_time()
+    except Exception:  # noqa: BLE001 -- only a measurement
+        return None
+
+
+class _BatchTiming:
+    """Where a batch's wall time goes (the ``timing`` of its manifest, and its log's last line):
+    from the process start to :func:`run_batch` (Python, imports), the first computed scene (with
+    numba's cache), the solver, writing the records, checking them, and the syncs."""
+
+    def __init__(self):
+        self.process_started = _process_started()
+        self.started = time.time()
+        self.seconds = {"check": 0.0, "first_scene": 0.0, "solver": 0.0, "record": 0.0, "sync": 0.0}
+        self.computed = 0
+
+    def add(self, key: str, dt: float) -> None:
+        self.seconds[key] += dt
+
+    def scene(self, dt: float, solver: float) -> None:
+        self.computed += 1
+        if self.computed == 1:
+            self.seconds["first_scene"] += dt
+        else:
+            self.seconds["solver"] += solver
+            self.seconds["record"] += dt - solver
+
+    def sync(self, where) -> float:
+        t = time.perf_counter()
+        sync_to_disk(where)
+        now = time.perf_counter()
+        self.seconds["sync"] += now - t
+        return now
+
+    def summary(self) -> dict:
+        startup = None if self.process_started is None else self.started - self.process_started
+        return {"process_started": self.process_started, "started": self.started, "finished": time.time(),
+                "startup_seconds": startup, **{f"{k}_seconds": v for k, v in self.seconds.items()}}
+
+    def line(self) -> str:
+        s = self.summary()
+        start = "" if s["startup_seconds"] is None else f"start-up {s['startup_seconds']:.2f} s, "
+        return (start + f"first scene {s['first_scene_seconds']:.2f} s, then solver {s['solver_seconds']:.2f} s, "
+                f"records {s['record_seconds']:.2f} s, checks {s['check_seconds']:.2f} s, syncs {s['sync_seconds']:.2f} s")
+
+
 def run_batch(scenes: Sequence[Mapping], results_dir: str | Path, manifest: str | Path, *,
               campaign: str, batch: str, retry_failed: bool = True, repo: str | Path = ".",
               keep_workdir: bool = True, progress: bool = False) -> dict:
@@ -168,6 +219,7 @@ def run_batch(scenes: Sequence[Mapping], results_dir: str | Path, manifest: str 
     results_dir = Path(results_dir)
     results_dir.mkdir(parents=True, exist_ok=True)
     total = len(scenes)
+    timing = _BatchTiming()
     t0 = last_sync = time.perf_counter()
     entries, computed, kept, broken = [], 0, 0, []
     print(f"[{_now()}] batch {batch}: {total} scenes", file=sys.stderr, flush=True)
@@ -175,19 +227,22 @@ def run_batch(scenes: Sequence[Mapping], results_dir: str | Path, manifest: str 
         sid = item["scene_id"]
         out = results_dir / sid / "result.json"
         try:
+            t1 = time.perf_counter()
             scene = Scene.from_dict(item["scene"])
             run, problem, detail = needs_run(out, scene, sid, retry_failed)
             if problem not in (None, "missing"):
                 quarantine(out, problem, detail)
                 print(f"  {sid}: record moved aside ({problem}: {detail})", file=sys.stderr, flush=True)
+            t2 = time.perf_counter()
+            timing.add("check", t2 - t1)
             if run:
                 rec = execute_scene(item["scene"], out, campaign=campaign, scene_id=sid,
                                     log=out.parent / "scene.log", repo=repo, progress=progress,
                                     keep_workdir=keep_workdir, durable=False)
                 computed += 1
+                timing.scene(time.perf_counter() - t2, rec["provenance"]["wall_seconds"])
                 if time.perf_counter() - last_sync >= SYNC_SECONDS:
-                    sync_to_disk(results_dir)
-                    last_sync = time.perf_counter()
+                    last_sync = timing.sync(results_dir)
                 what = f"{rec['status']} in {rec['provenance']['wall_seconds']:.3f} s"
                 if rec["status"] == "failed":
                     what += f" ({rec['error']['type']}: {rec['error']['message'][:120]})"
@@ -201,12 +256,13 @@ def run_batch(scenes: Sequence[Mapping], results_dir: str | Path, manifest: str 
             what = f"ERROR {type(exc).__name__}: {exc}"
             traceback.print_exc(file=sys.stderr)
         print(f"[{k}/{total}] {sid}: {what}", file=sys.stderr, flush=True)
+    timing.sync(results_dir)  # every record on disk before the manifest says the batch is done
     wall = time.perf_counter() - t0
     summary = {"batch": batch, "campaign": campaign, "scenes": entries, "computed": computed, "kept": kept,
-               "wall_seconds": wall, "finished_at": _now()}
+               "wall_seconds": wall, "finished_at": _now(), "timing": timing.summary()}
     print(f"[{_now()}] batch {batch}: {total} done ({computed} computed, {kept} kept"
-          f"{', ' + str(len(broken)) + ' broken' if broken else ''}) in {wall:.2f} s", file=sys.stderr, flush=True)
-    sync_to_disk(results_dir)  # every record on disk before the manifest says the batch is done
+          f"{', ' + str(len(broken)) + ' broken' if broken else ''}) in {wall:.2f} s; {timing.line()}",
+          file=sys.stderr, flush=True)
     if broken:
         raise RuntimeError(f"batch {batch}: {len(broken)} scene(s) without a record: {', '.join(broken[:5])}")
     write_json_atomic(manifest, summary)

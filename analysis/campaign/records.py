@@ -12,7 +12,8 @@ A record has two parts:
   traceback of a failure).
 
 Every read goes through :func:`inspect_record`: the JSON schema of a record
-(``workflow/schemas/result.schema.yaml``), the checksum (a hand edit changes it), the number of
+(``workflow/schemas/result.schema.yaml``; a quick check, :mod:`.quickschema`, answers for the
+valid ones and jsonschema for the rest), the checksum (a hand edit changes it), the number of
 beads (an incomplete record), and, when the campaign's scene is given, that the record is for that
 scene.  A record that fails is never used; :func:`quarantine` moves it to
 ``<scene>/quarantine/<stamp>-result.json`` with ``<stamp>-reason.json`` beside it, and never
@@ -81,13 +82,37 @@ def make_record(*, status: str, campaign: str, scene_id: str, scene: Scene, resu
 
 
 @functools.lru_cache(maxsize=1)
-def _validator():
-    import jsonschema
+def _record_schema() -> dict:
     import yaml
 
-    schema = yaml.safe_load(RECORD_SCHEMA.read_text())
+    return yaml.load(RECORD_SCHEMA.read_text(), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+
+
+@functools.lru_cache(maxsize=1)
+def _validator():
+    import jsonschema
+
+    schema = _record_schema()
     cls = jsonschema.validators.validator_for(schema)
     return cls(schema)
+
+
+@functools.lru_cache(maxsize=1)
+def _quick():
+    """The quick check of the record schema (:mod:`.quickschema`): True only where jsonschema
+    would agree; None if the schema uses what it does not decide."""
+    from .quickschema import compile_schema
+
+    return compile_schema(_record_schema())
+
+
+def schema_errors(rec) -> list:
+    """jsonschema's errors of a record against the record schema, sorted by where they are; [] for
+    a valid record (jsonschema is asked only when the quick check is not sure)."""
+    quick = _quick()
+    if quick is not None and quick(rec):
+        return []
+    return sorted(_validator().iter_errors(rec), key=lambda e: list(map(str, e.absolute_path)))
 
 
 def inspect_record(path: str | Path, scene: Scene | None = None,
@@ -107,7 +132,7 @@ def inspect_record(path: str | Path, scene: Scene | None = None,
         rec = json.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, ValueError) as exc:
         return None, "garbled", f"not JSON ({type(exc).__name__}: {exc}; {len(raw)} bytes)"
-    errors = sorted(_validator().iter_errors(rec), key=lambda e: list(map(str, e.absolute_path)))
+    errors = schema_errors(rec)
     if errors:
         e = errors[0]
         where = "/".join(map(str, e.absolute_path)) or "(top level)"

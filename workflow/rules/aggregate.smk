@@ -11,6 +11,8 @@ rule aggregate:
         profiles=f"{RESULTS}/{{campaign}}/profiles.csv",
     log:
         f"{RESULTS}/{{campaign}}/logs/aggregate.log",
+    benchmark:
+        f"{RESULTS}/{{campaign}}/logs/aggregate.benchmark.tsv"
     threads: 1
     resources:
         mem_mb=2000,
