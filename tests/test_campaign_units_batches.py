@@ -282,8 +282,9 @@ def test_calibration_is_the_median_ratio_of_fully_computed_batches_clamped(tmp_p
     (tmp_path / "reference-i" / "benchmark.tsv").write_text("s\th:m:s\n")  # header only
     bench(tmp_path, "reference-j", 1.0, {"kept": 0})
     (tmp_path / "reference-j" / "benchmark.tsv").write_text("s\th:m:s\nnan-ish\t1\n")
-    est = {"reference-a": 10.0, "reference-b": 10.0, "reference-c": 10.0, "reference-d": 10.0,
-           "reference-e": 10.0, "lammps-f": 100.0, "lammps-g": 100.0, "reference-h": 1.0, "reference-i": 1.0,
+    # unusable entries first: each is skipped, never the end of the search
+    est = {"reference-missing-first": 1.0, "reference-h": 1.0, "reference-a": 10.0, "reference-b": 10.0,
+           "reference-c": 10.0, "reference-d": 10.0, "reference-e": 10.0, "lammps-f": 100.0, "lammps-g": 100.0, "reference-i": 1.0,
            "reference-j": 1.0, "reference-z": 0.0, "reference-missing": 1.0}
     assert B.calibration(tmp_path, est) == {"reference": 2.0, "lammps": 0.1}  # 0.015, clamped
     assert B.calibration(tmp_path, {"lammps-f": 0.001}) == {"lammps": 100.0}  # ratio 1000, clamped

@@ -396,6 +396,7 @@ def test_a_lammps_trajectory_runs_in_its_work_folder(tmp_path, monkeypatch):
     out = tmp_path / "t" / "trajectory.csv"
     assert E.execute_trajectory(scene_dict(solver="lammps"), out, progress=False) is True
     assert seen == [(out.parent / "lammps", False)] and (out.parent / "lammps").is_dir()
+    assert E.execute_trajectory(scene_dict(solver="lammps"), out, progress=False) is True  # the folder exists
     wd = tmp_path / "w"
     assert E.execute_trajectory(scene_dict(solver="lammps"), out, workdir=wd) is True
     assert seen[-1] == (wd, True) and wd.is_dir()

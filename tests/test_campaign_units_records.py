@@ -286,6 +286,8 @@ def test_batch_token_is_new_until_something_is_rerun_and_then_a_hash_of_the_hist
         "\n".join(sorted([f"{q}|0001|pending-stale", f"{p}||{stamp}"])).encode()).hexdigest()[:16]
     assert R.batch_token([p], pending={str(q): "stale"}) == "rerun-" + hashlib.sha1(
         f"{p}||{stamp}".encode()).hexdigest()[:16]  # pending of a path not in the batch: ignored
+    again = R.quarantine(p, "missing", "y").name[: -len("-reason.json")]
+    assert R.batch_token([p]) == "rerun-" + hashlib.sha1(f"{p}||{stamp},{again}".encode()).hexdigest()[:16]
 
 
 def test_without_retries_the_latest_failure_does_not_count(tmp_path):
@@ -329,8 +331,15 @@ def test_check_campaign_inspects_moves_and_tokens(tmp_path):
         f"{cdir / 'r/2' / 'result.json'}||pending-stale".encode()).hexdigest()[:16]
     tokens, damaged = R.check_campaign(batches, scenes, cdir)
     assert damaged == dry
+    reasons = [json.loads(x.read_text()) for x in sorted((cdir / "r/2" / "quarantine").glob("*-reason.json"))]
+    assert [(x["problem"], x["detail"]) for x in reasons] == [("stale", dry[0][2])]
     assert not (cdir / "r/2" / "result.json").exists() and not (cdir / "r/3" / "result.json").exists()
     assert set(tokens) == {"reference-a", "reference-b"} and all(t.startswith("rerun-") for t in tokens.values())
+    # a record of the right scene under another scene's identifier is stale too
+    write_json_atomic(cdir / "r/5" / "result.json", ok_record(s1, "r/1"))
+    scenes["r/5"] = s1
+    _, d5 = R.check_campaign([("reference-d", ["r/5"])], scenes, cdir, move=False)
+    assert [(x[0], x[1]) for x in d5] == [("r/5", "stale")]
     # r/4 has no record and its batch no manifest: not computed yet, nothing to report
     assert R.check_campaign([("reference-c", ["r/4"])], scenes, cdir) == ({"reference-c": "new"}, [])
     write_json_atomic(cdir / "batches" / "reference-c" / "manifest.json", {})

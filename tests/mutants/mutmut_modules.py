@@ -51,6 +51,23 @@ MODULES: dict[str, tuple[list[str], list[str]]] = {
                   "tests/test_campaign_units_cli.py", "tests/test_campaign_units_execute.py"]),
 }
 
+#: module -> tests of its own files that mutmut leaves out (pytest --deselect), each for a reason:
+#: a test that runs a real solver costs ~30 s for every surviving mutant of every function it
+#: touches, and a test that starts ``python -m ...`` in a subprocess runs the unmutated copy there
+#: (mutmut follows only its own process).  The in-process unit tests cover the same behaviour
+#: (tests/test_campaign_units_execute.py with stub solvers, ..._cli.py with ``cli.main(argv)``).
+#: ``make test`` still runs all of them.
+DESELECT: dict[str, list[str]] = {
+    "campaign": [f"tests/test_campaign.py::{name}" for name in (
+        "test_one_scene_that_raises_does_not_lose_its_batch_mates",       # real solver, 6 scenes
+        "test_physics_part_is_byte_identical_across_reruns",              # real solver
+        "test_a_failed_trajectory_is_retried_when_retry_failed",          # real solver
+        "test_scene_table_is_the_same_from_two_working_directories",     # subprocesses
+        "test_aggregate_on_a_path_without_the_campaign_is_an_error",     # subprocess
+        "test_impossible_scenes_are_refused_before_any_job_with_the_scene_named",  # subprocesses
+    )],
+}
+
 #: copied into each working directory (what the tests read besides analysis/ and tests/)
 COPY = ["analysis", "tests", "workflow", "config.yaml", "lammps_inputs", "pyproject.toml"]
 IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", ".pytest_cache", ".hypothesis", "mutants")
@@ -105,7 +122,10 @@ def prepare(module: str, workdir: Path) -> None:
             shutil.copy2(src, dst)
     py = workdir / "pyproject.toml"
     st = os.stat(REPO / "pyproject.toml")
-    write_text_atomic(py, replace_table(py.read_text(), mutmut_table(only, [t for t in tests if (REPO / t).exists()])))
+    selection = [t for t in tests if (REPO / t).exists()]
+    for node in DESELECT.get(module, []):
+        selection += ["--deselect", node]
+    write_text_atomic(py, replace_table(py.read_text(), mutmut_table(only, selection)))
     os.utime(py, (st.st_atime, st.st_mtime))
     write_json_atomic(listing, now)
     # mutmut puts mutants/ first on sys.path; made before mutmut starts, so that no import system
