@@ -92,19 +92,23 @@ def in_one_process(rows) -> tuple[float, float]:
 
 def breakdown(cdir: Path, smk: dict) -> list[tuple[str, float]]:
     """Where the wall time of one Snakemake run went (see the module docstring)."""
-    timings = [json.loads(m.read_text())["timing"] for m in sorted(cdir.glob("batches/*/manifest.json"))]
+    manifests = sorted(cdir.glob("batches/*/manifest.json"))
+    timings = [json.loads(m.read_text())["timing"] for m in manifests]
     first = min(t["process_started"] or t["started"] for t in timings)
     last = max(t["finished"] for t in timings)
+    touched = max(m.stat().st_mtime for m in manifests)  # Snakemake touches a job's outputs when it ends
     agg = float((cdir / "logs" / "aggregate.benchmark.tsv").read_text().splitlines()[1].split("\t")[0])
     out = [("Snakemake start-up and DAG, to the first batch process", first - smk["start"]),
-           (f"batch jobs, first process start to last manifest ({len(timings)} jobs in parallel)", last - first)]
+           (f"batch jobs, first process start to the last manifest ({len(timings)} jobs in parallel)", last - first)]
     for key, what in (("startup", "Python start-up and imports"), ("first_scene", "first scene (numba's cache)"),
                       ("solver", "solver, the other scenes"), ("record", "writing the records"),
                       ("check", "checking records on disk"), ("sync", "syncs to disk")):
         vals = [t.get(f"{key}_seconds") or 0.0 for t in timings]
         out.append((f"  in the batches: {what} (per job: {', '.join(f'{v:.2f}' for v in vals)})", max(vals)))
+    out.append(("the last batch process's exit, and Snakemake's post-processing of it", touched - last))
     out.append(("aggregation job (campaign.csv, profiles.csv)", agg))
-    out.append(("the rest: Snakemake between jobs and at the end", smk["end"] - last - agg))
+    out.append(("the rest: Snakemake starting the aggregation job, its post-processing, the end",
+                smk["end"] - touched - agg))
     return out
 
 

@@ -1,4 +1,5 @@
 """Snakemake script of the aggregate rule (see analysis.campaign.aggregate)."""
+import gc
 import sys
 from pathlib import Path
 
@@ -15,3 +16,4 @@ with redirect_output(sm.log[0]):
     print(f"campaign {camp.name}: {summary_line(scenes)}", file=sys.stderr)
     for r in scenes[scenes["status"] != "ok"].itertuples():
         print(f"  {r.status}: {r.scene_id}: {r.error}", file=sys.stderr)
+gc.freeze()  # everything is written: skip Python's collection of every object at exit (~0.2 s)

@@ -1,5 +1,6 @@
 """Snakemake script of the batch rules: run the scenes of one batch in this process, one record
 per scene, the manifest last (see analysis.campaign.execute.run_batch)."""
+import gc
 from pathlib import Path
 
 from analysis.campaign import redirect_output, run_batch
@@ -16,3 +17,6 @@ with redirect_output(sm.log[0]):
         repo=sm.params.repo,
         keep_workdir=sm.params.keep_lammps_files,
     )
+# Everything is written (the manifest last).  Python's own clean-up of numba's objects at exit
+# took ~0.8 s, while Snakemake waits for the process to end: frozen objects are not collected.
+gc.freeze()
