@@ -154,12 +154,13 @@ def needs_run(path: str | Path, scene: Scene, scene_id: str, retry_failed: bool)
 
 
 def _process_started() -> float | None:
-    """When this process started (seconds since the epoch), or None without psutil."""
+    """When this process started (seconds since the epoch, to 10 ms; from ``/proc``: its start in
+    clock ticks since boot against the uptime), or None where there is no ``/proc``."""
     try:
-        import psutil
-
-        return psutil.Process().create_time()
-    except Exception:  # noqa: BLE001 -- only a measurement
+        fields = Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()
+        uptime = float(Path("/proc/uptime").read_text().split()[0])
+        return time.time() - (uptime - int(fields[19]) / os.sysconf("SC_CLK_TCK"))  # field 22: starttime
+    except (OSError, ValueError, IndexError):  # only a measurement
         return None
 
 
