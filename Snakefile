@@ -31,3 +31,12 @@ rule all:
     input:
         all_targets(),
     default_target: True
+
+
+# At the end of a successful run: Python's own collection of every object at exit (the DAG, the
+# campaign table, numpy, pandas, ...) kept Snakemake alive ~1.3 s after its last job on 2 busy
+# cores (benchmarks/campaign_throughput.py); frozen objects are not collected.
+onsuccess:
+    import gc
+
+    gc.freeze()
