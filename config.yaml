@@ -15,8 +15,9 @@ campaign: default
 # description: free text, shown in the report.
 description: >
   Reproduction of Sano (2014), Sec. 2: β maps in the (ω, a) plane for
-  N = 10, 12, 14 at e = e′ = 0.95 (18 × 22 cells each, reference solver), a regime atlas over e and
-  N, the trajectories of Fig. 3, and a LAMMPS-vs-reference cross-check.
+  N = 10, 12, 14 at e = e′ = 0.95 (18 × 25 cells each, reference solver; seed ensembles of 7 and
+  28 runs per cell on the ridge of β), a regime atlas over e and N, the trajectories of Fig. 3, and a
+  LAMMPS-vs-reference cross-check.
 
 # base: the scene every row starts from.  Any field of analysis.scene.Scene:
 base:
@@ -62,7 +63,30 @@ grids:
     e: 0.95
     e_wall: e
     omega: {start: 0.8, stop: 1.31, step: 0.03}    # 18 frequencies
-    a: {start: 1.5, stop: 5.07, step: 0.17}        # 22 amplitudes (1188 scenes for the 3 maps)
+    a: {start: 0.99, stop: 5.07, step: 0.17}       # 25 amplitudes (1350 scenes for the 3 maps); below
+                                                   # a = 1.5 the crest of beta runs on at omega > 1
+
+  - name: maps_seeds            # seed ensembles on the strip where beta peaks (the ridge above the
+    use: [maps]                 # period-T region, Gamma ~ 1.6-2.2; README "What the model gives")
+    N: [10, 12, 14]
+    e: 0.95
+    e_wall: e
+    omega: {start: 0.8, stop: 1.31, step: 0.03}    # the cells of the maps above ...
+    a: {start: 0.99, stop: 5.07, step: 0.17}
+    where: {Gamma: {min: 1.4, max: 3.0}}           # ... with 1.4 <= a omega^2 <= 3.0 (162 per N)
+    initial: random             # independent samples: random initial gaps (the seed sets them)
+    seed: {start: 1, stop: 6, step: 1}             # 6 seeds + the touching run of the map = 7 per cell
+
+  - name: maps_ridge            # the crest of that ridge, where the candidate maxima sit: 21 more
+    use: [maps]                 # seeds, 28 runs per cell (errors halved again)
+    N: [10, 12, 14]
+    e: 0.95
+    e_wall: e
+    omega: {start: 0.8, stop: 1.31, step: 0.03}
+    a: {start: 0.99, stop: 5.07, step: 0.17}
+    where: {Gamma: {min: 1.55, max: 2.05}}         # 51 cells per N
+    initial: random
+    seed: {start: 7, stop: 27, step: 1}
 
   - name: fig3                  # the paper's Fig. 3 points at N = 10 (their regimes are compared)
     N: 10

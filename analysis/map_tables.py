@@ -9,6 +9,8 @@ Snakemake here; the numerics are in analysis.maps.
 
 Tables:
 
+* :func:`combine_seeds`: the runs of one (omega, a) cell (seeds) combined into one row -- the rule
+  every map table, maximum and line below uses (:data:`SEED_RULE`);
 * :func:`trajectory_table`: the samples of the Fig. 3 trajectories in long form;
 * :func:`map_table`: every cell of one (N, e, e') slice of the (omega, a) maps -- beta and its
   errors, lambda with its status (analysis.maps.wavelength), the local-maximum flags and the
@@ -38,6 +40,7 @@ MAP_COLUMNS = [
     "branch", "omega_step", "a_step",
     "fit_rel_err", "exp_intercept", "exp_chi2", "exp_dof", "exp_chi2_red", "exp_p", "exponential",
     "beta_lower", "beta_upper",
+    "n_runs", "n_seeds", "beta_seed_sem", "beta_prop_err", "regime_share",
 ]
 
 
@@ -104,6 +107,103 @@ def slice_table(scenes, slice_id: str, grids=None):
     return df[df.apply(slice_key, axis=1) == slice_id]
 
 
+# --------------------------------------------------------------------------- seed ensembles
+
+#: How the runs (seeds) of one map cell become its beta; quoted in the verdict table's rules.
+SEED_RULE = ("β of a cell is the mean over its k runs (seeds, random initial gaps; the touching run "
+             "counts once), with error max(sample standard error of the mean, √(Σ Eᵢ²)/k), Eᵢ each "
+             "run's own total error; a cell of one run keeps that run's β and error")
+
+#: Columns that say which scene a run is, not what it computes: equal touching runs that differ
+#: only in these are one run (a touching column starts the same for every seed).
+_NOT_PHYSICS = {"scene_id", "grids", "seed", "scene", "result_file"}
+
+
+def _distinct_runs(g):
+    """The runs of one cell, with touching runs that differ only in their seed counted once
+    (the lowest seed kept): their initial state is the same, so they are copies, not samples."""
+    if "initial" not in g or len(g) < 2:
+        return g
+    touching = g["initial"].astype(str) == "touching"
+    if touching.sum() < 2:
+        return g
+    keys = [c for c in ("solver", "N", "e", "e_wall", "omega", "a", "transient", "measure",
+                        "samples_per_period", "plate_law", "initial_gap", "width", "geometry")
+            if c in g] + sorted(c for c in g if c.startswith(("reference_", "lammps_")))
+    t = g[touching].sort_values("seed") if "seed" in g else g[touching]
+    t = t[~t[keys].astype(str).duplicated(keep="first")]
+    return g.loc[sorted(set(t.index) | set(g.index[~touching]), key=list(g.index).index)]
+
+
+def _representative(g):
+    """The run a multi-run cell is named by (scene_id, profile): the touching run, else the
+    lowest seed."""
+    if "initial" in g and (g["initial"].astype(str) == "touching").any():
+        g = g[g["initial"].astype(str) == "touching"]
+    return g.sort_values("seed").iloc[0] if "seed" in g else g.iloc[0]
+
+
+def _modal_regime(regimes, first) -> tuple:
+    vals = [r for r in regimes if isinstance(r, str)]
+    if not vals:
+        return first, math.nan
+    counts = {r: vals.count(r) for r in dict.fromkeys(vals)}
+    top = max(counts.values())
+    best = first if counts.get(first) == top else sorted(r for r, n in counts.items() if n == top)[0]
+    return best, top / len(vals)
+
+
+def combine_seeds(df):
+    """One row per (omega, a) cell of a slice's runs (:data:`SEED_RULE`).
+
+    A cell of one run is that run's row unchanged (plus n_runs = 1, n_seeds = 1 or 0,
+    beta_prop_err = its beta_total_err, regime_share = 1).  A cell of several runs is the row of
+    its representative run (:func:`_representative`; its scene_id, profile and fit quality) with
+    over the k runs of status ok and a finite beta:
+
+    * ``beta`` = mean of beta_i;
+    * ``beta_prop_err`` = sqrt(sum E_i^2) / k with E_i each run's beta_total_err, what the runs'
+      own errors give the mean;  ``beta_seed_sem`` = std(beta_i, ddof=1) / sqrt(k), the scatter
+      between the seeds (NaN for k = 1);
+    * ``beta_total_err`` = max of the two (the scatter of 2-8 seeds can be small by chance, the
+      runs' errors miss what differs between initial states);  ``beta_err`` (fit error) = sqrt(sum
+      beta_err_i^2) / k;
+    * ``regime`` = the most common regime (ties: the representative's), ``regime_share`` its share;
+    * ``status`` = ok if k >= 1 (the representative is then an ok run; failed runs are left out
+      and counted in n_runs - n_seeds).
+    """
+    import pandas as pd
+
+    if df is None or not len(df):
+        return df
+    out = []
+    for _, g in df.groupby(["omega", "a"], sort=False):
+        g = _distinct_runs(g)
+        ok = g[(g["status"] == "ok") & np.isfinite(g["beta"].astype(float))]
+        rep = _representative(ok if len(ok) else g).copy()
+        rep["n_runs"], rep["n_seeds"] = len(g), len(ok)
+        if len(g) == 1:
+            rep["beta_seed_sem"], rep["regime_share"] = math.nan, 1.0
+            rep["beta_prop_err"] = rep.get("beta_total_err")
+            out.append(rep)
+            continue
+        k = len(ok)
+        if k:
+            b = ok["beta"].astype(float).to_numpy()
+            err = np.nan_to_num(ok["beta_total_err"].astype(float).to_numpy(), nan=0.0)
+            fit = np.nan_to_num(ok["beta_err"].astype(float).to_numpy(), nan=0.0)
+            prop = float(np.sqrt(np.sum(err**2)) / k)
+            sem = float(np.std(b, ddof=1) / math.sqrt(k)) if k > 1 else math.nan
+            rep["beta"], rep["beta_prop_err"], rep["beta_seed_sem"] = float(np.mean(b)), prop, sem
+            rep["beta_total_err"] = max(prop, sem) if k > 1 else prop
+            rep["beta_err"] = float(np.sqrt(np.sum(fit**2)) / k)
+            rep["regime"], rep["regime_share"] = _modal_regime(list(ok["regime"]), rep["regime"])
+        else:
+            rep["beta_prop_err"] = rep["beta_seed_sem"] = rep["regime_share"] = math.nan
+        out.append(rep)
+    return pd.DataFrame(out).reset_index(drop=True)
+
+
 def _profiles_by_scene(profiles) -> dict:
     if profiles is None or not len(profiles):
         return {}
@@ -134,12 +234,17 @@ def _fit_quality(row, prof) -> dict:
 
 def map_table(scenes, profiles, slice_id: str, grids=None, size=3, n_sigma=1.0, include_edge=False):
     """Every cell of a slice: beta, lambda and its status, maximum flags, branch, grid steps and
-    the quality of the exponential fit (columns MAP_COLUMNS)."""
+    the quality of the exponential fit (columns MAP_COLUMNS).  The runs of a cell (seeds) are
+    combined first (:func:`combine_seeds`), so maxima and lambda use the ensemble's beta; the fit
+    quality columns (fit_rel_err, exp_*, beta_lower/upper) are those of the cell's representative
+    run (its own profile, beta and fit error), a shape measure that averaging does not change."""
     import pandas as pd
 
     df = slice_table(scenes, slice_id, grids)
     if df.empty:
         return pd.DataFrame(columns=MAP_COLUMNS)
+    runs = df.set_index("scene_id")
+    df = combine_seeds(df)
     g = M.to_grid(df)
     is_max, on_edge = M.local_maxima(g.beta, g.err, size=size, n_sigma=n_sigma)
     is_max0, _ = M.local_maxima(g.beta, g.err, size=size, n_sigma=0.0)  # by value alone
@@ -168,8 +273,10 @@ def map_table(scenes, profiles, slice_id: str, grids=None, size=3, n_sigma=1.0, 
                        on_edge=bool(on_edge[i, j]),
                        counted=bool(is_max[i, j] and (include_edge or not on_edge[i, j])),
                        neighbour_upper=float(upper[i, j]), nearest_regular=near[i, j],
-                       branch=M.branch_of(near[i, j]), omega_step=dw, a_step=da)
-            rec.update(_fit_quality(r, profs.get(sid)))
+                       branch=M.branch_of(near[i, j]), omega_step=dw, a_step=da,
+                       **{c: r.get(c) for c in ("n_runs", "n_seeds", "beta_seed_sem", "beta_prop_err",
+                                                "regime_share")})
+            rec.update(_fit_quality(runs.loc[sid], profs.get(sid)))  # the representative run's own fit
             out.append(rec)
     return pd.DataFrame(out, columns=MAP_COLUMNS)
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import fmt as F
 from . import maps as M
-from .map_tables import ALL_CELLS, significant_cells
+from .map_tables import ALL_CELLS, SEED_RULE, significant_cells
 from .paper import PAPER_AOMEGA_C, PAPER_INTERCEPT, PAPER_SLOPE, paper_lambda
 
 #: Columns of comparison.csv; ``value`` is the claim's key number (NaN where it has none), which the
@@ -132,23 +132,37 @@ def regular_claims(map_tables: dict) -> list[dict]:
     return rows
 
 
-def maxima_claims(mx) -> list[dict]:
-    """The maxima of β along a falling curve (per N), their shift with N and its saturation."""
+def _seeds_text(g) -> str:
+    """How many of the maxima in ``g`` sit on cells combined from several seeds."""
+    if "n_seeds" not in g or not len(g):
+        return ""
+    n = int((g["n_seeds"].fillna(1).astype(float) > 1).sum())
+    return f"; {n} of them on seed-ensemble cells" if n else ""
+
+
+def maxima_claims(mx, Ns=()) -> list[dict]:
+    """The maxima of β along a falling curve (per N; a map of ``Ns`` without a maximum gives an
+    inconclusive row), their shift with N and its saturation."""
+    import pandas as pd
     from scipy import stats
 
     rows = []
-    for N, g in (mx.groupby("N") if len(mx) else []):
+    groups = dict(list(mx.groupby("N")) if len(mx) else [])
+    for N in sorted(set(groups) | {int(n) for n in Ns}):
+        g = groups.get(N, pd.DataFrame(columns=mx.columns))
         if len(g) >= 3 and g["omega"].nunique() >= 2 and g["a"].nunique() >= 2:
             rho, p = stats.spearmanr(g["omega"], g["a"])
             verdict = "agrees" if rho < 0 and p < 0.05 else ("differs" if rho > 0 and p < 0.05 else "inconclusive")
             ours = f"{len(g)} maxima, Spearman ρ(ω, a) = {F.signed(rho)} (p = {F.num(p, 2)})"
         else:
             verdict, ours = "inconclusive", f"{len(g)} maxima"
+        ours += _seeds_text(g)
         rows.append(claim(f"maxima_curve_N{N}", f"N = {N}: the local maxima of β lie along a curve from "
                           "small ω / large a to large ω / small a",
                           "a falling curve in the (ω, a) plane (Figs. 4, 6, 8, 9)", ours, verdict,
                           "Spearman rank correlation of ω and a over the maxima: negative with p < 0.05 "
-                          "agrees, positive with p < 0.05 differs, else inconclusive (needs at least 3 maxima)",
+                          "agrees, positive with p < 0.05 differs, else inconclusive (needs at least 3 maxima); "
+                          f"a maximum stands above its 8 neighbours by 1 error each side; {SEED_RULE}",
                           "figures/beta_maxima.csv", len(g)))
     if len(mx) and mx["N"].nunique() >= 2:
         rows += _shift_claims(mx)
@@ -173,7 +187,8 @@ def _shift_claims(mx) -> list[dict]:
     rows.append(claim("maxima_shift", "The maxima shift to larger a and ω (larger aω) as N grows",
                       "shift to larger aω with N (Sec. 2, Fig. 9)", f"mean aω of the maxima: {desc}", verdict,
                       "each step in N raises the mean aω by more than 2 standard errors: agrees; "
-                      "a drop by more than 2 errors: differs; else inconclusive", "figures/beta_maxima.csv"))
+                      f"a drop by more than 2 errors: differs; else inconclusive; {SEED_RULE}",
+                      "figures/beta_maxima.csv"))
     if len(diffs) >= 2:
         (d1, s1), (d2, s2) = diffs[0], diffs[1]
         s = math.hypot(s1, s2)
@@ -204,7 +219,7 @@ def lambda_point_claims(mx) -> list[dict]:
                     for (_, r), p_, zz in zip(g.iterrows(), pred, z))
     return [claim("lambda_points", f"The wavelength at the maxima of β follows {LINE}",
                   "λ on the paper's line (Fig. 12)", pts, "agrees" if np.all(np.abs(z) <= 2) else "differs",
-                  "every maximum lies within 2 of its error bars of the paper's line at its aω",
+                  f"every maximum lies within 2 of its error bars of the paper's line at its aω; {SEED_RULE}",
                   "figures/beta_maxima.csv, figures/lambda_vs_aomega.png")]
 
 
@@ -234,10 +249,10 @@ def lambda_line_claims(fits) -> list[dict]:
             extra_c = f"; all map cells with β > 2σ: x-intercept {F.pm(c['x_intercept'], c['x_intercept_err'])}"
         return [claim("lambda_line", text_line, "slope 17.378, intercept −30.418 d",
                       f"{n_max} maxima: too few for a line{extra}", "inconclusive",
-                      "a least-squares line through the maxima (needs figures.lambda.min_points of them)",
+                      f"a least-squares line through the maxima (needs figures.lambda.min_points of them); {SEED_RULE}",
                       "figures/lambda_fit.csv", n_max),
                 claim("aomega_c", text_c, "(aω)_c ≈ 1.75", f"{n_max} maxima: too few for a line{extra_c}",
-                      "inconclusive", "the x-intercept of the least-squares line through the maxima",
+                      "inconclusive", f"the x-intercept of the least-squares line through the maxima; {SEED_RULE}",
                       "figures/lambda_fit.csv", n_max)]
     m, me, b, be = (float(pick[k]) for k in ("slope", "slope_err", "intercept", "intercept_err"))
     zm = abs(m - PAPER_SLOPE) / me if me > 0 else math.inf
@@ -248,11 +263,11 @@ def lambda_line_claims(fits) -> list[dict]:
                   f"{GROUP_WORDS.get(pick['group'], pick['group'])} ({int(pick['n'])} points): slope {F.pm(m, me)}, intercept {F.pm(b, be, 'd')} "
                   f"({F.num(zm, 2)} and {F.num(zb, 2)} errors from the paper's)",
                   "agrees" if zm <= 2 and zb <= 2 else "differs",
-                  "slope and intercept each within 2 of our standard errors of the paper's values",
+                  f"slope and intercept each within 2 of our standard errors of the paper's values; {SEED_RULE}",
                   "figures/lambda_fit.csv, figures/lambda_vs_aomega.png", int(pick["n"])),
             claim("aomega_c", text_c, "(aω)_c ≈ 1.75", f"(aω)_c = {F.pm(x0, x0e)} ({F.num(z0, 2)} errors from 1.75)",
                   "agrees" if z0 <= 2 else "differs", "the x-intercept of our line lies within 2 standard "
-                  "errors of 1.75", "figures/lambda_fit.csv", x0)]
+                  f"errors of 1.75; {SEED_RULE}", "figures/lambda_fit.csv", x0)]
 
 
 def lambda_scale_claims(cells) -> list[dict]:
@@ -304,9 +319,12 @@ def lambda_scatter_claims(fits) -> list[dict]:
 
 def exponential_claims(ok, cells) -> list[dict]:
     """σᵢ ∝ exp(βz) over beads 3..N−2: the relative fit error of β over the maps' irregular
-    scenes, and the χ² test of the fit against the sampling errors of σᵢ."""
+    scenes (one per map cell, its representative run: seeds would weight the ensemble strip), and
+    the χ² test of the fit against the sampling errors of σᵢ."""
     rows = []
     fl = ok[(ok["grids"].fillna("").str.contains("maps")) & ok["beta"].notna()]
+    if cells is not None and len(cells):  # one run per map cell (its representative), not every seed
+        fl = fl[fl["scene_id"].isin(set(cells["scene_id"]))]
     if len(fl):
         rel = (fl["beta_err"].astype(float) / fl["beta"].astype(float).abs()).replace([np.inf], np.nan).dropna()
         irr = fl[fl["regime"] == "irregular"]
@@ -381,6 +399,7 @@ def compare(scenes, maxima, fits, atlas, crosscheck, map_tables: dict) -> list[d
     fits = fits if fits is not None else pd.DataFrame()
     tabs = [t for t in map_tables.values() if t is not None and len(t)] if map_tables else []
     cells = pd.concat(tabs, ignore_index=True) if tabs else None
-    return (fig3_claims(ok, atlas) + regular_claims(map_tables) + maxima_claims(mx)
+    Ns = sorted({int(t["N"].iloc[0]) for t in tabs})
+    return (fig3_claims(ok, atlas) + regular_claims(map_tables) + maxima_claims(mx, Ns)
             + lambda_point_claims(mx) + lambda_line_claims(fits) + lambda_scale_claims(cells)
             + lambda_scatter_claims(fits) + exponential_claims(ok, cells) + crosscheck_claims(crosscheck))

@@ -233,7 +233,8 @@ def expand_grid(index: int, grid: Mapping, base: Mapping, base_scene: Scene) -> 
     """Scenes of one grid (before deduplication), each with its column values."""
     name = grid.get("name", f"grid{index}")
     where = f"grids[{index}]"
-    cols = {k: v for k, v in grid.items() if k not in ("name", "use", "points", "description")}
+    cols = {k: v for k, v in grid.items() if k not in ("name", "use", "points", "description", "where")}
+    band = _band(where, grid.get("where"))
     for k in cols:
         if k not in COLUMNS:
             raise ConfigError(f"{where}.{k}", cols[k], "a column: " + ", ".join(COLUMNS))
@@ -260,8 +261,68 @@ def expand_grid(index: int, grid: Mapping, base: Mapping, base_scene: Scene) -> 
                 values["e_wall"] = values.get("e", base.get("e", base_scene.e))
             scene = _scene_or_error(where, _apply(base, values), values, cols,
                                     point_where=f"{where}.points[{pi}]", point=point)
-            out.append((_irrelevant_reset(scene, base_scene), values))
+            if band(scene):
+                out.append((_irrelevant_reset(scene, base_scene), values))
+    if not out:
+        raise ConfigError(f"{where}.where", grid.get("where"), "a band that keeps at least one point of the grid")
+    _check_seeds(where, grid, out)
     return out
+
+
+#: Derived quantities a grid's ``where:`` band may restrict (scene -> value).
+BAND_QUANTITIES: dict[str, Callable[[Scene], float]] = {
+    "Gamma": lambda s: s.a * s.omega**2,  # peak plate acceleration / g
+    "a_omega": lambda s: s.a * s.omega,   # peak plate velocity / sqrt(g d)
+}
+
+
+def _band(where: str, spec) -> Callable[[Scene], bool]:
+    """The filter of a grid's ``where: {Gamma: {min: .., max: ..}, a_omega: {...}}`` (inclusive
+    bounds, with a relative tolerance of 1e-9 so a bound written as a grid value keeps it)."""
+    if spec is None:
+        return lambda scene: True
+    if not isinstance(spec, Mapping) or not spec:
+        raise ConfigError(f"{where}.where", spec, "a mapping of " + ", ".join(BAND_QUANTITIES) + " to {min, max}")
+    bounds = []
+    for q, b in spec.items():
+        key = f"{where}.where.{q}"
+        if q not in BAND_QUANTITIES:
+            raise ConfigError(key, b, "one of " + ", ".join(BAND_QUANTITIES))
+        if not isinstance(b, Mapping) or not b or set(b) - {"min", "max"}:
+            raise ConfigError(key, b, "a mapping {min: number, max: number} (either may be left out)")
+        for k, v in b.items():
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ConfigError(f"{key}.{k}", v, "a finite number")
+        lo, hi = float(b.get("min", -math.inf)), float(b.get("max", math.inf))
+        if lo > hi:
+            raise ConfigError(f"{key}", dict(b), "min <= max")
+        bounds.append((BAND_QUANTITIES[q], lo, hi))
+
+    def keep(scene: Scene) -> bool:
+        for f, lo, hi in bounds:
+            x = f(scene)
+            tol = 1e-9 * max(abs(x), 1.0)
+            if not (lo - tol <= x <= hi + tol):
+                return False
+        return True
+
+    return keep
+
+
+def _check_seeds(where: str, grid: Mapping, out: list) -> None:
+    """A maps grid combines its seeds per cell (analysis.map_tables.combine_seeds), so they must be
+    independent samples: several seeds of a touching reference column are copies (the seed only
+    enters through a random initial state)."""
+    if "maps" not in (grid.get("use") or []):
+        return
+    seeds: dict[tuple, set] = {}
+    for scene, _ in out:
+        if scene.solver == "reference" and scene.initial == "touching":
+            seeds.setdefault((scene.N, scene.omega, scene.a), set()).add(scene.seed)
+    if any(len(v) > 1 for v in seeds.values()):
+        raise ConfigError(f"{where}.seed", grid.get("seed"),
+                          "one seed per cell, or initial: random: the seed only enters through a random "
+                          "initial state, so the seeds of a touching column are copies, not samples")
 
 
 @dataclass

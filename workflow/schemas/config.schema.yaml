@@ -108,6 +108,14 @@ $defs:
       max_scenes: {type: integer, minimum: 1, maximum: 100000, description: "most scenes in one batch job, an integer in [1, 100000] (1: one job per scene)"}
 
   # ---------------------------------------------------------------- one grid
+  band:
+    description: "bounds {min: number, max: number} (inclusive; either may be left out)"
+    type: object
+    additionalProperties: false
+    minProperties: 1
+    properties:
+      min: {type: number}
+      max: {type: number}
   str_values:
     description: "a string or a non-empty list of strings"
     oneOf:
@@ -132,6 +140,14 @@ $defs:
         type: array
         minItems: 1
         items: {type: object}
+      where:
+        description: "a band the grid's points must lie in: {Gamma: {min, max}, a_omega: {min, max}} (Gamma = a omega^2, a_omega = a omega; bounds inclusive, either may be left out)"
+        type: object
+        additionalProperties: false
+        minProperties: 1
+        properties:
+          Gamma: {$ref: "#/$defs/band"}
+          a_omega: {$ref: "#/$defs/band"}
       geometry: {$ref: "#/$defs/str_values"}
       N: {$ref: "#/$defs/int_values"}
       omega: {$ref: "#/$defs/num_values"}
