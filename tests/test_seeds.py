@@ -43,6 +43,9 @@ def test_where_band_keeps_the_cells_inside_it_bounds_inclusive():
     assert cells == want and (1.0, 2.0) in cells and (1.0, 2.5) in cells  # both bounds kept
     assert len(camp.rows) == 2 * len(want)
     assert all(r.scene.initial == "random" and "initial~random" in r.scene_id for r in camp.rows)
+    # a bound written as the value of a grid point keeps it (2.0 * 1.1**2 = 2.4200000000000004)
+    g3 = dict(g, where={"Gamma": {"min": 2.42, "max": 2.42}})
+    assert {(r.scene.omega, r.scene.a) for r in C.load_campaign(cfg(g3), SCHEMA).rows} == {(1.1, 2.0)}
     # a_omega and one-sided bounds
     g2 = dict(g, where={"a_omega": {"max": 2.0}})
     assert {(r.scene.omega, r.scene.a) for r in C.load_campaign(cfg(g2), SCHEMA).rows} == \
