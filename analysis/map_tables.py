@@ -234,7 +234,10 @@ def _fit_quality(row, prof) -> dict:
 
 def map_table(scenes, profiles, slice_id: str, grids=None, size=3, n_sigma=1.0, include_edge=False):
     """Every cell of a slice: beta, lambda and its status, maximum flags, branch, grid steps and
-    the quality of the exponential fit (columns MAP_COLUMNS).  The runs of a cell (seeds) are
+    the quality of the exponential fit (columns MAP_COLUMNS).  A maximum is ``counted`` (Fig. 9)
+    when it stands above its neighbours' error bars, is off the grid's edge (unless include_edge)
+    and has a wavelength (lambda_status ok: beta > 2 sigma and 2 pi d / beta <= 1e6 d; a rigid
+    column's beta of 1e-6 over neighbours of 1e-15 is no ripple maximum).  The runs of a cell (seeds) are
     combined first (:func:`combine_seeds`), so maxima and lambda use the ensemble's beta; the fit
     quality columns (fit_rel_err, exp_*, beta_lower/upper) are those of the cell's representative
     run (its own profile, beta and fit error), a shape measure that averaging does not change."""
@@ -271,7 +274,8 @@ def map_table(scenes, profiles, slice_id: str, grids=None, size=3, n_sigma=1.0, 
                        **{"lambda": lam, "lambda_err": lam_err}, lambda_status=lam_status,
                        is_max=bool(is_max[i, j]), is_max_by_value=bool(is_max0[i, j]),
                        on_edge=bool(on_edge[i, j]),
-                       counted=bool(is_max[i, j] and (include_edge or not on_edge[i, j])),
+                       counted=bool(is_max[i, j] and (include_edge or not on_edge[i, j])
+                                    and lam_status == M.LAMBDA_OK),
                        neighbour_upper=float(upper[i, j]), nearest_regular=near[i, j],
                        branch=M.branch_of(near[i, j]), omega_step=dw, a_step=da,
                        **{c: r.get(c) for c in ("n_runs", "n_seeds", "beta_seed_sem", "beta_prop_err",

@@ -106,7 +106,10 @@ def _lambda_lines(df) -> list[str]:
                    f"{n.group(1) if n else 'the'} map cells with β > 2σ).")
     r = _one(df, "lambda_line")
     if r is not None:
-        if r["verdict"] == "inconclusive":
+        if r["verdict"] == "inconclusive" and "not distinguishable from 0" in str(r["ours"]):
+            out.append(f"The line of λ against aω through the maxima of β has a slope not distinguishable from 0 "
+                       f"({r['ours'].split(': the slope')[0]}), so the paper's line and (aω)_c ≈ 1.75 are not tested.")
+        elif r["verdict"] == "inconclusive":
             n = int(r["value"]) if np.isfinite(r["value"]) else 0
             lead = ("No local maximum of β stands" if n == 0 else
                     f"Only {n} local maximum of β stands" if n == 1 else f"Only {n} local maxima of β stand")

@@ -140,18 +140,38 @@ def _seeds_text(g) -> str:
     return f"; {n} of them on seed-ensemble cells" if n else ""
 
 
+def spearman(x, y) -> tuple[float, float]:
+    """Spearman's rho and its two-sided p: exact (all n! orderings of the ranks of y, ties kept
+    as average ranks) for n <= 8, where the t approximation of scipy is far too small (rho = -1
+    of 4 points has p = 1/12, not 0); scipy's otherwise."""
+    import itertools
+
+    from scipy import stats
+
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    rho = float(stats.spearmanr(x, y)[0])
+    if len(x) > 8 or not np.isfinite(rho):
+        return rho, float(stats.spearmanr(x, y)[1])
+    rx, ry = stats.rankdata(x), stats.rankdata(y)
+    rx, ry = rx - rx.mean(), ry - ry.mean()
+    norm = math.sqrt(float(np.sum(rx**2) * np.sum(ry**2)))
+    obs = abs(float(np.dot(rx, ry))) / norm
+    perms = list(itertools.permutations(ry))
+    hits = sum(abs(float(np.dot(rx, q))) / norm >= obs - 1e-12 for q in perms)
+    return rho, hits / len(perms)
+
+
 def maxima_claims(mx, Ns=()) -> list[dict]:
     """The maxima of β along a falling curve (per N; a map of ``Ns`` without a maximum gives an
     inconclusive row), their shift with N and its saturation."""
     import pandas as pd
-    from scipy import stats
 
     rows = []
     groups = dict(list(mx.groupby("N")) if len(mx) else [])
     for N in sorted(set(groups) | {int(n) for n in Ns}):
         g = groups.get(N, pd.DataFrame(columns=mx.columns))
         if len(g) >= 3 and g["omega"].nunique() >= 2 and g["a"].nunique() >= 2:
-            rho, p = stats.spearmanr(g["omega"], g["a"])
+            rho, p = spearman(g["omega"], g["a"])
             verdict = "agrees" if rho < 0 and p < 0.05 else ("differs" if rho > 0 and p < 0.05 else "inconclusive")
             ours = f"{len(g)} maxima, Spearman ρ(ω, a) = {F.signed(rho)} (p = {F.num(p, 2)})"
         else:
@@ -160,8 +180,9 @@ def maxima_claims(mx, Ns=()) -> list[dict]:
         rows.append(claim(f"maxima_curve_N{N}", f"N = {N}: the local maxima of β lie along a curve from "
                           "small ω / large a to large ω / small a",
                           "a falling curve in the (ω, a) plane (Figs. 4, 6, 8, 9)", ours, verdict,
-                          "Spearman rank correlation of ω and a over the maxima: negative with p < 0.05 "
-                          "agrees, positive with p < 0.05 differs, else inconclusive (needs at least 3 maxima); "
+                          "Spearman rank correlation of ω and a over the maxima (p exact for up to 8 maxima): "
+                          "negative with p < 0.05 agrees, positive with p < 0.05 differs, else inconclusive "
+                          "(needs at least 3 maxima); "
                           f"a maximum stands above its 8 neighbours by 1 error each side; {SEED_RULE}",
                           "figures/beta_maxima.csv", len(g)))
     if len(mx) and mx["N"].nunique() >= 2:
@@ -232,6 +253,26 @@ def _pick_line(fits):
     return fa, None
 
 
+#: When the line through the maxima decides nothing: its slope is within 2 errors of 0.
+FLAT_RULE = ("inconclusive while the slope lies within 2 of its standard errors of 0 (the maxima do not "
+             "determine a rising or falling line, so no value of slope, intercept or x-intercept is tested)")
+
+
+def _flat_line_claims(pick, text_line, text_c, m, me, b, be) -> list[dict]:
+    n = int(pick["n"])
+    who = f"{GROUP_WORDS.get(pick['group'], pick['group'])} ({n} points)"
+    x0, x0e = float(pick["x_intercept"]), float(pick["x_intercept_err"])
+    return [claim("lambda_line", text_line, "slope 17.378, intercept −30.418 d",
+                  f"{who}: slope {F.pm(m, me)}, intercept {F.pm(b, be, 'd')}: the slope is not distinguishable "
+                  "from 0", "inconclusive",
+                  f"slope and intercept each within 2 of our standard errors of the paper's values; {FLAT_RULE}; "
+                  f"{SEED_RULE}", "figures/lambda_fit.csv, figures/lambda_vs_aomega.png", n),
+            claim("aomega_c", text_c, "(aω)_c ≈ 1.75", f"{who}: (aω)_c = {F.pm(x0, x0e)}, from a line whose slope "
+                  "is not distinguishable from 0", "inconclusive",
+                  f"the x-intercept of our line lies within 2 standard errors of 1.75; {FLAT_RULE}; {SEED_RULE}",
+                  "figures/lambda_fit.csv", x0)]
+
+
 def lambda_line_claims(fits) -> list[dict]:
     """The paper's line through the maxima: slope, intercept and (aω)_c."""
     fa, pick = _pick_line(fits)
@@ -255,6 +296,8 @@ def lambda_line_claims(fits) -> list[dict]:
                       "inconclusive", f"the x-intercept of the least-squares line through the maxima; {SEED_RULE}",
                       "figures/lambda_fit.csv", n_max)]
     m, me, b, be = (float(pick[k]) for k in ("slope", "slope_err", "intercept", "intercept_err"))
+    if not abs(m) > 2 * me:
+        return _flat_line_claims(pick, text_line, text_c, m, me, b, be)
     zm = abs(m - PAPER_SLOPE) / me if me > 0 else math.inf
     zb = abs(b - PAPER_INTERCEPT) / be if be > 0 else math.inf
     x0, x0e = float(pick["x_intercept"]), float(pick["x_intercept_err"])

@@ -265,3 +265,58 @@ def test_fit_quality_and_the_exponential_verdict_take_one_run_per_cell():
     rows = {r["id"]: r for r in V.exponential_claims(more[more["status"] == "ok"], tab)}
     n_cells = int(((tab["status"] == "ok") & tab["regime"].eq("irregular")).sum())
     assert f"over {n_cells} irregular map scenes" in rows["exponential"]["ours"]
+
+
+# --------------------------------------------------------------------------- the verdict rules the ensembles feed
+
+
+def test_spearman_p_is_exact_for_few_maxima():
+    from scipy import stats
+
+    rho, p = V.spearman([0.9, 1.0, 1.1, 1.2], [4.0, 3.0, 2.0, 1.0])
+    assert rho == pytest.approx(-1.0) and p == pytest.approx(2 / 24)  # orderings as extreme: 2 of 4!
+    rho, p = V.spearman([1, 2, 3, 4, 5], [5, 4, 3, 2, 1])
+    assert p == pytest.approx(2 / 120)
+    x = np.arange(10.0)
+    y = x[::-1].copy()
+    y[[0, 1]] = y[[1, 0]]
+    assert V.spearman(x, y) == pytest.approx(tuple(stats.spearmanr(x, y)))  # n > 8: scipy's
+
+
+def test_four_falling_maxima_are_not_yet_a_curve_but_eight_are():
+    def mx(n):
+        w = np.linspace(0.9, 1.2, n)
+        return pd.DataFrame(dict(N=10, omega=w, a=4.0 - 2 * w, a_omega=w * (4.0 - 2 * w), n_seeds=1))
+    assert V.maxima_claims(mx(4))[0]["verdict"] == "inconclusive"  # exact p = 1/12
+    assert V.maxima_claims(mx(5))[0]["verdict"] == "agrees"        # exact p = 1/60
+
+
+def _fits(slope, slope_err, n=5):
+    return pd.DataFrame([dict(x="a_omega", group="branch f/2", n=n, slope=slope, slope_err=slope_err,
+                              intercept=-30.0, intercept_err=5.0, x_intercept=30.0 / slope,
+                              x_intercept_err=0.2, chi2_red=1.0, weighted=True, cov=0.0)])
+
+
+def test_a_line_with_a_slope_not_distinguishable_from_zero_tests_nothing():
+    rows = {r["id"]: r for r in V.lambda_line_claims(_fits(60.0, 110.0))}
+    assert rows["lambda_line"]["verdict"] == rows["aomega_c"]["verdict"] == "inconclusive"
+    assert "not distinguishable from 0" in rows["lambda_line"]["ours"]
+    assert V.FLAT_RULE in rows["lambda_line"]["rule"]
+    rows = {r["id"]: r for r in V.lambda_line_claims(_fits(17.0, 2.0))}
+    assert rows["lambda_line"]["verdict"] == "agrees"
+    rows = {r["id"]: r for r in V.lambda_line_claims(_fits(60.0, 10.0))}
+    assert rows["lambda_line"]["verdict"] == "differs"
+
+
+def test_a_rigid_column_is_no_counted_maximum():
+    """beta ~ 1e-6 over neighbours of 1e-15 (a periodic column whose sigma is constant) stands
+    above its neighbours but has no wavelength: it is not counted (Fig. 9)."""
+    rows = []
+    for w in (0.9, 1.0, 1.1):
+        for a in (1.0, 1.2, 1.4):
+            b = 1e-6 if (w, a) == (1.0, 1.2) else 1e-15
+            rows.append(_cell(w, a, 1, b, 1e-8 if b > 1e-9 else 1e-17, initial="touching", regime="T"))
+    tab = T.map_table(pd.DataFrame(rows), None, SLICE)
+    c = (tab["omega"] == 1.0) & (tab["a"] == 1.2)
+    assert tab.loc[c, "is_max"].item() and not tab.loc[c, "on_edge"].item()
+    assert not tab["counted"].any()
