@@ -343,6 +343,8 @@ def lambda_scatter_claims(fits) -> list[dict]:
         fg = fits[(fits["group"] == grp) & fits["slope"].notna()]
         if len(fg) != 2:
             continue
+        if grp != ALL_CELLS and not all(abs(float(r["slope"])) > 2 * float(r["slope_err"]) for _, r in fg.iterrows()):
+            continue  # the maxima do not determine the lines (FLAT_RULE): every map cell instead
         sa = float(fg[fg["x"] == "a"]["rel_scatter"].iloc[0])
         saw = float(fg[fg["x"] == "a_omega"]["rel_scatter"].iloc[0])
         line = fg[fg["x"] == "a_omega"].iloc[0]
@@ -353,7 +355,8 @@ def lambda_scatter_claims(fits) -> list[dict]:
                       f"{F.pm(line['slope'], line['slope_err'])}, intercept {F.pm(line['intercept'], line['intercept_err'], 'd')}",
                       "agrees" if saw < sa else "differs",
                       "rms residual / mean λ of the least-squares lines (through the maxima if there are "
-                      "at least min_points, else through every map cell with β > 2σ)", "figures/lambda_fit.csv")]
+                      "at least min_points and both slopes lie more than 2 errors from 0, else through every "
+                      "map cell with β > 2σ)", "figures/lambda_fit.csv")]
     return []
 
 

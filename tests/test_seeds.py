@@ -320,3 +320,18 @@ def test_a_rigid_column_is_no_counted_maximum():
     c = (tab["omega"] == 1.0) & (tab["a"] == 1.2)
     assert tab.loc[c, "is_max"].item() and not tab.loc[c, "on_edge"].item()
     assert not tab["counted"].any()
+
+
+def test_the_scatter_claim_uses_the_maxima_only_where_they_determine_the_lines():
+    def fits(maxima_slope_err):
+        rows = []
+        for x, sc_max, sc_all in (("a", 0.10, 0.40), ("a_omega", 0.12, 0.30)):
+            rows.append(dict(x=x, group="all maxima", n=6, slope=60.0, slope_err=maxima_slope_err, intercept=0.0,
+                             intercept_err=1.0, rel_scatter=sc_max))
+            rows.append(dict(x=x, group=T.ALL_CELLS, n=900, slope=150.0, slope_err=2.0, intercept=-90.0,
+                             intercept_err=5.0, rel_scatter=sc_all))
+        return pd.DataFrame(rows)
+    flat = V.lambda_scatter_claims(fits(110.0))[0]
+    assert flat["verdict"] == "agrees" and "900 points" in flat["ours"]   # every map cell
+    steep = V.lambda_scatter_claims(fits(10.0))[0]
+    assert steep["verdict"] == "differs" and "6 points" in steep["ours"]  # the maxima
