@@ -220,3 +220,22 @@ def test_module_entry_point_exits_with_mains_code(config, monkeypatch, capsys):
     with pytest.raises(SystemExit) as info:
         runpy.run_module("analysis.campaign", run_name="__main__")
     assert info.value.code == 0 and "0/5 scenes done" in capsys.readouterr().out
+
+
+def test_help_names_every_option_and_what_it_does(capsys):
+    with pytest.raises(SystemExit) as info:
+        cli.main(["--help"])
+    assert info.value.code == 0
+    out = " ".join(capsys.readouterr().out.split())  # argparse wraps lines
+    assert out.startswith("usage: python -m analysis.campaign [-h] [--schema SCHEMA] [--csv] [--aggregate [RESULTS]] "
+                          "[--status [RESULTS]] config")
+    assert " ".join(cli.main.__doc__.split()) in out
+    for text in ("campaign YAML (e.g. config.yaml)", "--csv print the scene table as CSV",
+                 "write RESULTS/<campaign>/campaign.csv and profiles.csv from whatever records exist "
+                 "(unfinished scenes are marked missing); for a campaign whose jobs crashed hard",
+                 "print how many scenes are done (valid records under RESULTS/<campaign>/), of how many",
+                 f"--schema SCHEMA"):
+        assert text in out, text
+    with pytest.raises(SystemExit) as info:
+        cli.main([])
+    assert info.value.code == 2 and "the following arguments are required: config" in capsys.readouterr().err
