@@ -48,7 +48,8 @@ MODULES: dict[str, tuple[list[str], list[str]]] = {
                  ["tests/test_campaign.py", "tests/test_campaign_units_records.py",
                   "tests/test_campaign_units_batches.py", "tests/test_campaign_units_config.py",
                   "tests/test_campaign_units_grid.py", "tests/test_campaign_units_aggregate.py",
-                  "tests/test_campaign_units_cli.py", "tests/test_campaign_units_execute.py"]),
+                  "tests/test_campaign_units_cli.py", "tests/test_campaign_units_execute.py",
+                  "tests/test_quickschema.py", "tests/test_seeds.py"]),
 }
 
 #: module -> tests of its own files that mutmut leaves out (pytest --deselect), each for a reason:
@@ -65,7 +66,7 @@ DESELECT: dict[str, list[str]] = {
         "test_scene_table_is_the_same_from_two_working_directories",     # subprocesses
         "test_aggregate_on_a_path_without_the_campaign_is_an_error",     # subprocess
         "test_impossible_scenes_are_refused_before_any_job_with_the_scene_named",  # subprocesses
-    )],
+    )] + ["tests/test_seeds.py::test_the_cli_refuses_a_bad_band_with_one_line"],  # a subprocess
 }
 
 #: copied into each working directory (what the tests read besides analysis/ and tests/)
