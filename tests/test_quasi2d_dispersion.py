@@ -406,3 +406,24 @@ def test_without_a_plan_only_the_robustness_cells_that_ran_are_listed(tmp_path):
     pts, cells, _ = _rows(tmp_path, {0: (20.0, 0.5, 2.0, "ok"), 2: (20.0, 0.5, 2.0, "ok")})
     rows = R.robustness_rows(cells)
     assert [r["id"] for r in rows] == [pts[2].id] and rows[0]["lambda_verdict"] == "agrees"
+
+
+def test_peak_power_compares_across_widths_and_the_peak_height_does_not():
+    """One surface statistics (a peak of finite width in q around lambda = 20 d) in W and 2W: S at
+    the peak mode halves (twice as many modes share the peak), the power within 20 % of it does
+    not.  That is why the W vs 2W verdict compares peak_power."""
+    rng = np.random.default_rng(5)
+    out = {}
+    for W in (120, 240):
+        x = np.arange(W) + 0.5
+        n = np.arange(1, W // 2)
+        q, q0 = 2 * np.pi * n / W, 2 * np.pi / 20.0
+        amp = np.sqrt(2 * np.exp(-0.5 * ((q - q0) / (0.1 * q0)) ** 2) * (2 * np.pi / W))
+        phases = rng.uniform(0, 2 * np.pi, size=(100, n.size))
+        h = 10 + np.einsum("n,knx->kx", amp, np.cos(2 * np.pi * n[None, :, None] * x / W
+                                                     + phases[:, :, None]))
+        mode = int(n[np.argmax(amp)])
+        out[W] = (R.peak_height(h, mode)[0], R.peak_power(h, mode)[0], mode)
+    assert (out[120][2], out[240][2]) == (6, 12)
+    assert out[240][0] / out[120][0] == pytest.approx(0.5, rel=0.05)
+    assert out[240][1] / out[120][1] == pytest.approx(1.0, abs=0.1)

@@ -25,8 +25,8 @@ with a second peak near the experimental wavelength.  It is reported, not used i
 2 sqrt(sigma_m^2 + sigma_p^2); otherwise ``differs: x k`` with k = lambda_p / lambda_m; ``no
 ripple`` when no seed shows a measured ripple; ``no prediction`` when the prediction is not finite.
 
-**Scaling claims** (on all points with a measured ripple): for x in {a omega, Gamma,
-f sqrt(H/g)}, a weighted straight-line fit lambda = c0 + c1 x (a weighted mean when x takes one
+**Scaling claims** (on all points with a measured ripple, robustness points excluded: each repeats
+its base): for x in {a omega, Gamma, f sqrt(H/g)}, a weighted straight-line fit lambda = c0 + c1 x (a weighted mean when x takes one
 value only) and its reduced chi^2 with its standard error sqrt(2/dof); the variable with the
 smallest chi^2/dof collapses lambda best, and the difference counts only if it exceeds the sum of
 the two standard errors.  **Saturation with N**: at the two largest N with a ripple (omega = 1,
@@ -266,7 +266,8 @@ def _fit_chi2(x, y, e) -> tuple[float, int]:
 def scaling_claims(groups: list[dict]) -> list[str]:
     """Lines of text: which variable collapses lambda best; saturation with N; onsets."""
     lines = []
-    rip = [g for g in groups if g["lambda_measured"] is not None and not g["changed"]]
+    rip = [g for g in groups if g["lambda_measured"] is not None and not g["changed"]
+           and g["row"] != "robust"]  # a robustness point repeats its base: not a new point
     if len(rip) >= 3:
         x = {"a omega": [g["a_omega"] for g in rip], "Gamma": [g["gamma"] for g in rip],
              "f sqrt(H/g)": [g["f_sqrt_H"] for g in rip]}

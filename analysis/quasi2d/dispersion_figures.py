@@ -44,7 +44,7 @@ def fig_lambda_over_H(groups: list[dict]):
     y_exp = 1.0 + 1.1 * x ** -1.32
     ax.plot(x, y_exp, "k-", lw=1.5, label=r"experiment: $\lambda/H = 1 + 1.1\,(f\sqrt{H/g})^{-1.32}$")
     ys = list(y_exp)
-    plain = [g for g in groups if not g["changed"]]
+    plain = [g for g in groups if not g["changed"] and g["row"] != "robust"]
     for key, mk in PRED_MARKERS.items():
         pts = [(g["f_sqrt_H"], g[f"lambda_{key}"] / g["H"]) for g in plain if g[f"lambda_{key}"]]
         if pts:
@@ -112,7 +112,7 @@ def fig_pattern_diagram(groups: list[dict]):
     pattern of every N = 10 point in the (Gamma, omega) plane with the experimental onsets."""
     plt = _plt()
     fig, axes = plt.subplots(2, 1, figsize=(7.4, 6.8))
-    cells = [g for g in groups if not g["changed"] and g["N"] == 10]
+    cells = [g for g in groups if not g["changed"] and g["N"] == 10 and g["row"] != "robust"]
     om = [g["omega"] for g in cells] or [1.0]
     for ax, (key, label) in zip(axes, PATTERN_RULES.items()):
         _pattern_panel(ax, cells, key)

@@ -10,16 +10,21 @@ dispersion.load_strobe`).
   S(q) peak mode (:func:`analysis.surface.classify_pattern_band`; added after seeing the first
   cells), with the cell's own flat threshold and the same correlation threshold as the first rule;
 * ``peak_height`` +- ``peak_height_err``: S at the cell's peak mode n*, the mean over blocks of
-  10 periods and the standard error of the block means (units d^2; S is normalised so that a
-  sinusoid of amplitude A gives A^2/4 whatever W, so cells of different widths compare);
+  10 periods and the standard error of the block means (units d^2);
+* ``peak_power`` +- ``peak_power_err``: the S(q) peak's power, the sum of S over the modes n with
+  |n / n* - 1| <= 0.2 (the relief variance carried by wavelengths within 20 % of the peak), with
+  the same block error.  This is the peak's size that compares across widths: S is normalised so
+  that a sinusoid of amplitude A gives S = A^2/4 at any W, but a peak of finite width in q puts
+  its power into twice as many modes at 2W, so S(n*) of the same surface halves when W doubles,
+  while the power in a fixed band of q does not;
 * ``saturation``: relief and S(q) peak height in the first vs the second half of the measuring
   window (:func:`analysis.surface.saturation`): ``saturated`` when both agree within 2 sigma or 20 %.
 
 **Robustness verdicts** (:func:`robustness_rows`), one per point of the config row ``robust``:
 its **base** is the point of another row with the same omega, Gamma, N and seed and the study's
 default knobs (kn, dt_fraction, mu), the narrowest if there are several.  Compared: lambda
-measured (the rule of :mod:`analysis.quasi2d.collect`), the peak mode n*, the S(q) peak height,
-both patterns.  lambda and peak height use the verdict rule of :mod:`~analysis.quasi2d.collect`:
+measured (the rule of :mod:`analysis.quasi2d.collect`), the peak mode n*, the S(q) peak power
+(and, listed, its height S(n*)), both patterns.  lambda and peak power use the verdict rule of :mod:`~analysis.quasi2d.collect`:
 ``agrees`` when |x - x_base| <= 2 sqrt(sigma^2 + sigma_base^2), otherwise ``differs: x k`` with
 k = x / x_base.  **Cell size** (W vs 2W, the same knobs): ``independent of W`` when lambda agrees
 and the mode is >= 5 in both cells; ``lambda stays, mode < 5`` when lambda agrees with fewer
@@ -48,7 +53,8 @@ KNOB_LABELS = {"kn": "kn", "dt_fraction": "dt_fraction", "mu": "μ"}
 
 def _empty_metrics() -> dict:
     return {"pattern_band": None, "band_mode": None, "band_corr1": None, "band_corr2": None,
-            "band_corr4": None, "peak_height": None, "peak_height_err": None, "saturation": None,
+            "band_corr4": None, "peak_height": None, "peak_height_err": None, "peak_power": None,
+            "peak_power_err": None, "saturation": None,
             "relief_first": None, "relief_second": None, "relief_ratio": None,
             "relief_saturation": None, "peak_first": None, "peak_second": None,
             "peak_ratio": None, "peak_saturation": None}
@@ -75,6 +81,7 @@ def strobe_metrics(s: dict) -> dict:
     mode = surf_.get("mode") or bp.mode
     if mode:
         out["peak_height"], out["peak_height_err"] = peak_height(h, mode, BLOCK)
+        out["peak_power"], out["peak_power_err"] = peak_power(h, mode, BLOCK)
     sat = surf.saturation(h, width, mode=mode, block=BLOCK, lambda_min=lmin)
     out.update(saturation=sat["verdict"])
     for key in ("relief", "peak"):
@@ -84,10 +91,30 @@ def strobe_metrics(s: dict) -> dict:
     return out
 
 
+PEAK_BAND = 0.2  # peak_power: modes with |n / n* - 1| <= PEAK_BAND
+
+
 def peak_height(h: np.ndarray, mode: int, block: int = BLOCK) -> tuple[float, float | None]:
     """S(mode) over all frames and the standard error of its block means (units d^2)."""
+    return _block_mean(_mode_power(h)[:, mode], block)
+
+
+def peak_power(h: np.ndarray, mode: int, block: int = BLOCK,
+               band: float = PEAK_BAND) -> tuple[float, float | None]:
+    """Sum of S over the modes n >= 1 with |n / mode - 1| <= band, and its block error (d^2)."""
+    P = _mode_power(h)
+    n = np.arange(P.shape[1])
+    sel = (n >= 1) & (np.abs(n / mode - 1.0) <= band + 1e-12)
+    return _block_mean(P[:, sel].sum(axis=1), block)
+
+
+def _mode_power(h: np.ndarray) -> np.ndarray:
+    """|rfft(g)/n|^2 per frame (S of each frame)."""
     g = surf.relief(np.atleast_2d(h))
-    p = np.abs(np.fft.rfft(g, axis=1)[:, mode] / g.shape[1]) ** 2
+    return np.abs(np.fft.rfft(g, axis=1) / g.shape[1]) ** 2
+
+
+def _block_mean(p: np.ndarray, block: int) -> tuple[float, float | None]:
     nb = p.size // block
     if nb < 2:
         return float(p.mean()), None
@@ -179,9 +206,10 @@ def robustness_rows(cells: list[dict], planned=None) -> list[dict]:
 def _compare(r: dict, b: dict, cell_size: bool) -> dict:
     out = {"lambda": r["lambda_measured"], "lambda_err": r["lambda_measured_err"],
            "lambda_base": b["lambda_measured"], "lambda_base_err": b["lambda_measured_err"],
-           "mode": r["mode"], "mode_base": b["mode"], "peak": r.get("peak_height"),
-           "peak_err": r.get("peak_height_err"), "peak_base": b.get("peak_height"),
-           "peak_base_err": b.get("peak_height_err"),
+           "mode": r["mode"], "mode_base": b["mode"], "peak": r.get("peak_power"),
+           "peak_err": r.get("peak_power_err"), "peak_base": b.get("peak_power"),
+           "peak_base_err": b.get("peak_power_err"), "height": r.get("peak_height"),
+           "height_base": b.get("peak_height"),
            "patterns": f"{r['pattern']} / {r.get('pattern_band') or '–'}",
            "patterns_base": f"{b['pattern']} / {b.get('pattern_band') or '–'}"}
     if r["lambda_measured"] is None or b["lambda_measured"] is None:
@@ -212,8 +240,9 @@ def robustness_lines(rows: list[dict]) -> list[str]:
         lam = (f"λ {_fmt(x['lambda'], x['lambda_err'])} vs {_fmt(x['lambda_base'], x['lambda_base_err'])}"
                f" d: {x['lambda_verdict']}")
         parts = [lam, f"peak mode {x['mode']} vs {x['mode_base']}",
-                 f"S(q) peak height {_fmt(x['peak'], x['peak_err'])} vs "
-                 f"{_fmt(x['peak_base'], x['peak_base_err'])} d²: {x['peak_verdict']}",
+                 f"S(q) peak power {_fmt(x['peak'], x['peak_err'])} vs "
+                 f"{_fmt(x['peak_base'], x['peak_base_err'])} d²: {x['peak_verdict']} "
+                 f"(height S(n*) {_fmt(x['height'])} vs {_fmt(x['height_base'])} d²)",
                  f"pattern (rule 1 / rule 2) {x['patterns']} vs {x['patterns_base']}"]
         if "cell_size_verdict" in x:
             parts.append(f"cell size: {x['cell_size_verdict']}")
