@@ -44,7 +44,14 @@ def _values(spec):
     return spec if isinstance(spec, list) else [spec]
 
 
-ORACLE_COLUMNS = {"name", "use", "points", "N", "e", "e_wall", "omega", "a", "solver", "transient", "measure"}
+ORACLE_COLUMNS = {"name", "use", "points", "N", "e", "e_wall", "omega", "a", "solver", "transient", "measure",
+                  "seed", "initial", "where"}  # seeds and starts collapse in the oracle's set of tuples
+
+
+def _in_band(band, omega, a):
+    """An independent reading of a grid's where: {Gamma|a_omega: {min, max}} (inclusive, 1e-9)."""
+    x = {"Gamma": a * omega * omega, "a_omega": a * omega}
+    return all(b.get("min", -math.inf) - 1e-9 <= x[q] <= b.get("max", math.inf) + 1e-9 for q, b in (band or {}).items())
 
 
 def expected_scenes(cfg):
@@ -64,6 +71,8 @@ def expected_scenes(cfg):
                     _values(spec.get("transient", base.get("transient", 100))),
                     _values(spec.get("measure", base.get("measure", 400)))):
                 ew = e if spec.get("e_wall") == "e" else spec.get("e_wall", base.get("e_wall", 0.95))
+                if not _in_band(g.get("where"), float(w), float(a)):
+                    continue
                 out.add((solver, int(N), round(float(e), 9), round(float(ew), 9), round(float(w), 9),
                          round(float(a), 9), float(tr), float(me)))
     return out
@@ -90,7 +99,7 @@ def test_default_campaign_dry_run_lists_expected_jobs(tmp_path):
     assert counts.get("lammps_batch") == sum(s[0] == "lammps" for s in scenes) >= 1
     assert counts.get("trajectory") == len(cfg["trajectories"])
     maps = [g for g in cfg["grids"] if "maps" in g.get("use", [])]
-    n_slices = sum(len(_values(g["N"])) for g in maps)
+    n_slices = len({int(N) for g in maps for N in _values(g["N"])})  # seed grids share the map's slices
     assert n_slices == 3  # N = 10, 12, 14 at e = e' = 0.95, the paper's Figs. 4, 6, 8
     assert counts.get("fig_beta_map") == n_slices
     for rule in ("aggregate", "fig_trajectories", "fig_maxima", "fig_lambda", "fig_atlas",
