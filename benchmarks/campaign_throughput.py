@@ -159,8 +159,14 @@ def main(argv=None) -> int:
         rows_out.append((n, len(camp.rows), len(batches), smk, one, one_cpu))
         print(f"{n} x {n}: {len(camp.rows)} scenes in {len(batches)} batches "
               f"({', '.join(str(len(b.scene_ids)) for b in batches)} scenes); {ok} ok", flush=True)
-        print(f"  where the {smk['wall']:.1f} s went:")
-        for what, sec in breakdown(cdir, smk):
+        try:
+            parts = breakdown(cdir, smk)
+        except (OSError, KeyError, ValueError, IndexError) as exc:  # a checkout without the timing files
+            parts = []
+            print(f"  (no breakdown: {type(exc).__name__}: {exc})")
+        if parts:
+            print(f"  where the {smk['wall']:.1f} s went:")
+        for what, sec in parts:
             print(f"    {sec:6.2f} s  {what}")
         if args.floor and n == args.maps[-1]:
             floors = floor(wd, cfg_path, target, args.cores)

@@ -79,18 +79,19 @@ def _now() -> str:
     return time.strftime("%Y-%m-%dT%H:%M:%S%z")
 
 
-def execute_scene(scene_dict: Mapping, out: str | Path, *, campaign: str = "", scene_id: str = "",
+def execute_scene(scene_dict: Mapping | Scene, out: str | Path, *, campaign: str = "", scene_id: str = "",
                   log: str | Path | None = None, workdir: str | Path | None = None,
                   repo: str | Path = ".", progress: bool = True, keep_workdir: bool = True,
                   durable: bool = True) -> dict:
-    """Run one scene and write its record to ``out`` (atomically; fsynced unless ``durable`` is
-    false, for a caller that syncs itself).  Returns the record.
+    """Run one scene (a scene dict, or a :class:`Scene`) and write its record to ``out``
+    (atomically; fsynced unless ``durable`` is false, for a caller that syncs itself).  Returns
+    the record.
 
     Never raises for a failed simulation: the record then has ``status: failed``
     and the error.  Raises only for a bad scene (SceneError), which the workflow
     has ruled out before any job starts.
     """
-    scene = Scene.from_dict(scene_dict)
+    scene = scene_dict if isinstance(scene_dict, Scene) else Scene.from_dict(scene_dict)
     rev, dirty = git_revision(str(repo))
     prov: dict[str, Any] = {"attempt": len(failure_history(out)) + 1, "git_revision": rev,
                             "git_dirty": dirty, "host": socket.gethostname(), "pid": os.getpid(),
@@ -237,7 +238,7 @@ def run_batch(scenes: Sequence[Mapping], results_dir: str | Path, manifest: str 
             t2 = time.perf_counter()
             timing.add("check", t2 - t1)
             if run:
-                rec = execute_scene(item["scene"], out, campaign=campaign, scene_id=sid,
+                rec = execute_scene(scene, out, campaign=campaign, scene_id=sid,
                                     log=out.parent / "scene.log", repo=repo, progress=progress,
                                     keep_workdir=keep_workdir, durable=False)
                 computed += 1

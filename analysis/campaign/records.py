@@ -74,9 +74,11 @@ def make_record(*, status: str, campaign: str, scene_id: str, scene: Scene, resu
     prov["timing"] = timing
     rec = {"record": RECORD_FORMAT, "status": status, "campaign": campaign, "scene_id": scene_id,
            "label": scene.label, "scene": scene.to_dict(), "result": res, "error": err}
-    # the physics part as the file will hold it (tuples become lists, numpy scalars numbers)
-    rec = json.loads(canonical_bytes(rec))
-    rec["physics_sha256"] = physics_checksum(rec)
+    # the physics part as the file will hold it (tuples become lists, numpy scalars numbers);
+    # its canonical bytes are those of what was read back (sorted keys, exact float repr)
+    raw = canonical_bytes(rec)
+    rec = json.loads(raw)
+    rec["physics_sha256"] = hashlib.sha256(raw).hexdigest()
     rec["provenance"] = prov
     return rec
 
