@@ -11,12 +11,13 @@ on this project's ext4 disk, as long as a cheap scene takes to compute): the fil
 written whole to the temporary and renamed, so every reader, and every later process after this
 one is killed (SIGKILL, the OOM killer: the kernel's page cache survives the process), sees the
 old file or the whole new one, never a part.  Only an OS crash or a power cut before the kernel
-writes the data back (Linux: within about 30 s, or at :func:`sync_to_disk`) can leave such a
-file empty or cut short under its final name; the scene records of a batch
-(``analysis.campaign.execute.run_batch``) are the only files written this way, and a torn record
-fails validation and is recomputed.  A batch of scenes
-calls :func:`sync_to_disk` every few seconds and before its manifest, so a manifest on disk means
-its records are on disk (durability at batch granularity, one sync instead of one per file).
+writes the data back (after ``vm.dirty_expire_centisecs``: 30 s by default, 600 s on the machine
+these numbers come from; or at :func:`sync_to_disk`) can leave such a file empty or cut short
+under its final name.  The scene records of a batch (``analysis.campaign.execute.run_batch``)
+are the only files written this way, and a torn record fails validation and is recomputed.  A
+batch calls :func:`sync_to_disk` every few seconds and before its manifest, so a manifest on disk
+means its records are on disk (durability at batch granularity, one sync instead of one per
+file).
 
 Files are created with ``os.open(..., 0o666)``, so the process umask decides their mode (0644
 under umask 022): collaborators on a shared cluster file system can read them.  ``tempfile.mkstemp``
