@@ -156,7 +156,8 @@ def mutmut_exe() -> str:
     return str(exe) if exe.exists() else "mutmut"
 
 
-def run_module(module: str, workdir: Path, max_children: int, timeout: float | None) -> int:
+def run_module(module: str, workdir: Path, max_children: int, timeout: float | None,
+               only: list[str] | None = None) -> int:
     # mutmut puts mutants/ first on sys.path of its own process; subprocesses that tests start
     # (python -m analysis ...) get the unmutated copy of the same tree, never another checkout
     env = dict(os.environ, PYTHONPATH=str(workdir))
@@ -165,7 +166,7 @@ def run_module(module: str, workdir: Path, max_children: int, timeout: float | N
     print(f"[{module}] mutmut run in {workdir} (log: {log})", flush=True)
     with open(log, "w") as fh:
         try:
-            rc = subprocess.run([mutmut_exe(), "run", "--max-children", str(max_children)], cwd=workdir,
+            rc = subprocess.run([mutmut_exe(), "run", "--max-children", str(max_children), *(only or [])], cwd=workdir,
                                 env=env, stdout=fh, stderr=subprocess.STDOUT, timeout=timeout).returncode
         except subprocess.TimeoutExpired:
             print(f"[{module}] stopped after {timeout:.0f} s; the next run continues where it stopped")
@@ -208,6 +209,9 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=None, help="seconds per module before stopping mutmut")
     ap.add_argument("--report", action="store_true", help="print the scores of the last runs only")
     ap.add_argument("--fresh", action="store_true", help="forget earlier results of these modules")
+    ap.add_argument("--only", action="append", metavar="PATTERN",
+                    help="run only the mutants matching this mutmut name pattern, e.g. "
+                         "'analysis.campaign.cli.*' (repeatable; results of the others are kept)")
     args = ap.parse_args(argv)
     bad = [m for m in args.modules if m not in MODULES]
     if bad:
@@ -221,7 +225,7 @@ def main(argv=None) -> int:
                 shutil.rmtree(workdir, ignore_errors=True)
             prepare(module, workdir)
             forget_survivors(workdir)
-            run_module(module, workdir, args.max_children, args.timeout)
+            run_module(module, workdir, args.max_children, args.timeout, args.only)
         st = statuses(workdir)
         if not st:
             lines.append(f"{module:10s} no results (run it first)")
