@@ -106,9 +106,12 @@ def source_list(root: Path) -> list[str]:
     return sorted(str(p.relative_to(root)) for p in (root / "analysis").rglob("*.py"))
 
 
-def prepare(module: str, workdir: Path) -> None:
-    """A copy of the tree for one module; mutmut's cache is dropped when source files came or went."""
+def prepare(module: str, workdir: Path, files: list[str] | None = None) -> None:
+    """A copy of the tree for one module; mutmut's cache is dropped when source files came or went.
+    ``files``: mutate only these of the module's files (mutmut generates mutants file by file, and
+    on a loaded machine that alone takes minutes per file)."""
     only, tests = MODULES[module]
+    only = files or only
     workdir.mkdir(parents=True, exist_ok=True)
     listing = workdir / "sources.json"
     now = source_list(REPO)
@@ -209,6 +212,8 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=None, help="seconds per module before stopping mutmut")
     ap.add_argument("--report", action="store_true", help="print the scores of the last runs only")
     ap.add_argument("--fresh", action="store_true", help="forget earlier results of these modules")
+    ap.add_argument("--mutate", action="append", metavar="FILE",
+                    help="mutate only this file of the module (repeatable), e.g. analysis/campaign/cli.py")
     ap.add_argument("--only", action="append", metavar="PATTERN",
                     help="run only the mutants matching this mutmut name pattern, e.g. "
                          "'analysis.campaign.cli.*' (repeatable; results of the others are kept)")
@@ -223,7 +228,7 @@ def main(argv=None) -> int:
         if not args.report:
             if args.fresh:
                 shutil.rmtree(workdir, ignore_errors=True)
-            prepare(module, workdir)
+            prepare(module, workdir, args.mutate)
             forget_survivors(workdir)
             run_module(module, workdir, args.max_children, args.timeout, args.only)
         st = statuses(workdir)
