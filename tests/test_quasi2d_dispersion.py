@@ -427,3 +427,17 @@ def test_peak_power_compares_across_widths_and_the_peak_height_does_not():
     assert (out[120][2], out[240][2]) == (6, 12)
     assert out[240][0] / out[120][0] == pytest.approx(0.5, rel=0.05)
     assert out[240][1] / out[120][1] == pytest.approx(1.0, abs=0.1)
+
+
+def test_collapse_names_the_variable_and_says_whether_the_difference_decides():
+    pts = ((0.8, 3.0, 10), (1.0, 3.0, 10), (1.2, 3.0, 10), (1.0, 3.0, 5), (1.0, 2.0, 10),
+           (1.0, 6.0, 10))
+
+    def line(lam_of):
+        ss = [_fake_summary(1, lam_of(G / w), 0.5, omega=w, gamma=G, N=N) for w, G, N in pts]
+        return collect.scaling_claims(collect.group_rows([collect.cell_row(s) for s in ss]))[0]
+
+    exact = line(lambda aw: 10.0 + 5.0 * aw)  # lambda exactly linear in a omega
+    assert "Smallest: a omega; next" in exact and exact.endswith(": decides.")
+    flat = line(lambda aw: 30.0)  # every variable fits a constant equally well
+    assert flat.endswith(": does not decide.")

@@ -263,6 +263,20 @@ def _fit_chi2(x, y, e) -> tuple[float, int]:
     return (chi2 / dof if dof > 0 else math.nan), dof
 
 
+def _decides(res: dict, best: str) -> str:
+    """Does the smallest chi^2/dof beat the next one by more than the sum of their standard
+    errors sqrt(2/dof) (the rule of the module docstring)?"""
+    others = sorted((c, d, k) for k, (c, d) in res.items() if k != best and math.isfinite(c))
+    cb, db = res[best]
+    if not others or db <= 0 or not math.isfinite(cb):
+        return ""
+    c2, d2, k2 = others[0]
+    tol = math.sqrt(2 / db) + (math.sqrt(2 / d2) if d2 > 0 else math.inf)
+    word = "decides" if c2 - cb > tol else "does not decide"
+    return (f"; next {k2}, by {c2 - cb:.2g} against the sum of the standard errors {tol:.2g}: "
+            f"{word}")
+
+
 def scaling_claims(groups: list[dict]) -> list[str]:
     """Lines of text: which variable collapses lambda best; saturation with N; onsets."""
     lines = []
@@ -278,7 +292,7 @@ def scaling_claims(groups: list[dict]) -> list[str]:
                  f"({d} dof)" for k, (c, d) in res.items()]
         best = min(res, key=lambda k: res[k][0] if math.isfinite(res[k][0]) else math.inf)
         lines.append(f"Collapse of lambda over {len(rip)} ripple points: " + "; ".join(parts)
-                     + f". Smallest: {best}.")
+                     + f". Smallest: {best}" + _decides(res, best) + ".")
     else:
         lines.append(f"Collapse of lambda (a omega vs Gamma vs f sqrt(H/g)): not tested, "
                      f"{len(rip)} ripple point(s) measured, 3 needed.")
