@@ -22,16 +22,33 @@ One stage per module:
 ``analysis.run.lammps_backend`` uses :func:`run` and :func:`compose_input` of this package.
 """
 
-from .cell import (BASE, DEFAULT_EFFECTS, DUMP, FRAGMENTS, INPUTS, LAUNCHER_ENV, LAYER_COVERAGE,
-                   SETTLED, SUPPORTED_EFFECTS, SURFACE_RANK, Q2DTiming, check_supported, child_env,
-                   compose_input, default_scene, lammps_values, lmp_command, paper_lambda, timing)
-from .compare import (COLUMNS, _cached, column_scene, compare, comparison_row, comparison_rows,
-                      point_id, write_csv)
-from .figures import plot_comparison, plot_spacetime, plot_structure_factor
-from .layers import (SliceLayerProfile, analyse_dcd, open_dcd, packing_overlaps, read_text_dump,
-                     rest_surfaces)
-from .runner import (Quasi2DTrajectory, load_surface, quasi2d_result, reanalyse, ripple_measured,
-                     run, simulate)
+# Lazy: a name is imported from its module on first use (PEP 562), so that `import
+# analysis.quasi2d` (every Snakemake start parses the quasi-2D rules) does not load MDAnalysis,
+# LAMMPS helpers or matplotlib.  `from analysis.quasi2d import X` works as before.
+_LAZY = {
+    **dict.fromkeys(('BASE', 'DEFAULT_EFFECTS', 'DUMP', 'FRAGMENTS', 'INPUTS', 'LAUNCHER_ENV', 'LAYER_COVERAGE', 'SETTLED', 'SUPPORTED_EFFECTS', 'SURFACE_RANK', 'Q2DTiming', 'check_supported', 'child_env', 'compose_input', 'default_scene', 'lammps_values', 'lmp_command', 'paper_lambda', 'timing'), 'cell'),
+    **dict.fromkeys(('COLUMNS', '_cached', 'column_scene', 'compare', 'comparison_row', 'comparison_rows', 'point_id', 'write_csv'), 'compare'),
+    **dict.fromkeys(('plot_comparison', 'plot_spacetime', 'plot_structure_factor'), 'figures'),
+    **dict.fromkeys(('SliceLayerProfile', 'analyse_dcd', 'open_dcd', 'packing_overlaps', 'read_text_dump', 'rest_surfaces'), 'layers'),
+    **dict.fromkeys(('Quasi2DTrajectory', 'load_surface', 'quasi2d_result', 'reanalyse', 'ripple_measured', 'run', 'simulate'), 'runner'),
+}
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+    mod = importlib.import_module(f".{module}", __name__)
+    # bind every lazy name of that module now: importing a submodule sets the package attribute
+    # of its own name, and `compare` (the function) must win over `compare` (the module)
+    globals().update({n: getattr(mod, n) for n, m in _LAZY.items() if m == module})
+    return globals()[name]
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "BASE", "DEFAULT_EFFECTS", "DUMP", "FRAGMENTS", "INPUTS", "LAUNCHER_ENV", "LAYER_COVERAGE",

@@ -20,8 +20,6 @@ from ..io import write_json_atomic, write_text_atomic
 from ..scene import Scene, canon
 from .collect import _finite_beta
 from .cell import SURFACE_RANK, check_supported, default_scene, paper_lambda
-from .runner import load_surface, ripple_measured, run
-from .figures import plot_comparison, plot_spacetime, plot_structure_factor
 
 
 # =========================================================================== comparison
@@ -51,6 +49,8 @@ def comparison_row(q2d: dict, reference_1d: dict | None = None, lammps_1d: dict 
     :func:`ripple_measured` (significant, not flat, not the n = 1 mode);
     otherwise it is empty and ``lambda_peak`` still says where the maximum of S was.
     """
+    from .runner import ripple_measured  # here: runner loads MDAnalysis (see the package doc)
+
     sc = q2d["scene"]
     s = q2d.get("surface") or {}
     sr = q2d.get("surface_robust") or {}
@@ -179,6 +179,8 @@ def compare(points, outdir: str | Path, N: int = 10, width: float = 160.0, trans
     """
     from ..lammps_driver import run as run_lammps1d
     from ..reference import run as run_reference
+    from .figures import plot_comparison, plot_spacetime, plot_structure_factor
+    from .runner import load_surface, run
 
     out = Path(outdir)
     # every scene is built (validated) before anything runs
