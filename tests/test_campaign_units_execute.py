@@ -343,7 +343,7 @@ def test_a_trajectory_csv(tmp_path, monkeypatch):
     calls = []
 
     def simulate(scene, progress=False):
-        calls.append(progress)
+        calls.append((scene.N, progress))  # the scene itself is simulated
         t = np.array([0.0, 0.5, 1.0])
         return Traj(t, np.array([[0.5 + k, 1.5 + k] for k in range(3)]) + np.zeros((3, 1)))
 
@@ -358,8 +358,8 @@ def test_a_trajectory_csv(tmp_path, monkeypatch):
     zp, _ = s.plate(np.array([0.0, 0.5, 1.0]))
     assert lines[2:] == [f"0.0,{float(zp[0])!r},0.5,1.5", f"0.5,{float(zp[1])!r},1.5,2.5",
                          f"1.0,{float(zp[2])!r},2.5,3.5"]
-    assert calls == [False]
-    assert E.execute_trajectory(sd6, out) is True and calls[-1] is True
+    assert calls == [(6, False)]
+    assert E.execute_trajectory(sd6, out) is True and calls[-1] == (6, True)
 
 
 def test_a_failed_trajectory_keeps_its_failure(tmp_path, monkeypatch):
