@@ -423,3 +423,31 @@ def test_redirect_output_sends_both_descriptors_to_the_log_and_restores_them(tmp
     with E.redirect_output(None):
         print("plain")
     assert "plain" in capfd.readouterr().out
+
+
+def test_batch_timing_accounts_each_part(monkeypatch):
+    synced = []
+    monkeypatch.setattr(E, "sync_to_disk", lambda where: synced.append(where))
+    t = E._BatchTiming()
+    assert t.computed == 0 and set(t.seconds.values()) == {0.0}
+    t.add("check", 0.5)
+    t.add("check", 0.25)
+    t.scene(2.0, 1.5)  # the first scene: all of it is the first scene's (numba's cache, imports)
+    assert t.computed == 1 and t.seconds["first_scene"] == 2.0 and t.seconds["solver"] == 0.0
+    t.scene(3.0, 1.0)
+    t.scene(1.0, 0.5)
+    assert t.computed == 3
+    assert (t.seconds["check"], t.seconds["first_scene"], t.seconds["solver"], t.seconds["record"]) == (
+        0.75, 2.0, 1.5, 2.5)
+    now = t.sync("somewhere")
+    assert synced == ["somewhere"] and t.seconds["sync"] >= 0.0 and now > 0
+    s = t.summary()
+    assert set(s) == {"process_started", "started", "finished", "startup_seconds", "check_seconds",
+                      "first_scene_seconds", "solver_seconds", "record_seconds", "sync_seconds"}
+    assert s["check_seconds"] == 0.75 and s["record_seconds"] == 2.5 and s["started"] <= s["finished"]
+    t.process_started = t.started - 1.25
+    assert t.summary()["startup_seconds"] == 1.25
+    assert t.line() == (f"start-up 1.25 s, first scene 2.00 s, then solver 1.50 s, records 2.50 s, "
+                        f"checks 0.75 s, syncs {t.seconds['sync']:.2f} s")
+    t.process_started = None
+    assert t.summary()["startup_seconds"] is None and t.line().startswith("first scene 2.00 s, ")
