@@ -451,3 +451,31 @@ def test_batch_timing_accounts_each_part(monkeypatch):
                         f"checks 0.75 s, syncs {t.seconds['sync']:.2f} s")
     t.process_started = None
     assert t.summary()["startup_seconds"] is None and t.line().startswith("first scene 2.00 s, ")
+
+
+def test_syncs_add_up_and_the_process_start_is_between_boot_and_now(monkeypatch):
+    ticks = iter(range(100))
+    monkeypatch.setattr(E, "sync_to_disk", lambda where: None)
+    t = E._BatchTiming()
+    monkeypatch.setattr(E.time, "perf_counter", lambda: float(next(ticks)))
+    assert t.sync("a") == 1.0 and t.sync("b") == 3.0
+    assert t.seconds["sync"] == 2.0  # one tick per sync, summed
+    monkeypatch.undo()
+    import time as _time
+
+    boot = _time.time() - float(open("/proc/uptime").read().split()[0])
+    started = E._process_started()
+    assert boot - 1 <= started <= _time.time()
+
+
+def test_run_batch_defaults_keep_lammps_folders_and_name_the_checkout(tmp_path, stub, monkeypatch):
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[1]
+    monkeypatch.chdir(repo)
+    results = tmp_path / "deep" / "results"  # made with its parents
+    items = [{"scene_id": "lammps/x", "scene": scene_dict(solver="lammps")}]
+    E.run_batch(items, results, tmp_path / "m.json", campaign="c", batch="b")
+    rec = json.loads((results / "lammps/x" / "result.json").read_text())
+    assert rec["provenance"]["git_revision"] == E.git_revision(".")[0]
+    assert (results / "lammps/x" / "lammps").is_dir()  # keep_workdir defaults to True
