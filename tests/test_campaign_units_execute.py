@@ -479,3 +479,19 @@ def test_run_batch_defaults_keep_lammps_folders_and_name_the_checkout(tmp_path, 
     rec = json.loads((results / "lammps/x" / "result.json").read_text())
     assert rec["provenance"]["git_revision"] == E.git_revision(".")[0]
     assert (results / "lammps/x" / "lammps").is_dir()  # keep_workdir defaults to True
+
+
+def test_a_record_under_another_id_is_moved_aside_with_its_reason(tmp_path, stub):
+    items = items_of([1.0])
+    E.run_batch(items, tmp_path, tmp_path / "m.json", campaign="c", batch="b", repo=tmp_path)
+    src = tmp_path / "reference/w1.0" / "result.json"
+    dst = tmp_path / "reference/w9" / "result.json"
+    dst.parent.mkdir(parents=True)
+    dst.write_bytes(src.read_bytes())  # the right scene, but recorded under another identifier
+    moved = [{"scene_id": "reference/w9", "scene": items[0]["scene"]}]
+    s = E.run_batch(moved, tmp_path, tmp_path / "m.json", campaign="c", batch="b", repo=tmp_path)
+    assert s["computed"] == 1 and len(stub.calls) == 2
+    (reason,) = (dst.parent / "quarantine").glob("*-reason.json")
+    info = json.loads(reason.read_text())
+    assert (info["problem"], info["detail"]) == ("stale", "the record was made for a different scene")
+    assert s["wall_seconds"] <= s["timing"]["finished"] - s["timing"]["started"] + 1.0
