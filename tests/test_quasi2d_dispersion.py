@@ -441,3 +441,25 @@ def test_collapse_names_the_variable_and_says_whether_the_difference_decides():
     assert "Smallest: a omega; next" in exact and exact.endswith(": decides.")
     flat = line(lambda aw: 30.0)  # every variable fits a constant equally well
     assert flat.endswith(": does not decide.")
+
+
+def test_a_peak_below_mode_5_is_flagged_and_a_second_collapse_leaves_it_out():
+    """A ripple whose peak sits at mode n < 5 has fewer than 5 wavelengths in its cell: the table
+    says so, and the collapse is fitted once over every ripple point and once without those."""
+    pts = ((0.8, 3.0, 10, 6), (1.0, 3.0, 10, 6), (1.2, 3.0, 10, 7), (1.0, 3.0, 5, 8),
+           (1.0, 5.0, 10, 4))
+    ss = []
+    for w, G, N, mode in pts:
+        s = _fake_summary(1, 10.0 + 5.0 * G / w, 0.5, omega=w, gamma=G, N=N)
+        s["surface"]["mode"] = mode
+        ss.append(s)
+    groups = collect.group_rows([collect.cell_row(s) for s in ss])
+    assert sorted(g["ripple_min_mode"] for g in groups) == [4, 6, 6, 7, 8]
+    table = collect.table_markdown(groups)
+    assert table.count("(mode 4 < 5)") == 1 and "(mode 6 < 5)" not in table
+    lines = collect.scaling_claims(groups)
+    assert lines[0].startswith("Collapse of lambda over 5 ripple points")
+    assert lines[1].startswith("Collapse of lambda over 4 ripple points with the peak at mode >= 5")
+    for g in groups:  # every peak resolved: no second line
+        g["ripple_min_mode"] = 6
+    assert not collect.scaling_claims(groups)[1].startswith("Collapse")

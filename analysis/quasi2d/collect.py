@@ -52,7 +52,7 @@ from pathlib import Path
 
 import numpy as np
 from .. import paper as _paper
-from .experiment import ONSET_F2, ONSET_F4
+from .experiment import MIN_WAVELENGTHS, ONSET_F2, ONSET_F4
 
 #: prediction key -> label (the order of the table's columns)
 PREDICTIONS = {
@@ -214,6 +214,7 @@ def group_rows(cells: list[dict]) -> list[dict]:
                  peak_n2=", ".join(f"{r['lambda_peak_n2']:.3g} ({r['prominence_peak_n2']:.2g}x)"
                                    for r in ok if r.get("lambda_peak_n2") is not None),
                  lambda_measured=lam, lambda_measured_err=err,
+                 ripple_min_mode=min((int(r["mode"]) for r in rip if r.get("mode")), default=None),
                  wall_seconds=sum(r["wall_seconds"] or 0.0 for r in rs),
                  bead_steps=sum(r["bead_steps"] or 0 for r in rs))
         for pk in PREDICTIONS:
@@ -277,25 +278,34 @@ def _decides(res: dict, best: str) -> str:
             f"{word}")
 
 
+def _collapse(rip: list[dict], what: str) -> str:
+    """The collapse line: weighted line fits of lambda on a omega, Gamma and f sqrt(H/g)."""
+    if len(rip) < 3:
+        return (f"Collapse of lambda (a omega vs Gamma vs f sqrt(H/g)) over {what}: not tested, "
+                f"{len(rip)} point(s), 3 needed.")
+    x = {"a omega": [g["a_omega"] for g in rip], "Gamma": [g["gamma"] for g in rip],
+         "f sqrt(H/g)": [g["f_sqrt_H"] for g in rip]}
+    y = [g["lambda_measured"] for g in rip]
+    e = [g["lambda_measured_err"] or 1.0 for g in rip]
+    res = {k: _fit_chi2(v, y, e) for k, v in x.items()}
+    parts = [f"{k}: chi2/dof = {c:.3g} +- {math.sqrt(2 / d) if d > 0 else math.nan:.2g} "
+             f"({d} dof)" for k, (c, d) in res.items()]
+    best = min(res, key=lambda k: res[k][0] if math.isfinite(res[k][0]) else math.inf)
+    return (f"Collapse of lambda over {len(rip)} {what}: " + "; ".join(parts)
+            + f". Smallest: {best}" + _decides(res, best) + ".")
+
+
 def scaling_claims(groups: list[dict]) -> list[str]:
     """Lines of text: which variable collapses lambda best; saturation with N; onsets."""
     lines = []
     rip = [g for g in groups if g["lambda_measured"] is not None and not g["changed"]
            and g["row"] != "robust"]  # a robustness point repeats its base: not a new point
-    if len(rip) >= 3:
-        x = {"a omega": [g["a_omega"] for g in rip], "Gamma": [g["gamma"] for g in rip],
-             "f sqrt(H/g)": [g["f_sqrt_H"] for g in rip]}
-        y = [g["lambda_measured"] for g in rip]
-        e = [g["lambda_measured_err"] or 1.0 for g in rip]
-        res = {k: _fit_chi2(v, y, e) for k, v in x.items()}
-        parts = [f"{k}: chi2/dof = {c:.3g} +- {math.sqrt(2 / d) if d > 0 else math.nan:.2g} "
-                 f"({d} dof)" for k, (c, d) in res.items()]
-        best = min(res, key=lambda k: res[k][0] if math.isfinite(res[k][0]) else math.inf)
-        lines.append(f"Collapse of lambda over {len(rip)} ripple points: " + "; ".join(parts)
-                     + f". Smallest: {best}" + _decides(res, best) + ".")
-    else:
-        lines.append(f"Collapse of lambda (a omega vs Gamma vs f sqrt(H/g)): not tested, "
-                     f"{len(rip)} ripple point(s) measured, 3 needed.")
+    lines.append(_collapse(rip, "ripple points"))
+    # added after seeing the data: a peak at mode n < 5 has fewer than 5 wavelengths in the cell
+    resolved = [g for g in rip if (g.get("ripple_min_mode") or 0) >= MIN_WAVELENGTHS]
+    if len(resolved) < len(rip):
+        lines.append(_collapse(resolved, f"ripple points with the peak at mode >= "
+                                         f"{MIN_WAVELENGTHS} (restriction added after seeing the data)"))
     nrow = sorted((g for g in rip if g["omega"] == 1.0 and g["gamma"] == 3.0), key=lambda g: g["N"])
     if len({g["N"] for g in nrow}) >= 3:
         a, b = nrow[-2], nrow[-1]
@@ -372,6 +382,8 @@ def table_markdown(groups: list[dict]) -> str:
         lam = _fmt(g["lambda_measured"], g["lambda_measured_err"])
         if g["lambda_measured"] is not None and g["seeds_ok"] > 1:
             lam += f" ({g['seeds_with_ripple']}/{g['seeds_ok']} seeds)"
+        if g.get("ripple_min_mode") and g["ripple_min_mode"] < MIN_WAVELENGTHS:
+            lam += f" (mode {g['ripple_min_mode']} < {MIN_WAVELENGTHS})"
         pat = g["pattern"] or ("failed" if g["seeds_failed"] else "–")
         if g.get("pattern_robust") and g["pattern_robust"] != g["pattern"]:
             pat += f" ({g['pattern_robust']} by the 3rd-highest bead)"
