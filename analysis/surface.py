@@ -337,15 +337,20 @@ class Pattern:
         return asdict(self)
 
 
-def classify_pattern(strobe: np.ndarray, flat_amplitude: float = FLAT_AMPLITUDE,
-                     corr_min: float = CORR_MIN) -> Pattern:
-    """Pattern class of a once-per-period stroboscope strobe[k, j] (see the module docstring)."""
+def _finite_relief(strobe: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """The finite frames of a stroboscope, their relief and its robust amplitude."""
     h = np.atleast_2d(np.asarray(strobe, dtype=float))
     h = h[np.all(np.isfinite(h), axis=1)]
     if h.shape[0] == 0:
         raise ValueError("no finite surface frame to classify")
     g = relief(h)
-    A = robust_amplitude(g)
+    return h, g, robust_amplitude(g)
+
+
+def classify_pattern(strobe: np.ndarray, flat_amplitude: float = FLAT_AMPLITUDE,
+                     corr_min: float = CORR_MIN) -> Pattern:
+    """Pattern class of a once-per-period stroboscope strobe[k, j] (see the module docstring)."""
+    h, g, A = _finite_relief(strobe)
     A_rms = float(np.sqrt(np.mean(g * g)))
     c1, c2, c4 = (lag_correlation(g, p) for p in (1, 2, 4))
     name = classify_correlations(A, c1, c2, c4, flat_amplitude, corr_min)
@@ -387,12 +392,7 @@ def classify_pattern_band(strobe: np.ndarray, width: float, flat_amplitude: floa
                           corr_min: float = CORR_MIN, lambda_min: float = LAMBDA_MIN,
                           half_width: int = BAND_HALF_WIDTH) -> BandPattern:
     """Pattern class of a once-per-period stroboscope by the second rule (band-passed relief)."""
-    h = np.atleast_2d(np.asarray(strobe, dtype=float))
-    h = h[np.all(np.isfinite(h), axis=1)]
-    if h.shape[0] == 0:
-        raise ValueError("no finite surface frame to classify")
-    g = relief(h)
-    A = robust_amplitude(g)
+    h, g, A = _finite_relief(strobe)
     _, S = structure_factor(h, width)
     ns, _ = _peak(S, width, h.shape[1], lambda_min)
     if ns is None:  # no power at any mode: nothing to band-pass

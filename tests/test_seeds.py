@@ -67,6 +67,14 @@ def test_default_campaign_has_seed_ensembles_on_a_strip_only():
     assert set(per_cell) <= {(r.scene.N, r.scene.omega, r.scene.a) for r in maps}  # on the map's cells
 
 
+def _assert_grid_refused(key: str, **extra) -> None:
+    g = {"name": "s", "use": ["maps"], "N": 8, "omega": [1.0, 1.1], "a": [2.0, 2.5], **extra}
+    with pytest.raises(SceneError) as info:
+        C.load_campaign(cfg(g), SCHEMA)
+    msg = str(info.value)
+    assert key in msg and "allowed" in msg, msg
+
+
 @pytest.mark.parametrize("where, key", [
     ({"Gamma": {"min": 3.0, "max": 2.0}}, "grids[0].where.Gamma"),
     ({"Gamma": {"min": "low"}}, "grids[0].where.Gamma.min"),
@@ -78,11 +86,7 @@ def test_default_campaign_has_seed_ensembles_on_a_strip_only():
     ({"Gamma": {"min": float("nan")}}, "grids[0].where.Gamma.min"),
 ])
 def test_bad_bands_are_refused_naming_the_key(where, key):
-    g = {"name": "s", "use": ["maps"], "N": 8, "omega": [1.0, 1.1], "a": [2.0, 2.5], "where": where}
-    with pytest.raises(SceneError) as info:
-        C.load_campaign(cfg(g), SCHEMA)
-    msg = str(info.value)
-    assert key in msg and "allowed" in msg, msg
+    _assert_grid_refused(key, where=where)
 
 
 @pytest.mark.parametrize("seed, key", [
@@ -93,11 +97,7 @@ def test_bad_bands_are_refused_naming_the_key(where, key):
     ({"start": 1, "stop": 3, "step": 0}, "grids[0].seed"),
 ])
 def test_bad_seed_ensembles_are_refused_naming_the_key(seed, key):
-    g = {"name": "s", "use": ["maps"], "N": 8, "omega": [1.0, 1.1], "a": [2.0, 2.5], "seed": seed}
-    with pytest.raises(SceneError) as info:
-        C.load_campaign(cfg(g), SCHEMA)
-    msg = str(info.value)
-    assert key in msg and "allowed" in msg, msg
+    _assert_grid_refused(key, seed=seed)
 
 
 def test_seeds_of_a_random_start_and_of_a_non_map_grid_are_accepted():
