@@ -128,3 +128,12 @@ def test_summary_line_counts_each_status_most_frequent_first():
     df = pd.DataFrame({"status": ["ok", "missing", "ok", "failed", "ok", "missing"]})
     assert A.summary_line(df) == "6 scenes, 3 ok, 2 missing, 1 failed"
     assert A.summary_line(pd.DataFrame({"status": ["ok"]})) == "1 scenes, 1 ok"
+
+
+def test_aggregate_reads_results_in_the_current_directory_by_default(tmp_path, monkeypatch):
+    cp = camp()
+    write(tmp_path / "results", cp.rows[0])
+    monkeypatch.chdir(tmp_path)
+    scenes, _ = A.aggregate(cp)
+    assert list(scenes["status"]) == ["ok"] + ["missing"] * (len(cp.rows) - 1)
+    assert scenes["result_file"].iloc[0] == str(A.result_path("results", "t", cp.rows[0].scene_id))

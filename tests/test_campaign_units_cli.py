@@ -239,3 +239,12 @@ def test_help_names_every_option_and_what_it_does(capsys):
     with pytest.raises(SystemExit) as info:
         cli.main([])
     assert info.value.code == 2 and "the following arguments are required: config" in capsys.readouterr().err
+
+
+def test_listing_names_every_map_slice_comma_separated(tmp_path, capsys):
+    p = tmp_path / "w.yaml"
+    grid = {**CONFIG["grids"][0], "N": [6, 8]}
+    p.write_text(yaml.safe_dump({**CONFIG, "campaign": "w", "grids": [grid]}))
+    code, out, _ = run(capsys, p)
+    assert code == 0
+    assert out.splitlines()[0].endswith("map slices: N~6_e~0.95_e_wall~0.95, N~8_e~0.95_e_wall~0.95")

@@ -495,3 +495,90 @@ def test_a_record_under_another_id_is_moved_aside_with_its_reason(tmp_path, stub
     info = json.loads(reason.read_text())
     assert (info["problem"], info["detail"]) == ("stale", "the record was made for a different scene")
     assert s["wall_seconds"] <= s["timing"]["finished"] - s["timing"]["started"] + 1.0
+
+
+# --------------------------------------------------------------------------- what survived mutation
+
+
+def test_cpu_seconds_is_the_sum_of_the_four_process_times(tmp_path, stub, monkeypatch):
+    """user + system of this process and of its children, each measured as after − before (four
+    distinct sizes, so that no sign or term can be swapped unnoticed)."""
+    before = os.times_result((1.0, 10.0, 100.0, 1000.0, 5.0))
+    after = os.times_result((1.5, 10.25, 100.125, 1000.0625, 6.0))
+    ticks = iter([before, after])
+    monkeypatch.setattr(E.os, "times", lambda: next(ticks))
+    rec = E.execute_scene(scene_dict(), tmp_path / "r.json", progress=False, repo=tmp_path)
+    assert rec["provenance"]["cpu_seconds"] == 0.5 + 0.25 + 0.125 + 0.0625
+
+
+def test_a_single_scene_is_durable_and_a_batch_leaves_durability_to_its_syncs(tmp_path, stub, monkeypatch):
+    calls = []
+    real = E.write_json_atomic
+
+    def spy(path, data, **kw):
+        calls.append((os.path.basename(os.path.dirname(path)), kw.get("durable", True)))
+        return real(path, data, **kw)
+
+    monkeypatch.setattr(E, "write_json_atomic", spy)
+    E.execute_scene(scene_dict(), tmp_path / "one" / "result.json", progress=False, repo=tmp_path)
+    assert calls == [("one", True)]  # the default: fsynced before it is renamed into place
+    calls.clear()
+    synced = []
+    monkeypatch.setattr(E, "sync_to_disk", lambda where: synced.append(where))
+    monkeypatch.setattr(E, "SYNC_SECONDS", 1e9)
+    E.run_batch(items_of([1.0, 1.1]), tmp_path / "res", tmp_path / "m" / "manifest.json", campaign="c",
+                batch="b", repo=tmp_path)
+    # records without their own fsync, one sync of the results before the manifest (durable itself)
+    assert calls == [("w1.0", False), ("w1.1", False), ("m", True)]
+    assert synced == [tmp_path / "res"]
+
+
+def test_a_long_batch_syncs_its_records_every_SYNC_SECONDS(tmp_path, stub, monkeypatch):
+    synced = []
+    monkeypatch.setattr(E, "sync_to_disk", lambda where: synced.append(where))
+    clock = iter(float(k) for k in range(10_000))
+    monkeypatch.setattr(E.time, "perf_counter", lambda: next(clock))  # one second per reading
+    monkeypatch.setattr(E, "SYNC_SECONDS", 15.0)  # about two scenes' worth of clock readings
+    E.run_batch(items_of([1.0, 1.1, 1.2, 1.3, 1.4, 1.5]), tmp_path, tmp_path / "m.json", campaign="c", batch="b",
+                repo=tmp_path)
+    periodic = len(synced) - 1  # the last one is before the manifest
+    assert 1 <= periodic < 6  # some, not one per scene
+    monkeypatch.setattr(E, "SYNC_SECONDS", 1e9)
+    synced.clear()
+    E.run_batch(items_of([2.0, 2.1]), tmp_path, tmp_path / "m.json", campaign="c", batch="b", repo=tmp_path)
+    assert len(synced) == 1
+
+
+def test_execute_scene_defaults(tmp_path, stub, monkeypatch):
+    """No campaign name, the checkout of the current directory, progress shown, fsynced."""
+    seen = []
+    monkeypatch.setattr(E, "git_revision", lambda where: seen.append(where) or ("f" * 40, False))
+    rec = E.execute_scene(scene_dict(), tmp_path / "r.json")
+    assert seen == ["."] and rec["campaign"] == "" and rec["scene_id"] == ""
+    assert rec["provenance"]["git_revision"] == "f" * 40 and rec["provenance"]["git_dirty"] is False
+    assert stub.calls[-1][2] is True
+
+
+def test_a_lammps_work_folder_that_is_already_gone_is_no_error(tmp_path, monkeypatch):
+    import shutil
+
+    def cleans_up(scene, workdir=None, progress=False):
+        shutil.rmtree(workdir)  # a solver that removed its own folder
+        return fake_result(scene)
+
+    monkeypatch.setitem(RUN.SOLVERS, "lammps", cleans_up)
+    out = tmp_path / "s" / "result.json"
+    rec = E.execute_scene(scene_dict(solver="lammps"), out, progress=False, repo=tmp_path, keep_workdir=False)
+    assert rec["status"] == "ok" and json.loads(out.read_text()) == rec
+
+
+def test_log_lines_go_to_stderr_and_never_to_stdout(tmp_path, monkeypatch, capfd):
+    monkeypatch.setitem(RUN.SOLVERS, "reference", Stub(fail={1.1}))
+    with fd_streams():
+        E.run_batch(items_of([1.0, 1.1]), tmp_path, tmp_path / "m.json", campaign="c", batch="b", repo=tmp_path)
+        E.execute_scene(scene_dict(omega=1.1), tmp_path / "x.json", progress=False, repo=tmp_path)
+    out, err = capfd.readouterr()
+    assert out == ""  # stdout is for a command's answer (a CSV, a table), never for the log
+    assert "batch b: 2 scenes" in err and "[2/2] reference/w1.1: failed" in err
+    assert "scene FAILED: RuntimeError: boom at omega 1.1" in err and "Traceback" in err
+    assert re.search(r"status failed in \d+\.\d\d s", err)
