@@ -346,3 +346,34 @@ def test_check_campaign_inspects_moves_and_tokens(tmp_path):
     t, d = R.check_campaign([("reference-c", ["r/4"])], scenes, cdir)
     assert [(x[0], x[1]) for x in d] == [("r/4", "missing")]
     assert R.quarantine_history(cdir / "r/4" / "result.json") and t["reference-c"].startswith("rerun-")
+
+
+def test_attempt_token_names_the_latest_of_many_failures(tmp_path):
+    p = tmp_path / "t" / "trajectory.csv"
+    for fid in ("0003-1", "0001-1", "0002-1"):
+        write_json_atomic(p.parent / "failures" / f"{fid}.json", {})
+    assert R.attempt_token(p) == "retry-after-0003-1"  # the newest; ids sort by time
+
+
+def test_check_campaign_looks_past_a_scene_not_yet_computed(tmp_path):
+    s1, s2 = scene(), scene(omega=1.0)
+    scenes = {"r/1": s1, "r/2": s2}
+    cdir = tmp_path / "c"
+    (cdir / "r/2").mkdir(parents=True)
+    (cdir / "r/2" / "result.json").write_text("{")  # r/1 not computed yet, r/2 garbled
+    _, damaged = R.check_campaign([("reference-a", ["r/1", "r/2"])], scenes, cdir, move=False)
+    assert [(d[0], d[1]) for d in damaged] == [("r/2", "garbled")]
+
+
+def test_check_campaign_retries_failed_scenes_by_default(tmp_path):
+    s = scene()
+    cdir = tmp_path / "c"
+    p = cdir / "r/1" / "result.json"
+    rec = failed_record(s, "r/1")
+    write_json_atomic(p, rec)
+    write_json_atomic(p.parent / "failures" / "0001.json", rec)
+    batches, scenes = [("reference-a", ["r/1"])], {"r/1": s}
+    tokens, damaged = R.check_campaign(batches, scenes, cdir)
+    assert damaged == [] and tokens["reference-a"] == R.batch_token([p], True) != "new"  # the failure reruns it
+    tokens, _ = R.check_campaign(batches, scenes, cdir, retry_failed=False)
+    assert tokens["reference-a"] == "new"  # its latest failure is left out: it stays done

@@ -123,3 +123,49 @@ def test_strict_where_json_schema_is_lenient_and_none_for_unknown_keywords():
                 {"properties": {"a": {"oneOf": [{}]}}}, {"items": [{"type": "string"}], "uniqueItems": True},
                 {"$defs": {"a": {"$ref": "#/$defs/a"}}, "$ref": "#/$defs/a"}):
         assert compile_schema(bad) is None, bad
+
+
+def _agrees(schema, instances):
+    """The quick check's verdict on each instance, asserted sound against jsonschema."""
+    quick = compile_schema(schema)
+    assert quick is not None, schema
+    v = jsonschema.validators.validator_for(schema)(schema)
+    out = []
+    for x in instances:
+        q = quick(x)
+        assert q in (True, False), (schema, x, q)
+        assert not q or v.is_valid(x), (schema, x)
+        out.append(q)
+    return out
+
+
+def test_schemas_that_constrain_nothing_accept_everything():
+    anything = [None, 0, 1.5, "s", [], {}, {"a": [1]}]
+    for schema in ({}, {"description": "only annotations", "default": 3}, {"properties": {"a": True}},
+                   {"items": True}, {"allOf": [True, {}]}):
+        assert _agrees(schema, anything) == [True] * len(anything), schema
+
+
+def test_keywords_about_one_type_say_nothing_about_the_others():
+    # jsonschema: "properties", "minLength", "items" apply only to objects, strings, arrays
+    assert _agrees({"properties": {"a": {"type": "integer"}}}, [5, "s", [1], {"a": 1}, {"a": "x"}]) == [
+        True, True, True, True, False]
+    assert _agrees({"additionalProperties": False, "properties": {"a": {}}}, [5, {"a": 1}, {"b": 1}]) == [
+        True, True, False]
+
+
+def test_min_length_counts_a_string_of_exactly_that_length():
+    assert _agrees({"type": "string", "minLength": 3}, ["ab", "abc", "abcd", 7]) == [False, True, True, False]
+
+
+def test_items_and_properties_may_refer_to_definitions():
+    schema = {"$defs": {"pos": {"type": "integer", "minimum": 1}},
+              "type": "object", "properties": {"n": {"$ref": "#/$defs/pos"},
+                                               "list": {"type": "array", "items": {"$ref": "#/$defs/pos"}}}}
+    assert _agrees(schema, [{"n": 2, "list": [1, 2]}, {"list": [1, 0]}, {"n": 0}, {"list": []}]) == [
+        True, False, False, True]
+
+
+def test_a_type_list_accepts_any_of_its_types():
+    assert _agrees({"type": ["string", "null"]}, ["s", None, 0, []]) == [True, True, False, False]
+    assert _agrees({"type": ["integer"]}, [1, 1.5]) == [True, False]
