@@ -73,6 +73,9 @@ def test_sample_memory_estimate():
     s = S(N=10, measure=400, samples_per_period=50)
     assert B.sample_mem_mb(s) == math.ceil(32 * 10 * 400 * 50 / 2**20) == 7
     assert B.sample_mem_mb(S(N=6, measure=2, samples_per_period=1)) == 1  # rounded up, never 0
+    # four float64 copies: 2**15 samples are exactly 1 MiB, one more sample rounds up to 2
+    assert B.sample_mem_mb(S(N=8, measure=64, samples_per_period=64)) == 1
+    assert B.sample_mem_mb(S(N=8, measure=65, samples_per_period=64)) == 2
 
 
 def test_unit_hash_is_the_documented_sha256_fraction():
@@ -112,6 +115,8 @@ def test_local_ways_deals_small_campaigns_to_the_cores():
     assert B.local_ways(30.0, 239.9, 2) == 8
     assert B.local_ways(30.0, 240.0, 2) == 1  # DEAL_ROUNDS targets per core: cut at the target
     assert B.local_ways(10.0, 100.0, 3) == 12
+    # exactly one target per core is a round, not the floor rule (they differ for a target below the floor)
+    assert B.local_ways(1.0, 2.0, 2) == 2 and B.local_ways(1.0, 1.99, 2) == 1
 
 
 # --------------------------------------------------------------------------- the cuts
@@ -193,7 +198,9 @@ def assert_dealt(batches, rows, ways, limit=1000):
     want = [h[i:i + limit] for h in hands for i in range(0, len(h), limit)]
     assert [b.scene_ids for b in batches] == [tuple(r.scene_id for r in w) for w in want]
     for b, w in zip(batches, want):
-        assert b.key == B.batch_key(b.solver, [(r.scene_id, r.scene.to_dict()) for r in w])
+        solver = w[0].scene.solver
+        assert b.solver == solver and b.nprocs == 1 and b.key.startswith(solver + "-")
+        assert b.key == B.batch_key(solver, [(r.scene_id, r.scene.to_dict()) for r in w])
         assert b.estimate == pytest.approx(sum(B.estimate_seconds(r.scene) for r in w), rel=1e-12)
         assert b.mem_mb == max(B.sample_mem_mb(r.scene) for r in w)
 
@@ -302,3 +309,34 @@ def test_batch_resources_three_times_the_calibrated_estimate_plus_a_minute_above
     exact = B.Batch("reference-y", "reference", ("a",), 40.0, 1, 0)  # (120 + 60) / 60 = 3 exactly
     assert B.batch_resources(exact, floor) == {"runtime": 3, "mem_mb": 300}
     assert B.Batch("k", "reference", ("a",), 1.0).nprocs == 1 and B.Batch("k", "reference", ("a",), 1.0).mem_mb == 0
+
+
+def test_a_batch_never_grows_past_twice_the_target():
+    """The cut rule's bound, where it binds: equal unit costs, a target of 8 of them, so a batch
+    that meets no natural cut ends at exactly 16 (cost >= 2 target), never at 17."""
+    rows = [R(f"reference/k{k:04d}", S(N=6, omega=1.0 + 1e-4 * k)) for k in range(1500)]
+    import unittest.mock as um
+
+    settings = {"target_seconds": 8.0, "cluster_target_seconds": 8.0, "reference": {"max_scenes": 10_000}}
+    with um.patch.object(B, "estimate_seconds", lambda scene: 1.0):
+        got = B.plan_batches(rows, settings)
+    sizes = [len(b.scene_ids) for b in got]
+    assert max(sizes) == 16 and sizes.count(16) >= 1  # the bound is reached, and holds
+    assert all(b.estimate == len(b.scene_ids) for b in got)
+    assert all(4 <= n for n in sizes[:-1])  # no cut before half the target
+
+
+def test_reference_scenes_ignore_a_lammps_process_count():
+    rows = [R(f"reference/k{k}", S(N=6, omega=1.0 + 0.1 * k, lammps={"nprocs": 2 + k})) for k in range(3)]
+    settings = {"target_seconds": 1e9, "cluster_target_seconds": 1e9, "reference": {"max_scenes": 1000}}
+    (b,) = B.plan_batches(rows, settings)
+    assert b.nprocs == 1 and b.scene_ids == ("reference/k0", "reference/k1", "reference/k2")
+
+
+def test_one_scene_jobs_are_listed_in_identifier_order_on_any_number_of_cores():
+    rows = rows_of(12, N=20, e=0.5, e_wall=0.5, transient=100, measure=400)  # enough work to deal
+    assert B.local_ways(1e9, sum(B.estimate_seconds(r.scene) for r in rows), 8) == 8
+    settings = {"target_seconds": 1e9, "cluster_target_seconds": 1e9, "reference": {"max_scenes": 1}}
+    want = [(r.scene_id,) for r in sorted(rows, key=lambda r: r.scene_id)]
+    for cores in (None, 2, 8):
+        assert [b.scene_ids for b in B.plan_batches(rows, settings, cores=cores)] == want

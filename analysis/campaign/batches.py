@@ -87,7 +87,7 @@ def estimate_seconds(scene: Scene) -> float:
 
 
 def sample_mem_mb(scene: Scene) -> int:
-    """Memory of the sampled heights (a few float64 copies of N x measure x samples_per_period)."""
+    """Memory of the sampled heights (four float64 copies of N x measure x samples_per_period), in MiB."""
     return int(math.ceil(4 * 8 * scene.N * scene.measure * scene.samples_per_period / 2**20))
 
 
