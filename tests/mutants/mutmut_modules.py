@@ -132,6 +132,14 @@ def prepare(module: str, workdir: Path, files: list[str] | None = None) -> None:
     write_text_atomic(py, replace_table(py.read_text(), mutmut_table(only, selection)))
     os.utime(py, (st.st_atime, st.st_mtime))
     write_json_atomic(listing, now)
+    # mutmut's cache takes a file copied unmutated into mutants/ (left out of an earlier run's
+    # --mutate) as up to date; a file to mutate without results is copied anew so it gets mutants
+    for pattern in only:
+        for src in sorted(REPO.glob(pattern)):
+            rel = src.relative_to(REPO)
+            copy = workdir / "mutants" / rel
+            if src.suffix == ".py" and copy.exists() and not copy.with_name(copy.name + ".meta").exists():
+                copy.unlink()
     # mutmut puts mutants/ first on sys.path; made before mutmut starts, so that no import system
     # cache remembers it as missing
     (workdir / "mutants").mkdir(exist_ok=True)
@@ -183,7 +191,9 @@ MAX_DIFFS = 150
 
 
 def write_survivors(module: str, workdir: Path, st: dict[str, str]) -> list[str]:
-    names = [n for n, s in st.items() if s not in ("killed", "timeout")]
+    # the real survivors get their diffs first; mutants not checked yet (a stopped run) last
+    names = sorted((n for n, s in st.items() if s not in ("killed", "timeout")),
+                   key=lambda n: st[n] == "not checked")
     parts = []
     for n in names[MAX_DIFFS:]:
         parts.append(f"## {n}: {st[n]}  (no diff: more than {MAX_DIFFS} survivors; `mutmut show {n}`)\n")
