@@ -104,7 +104,7 @@ def beta_map(tab, slice_id, out_png):
     if np.isfinite(E).any():
         pe = _cells(ax2, omegas, amps, E, cmap="magma_r", vmin=0)
         fig.colorbar(pe, ax=ax2, label="1σ error of β (fit and sampling)  (1/d)")
-    _frame(ax2, tab, "uncertainty of β (1σ, fit residuals and 10 blocks in quadrature)")
+    _frame(ax2, tab, "1σ error of β (one scene: fit ⊕ 10 blocks; seed ensemble: combined)")
     save_png(fig, out_png)
 
 
