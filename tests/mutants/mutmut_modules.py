@@ -66,7 +66,12 @@ DESELECT: dict[str, list[str]] = {
         "test_scene_table_is_the_same_from_two_working_directories",     # subprocesses
         "test_aggregate_on_a_path_without_the_campaign_is_an_error",     # subprocess
         "test_impossible_scenes_are_refused_before_any_job_with_the_scene_named",  # subprocesses
-    )] + ["tests/test_seeds.py::test_the_cli_refuses_a_bad_band_with_one_line"],  # a subprocess
+    )] + ["tests/test_seeds.py::test_the_cli_refuses_a_bad_band_with_one_line",  # a subprocess
+          # 6-13 s each (the 7548-scene default campaign, 10 000 scenes): 45 s per surviving
+          # mutant of every grid or config function; the unit tests cover the same code in ms
+          "tests/test_seeds.py::test_default_campaign_has_seed_ensembles_on_a_strip_only",
+          "tests/test_campaign.py::test_default_config_and_test_configs_validate",
+          "tests/test_campaign.py::test_ten_thousand_reference_scenes_make_at_most_a_hundred_cluster_jobs"],
 }
 
 #: copied into each working directory (what the tests read besides analysis/ and tests/)
