@@ -42,7 +42,9 @@ MODULES: dict[str, tuple[list[str], list[str]]] = {
     "stats": (["analysis/stats.py"], ["tests/test_stats.py"]),
     "beta": (["analysis/beta.py"], ["tests/test_beta.py"]),
     "io": (["analysis/io.py"], ["tests/test_io.py"]),
-    "maps": (["analysis/maps.py", "analysis/maps/*"], ["tests/test_maps.py"]),
+    # the maps stage: the numerics (maps) and the tables behind every figure and verdict
+    "maps": (["analysis/maps.py", "analysis/map_tables.py"],
+             ["tests/test_maps.py", "tests/test_map_tables.py", "tests/test_seeds.py"]),
     "scene": (["analysis/scene.py"], ["tests/test_scene.py", "tests/test_scene_canon.py"]),
     "campaign": (["analysis/campaign.py", "analysis/campaign/*"],
                  ["tests/test_campaign.py", "tests/test_campaign_units_records.py",
@@ -72,6 +74,8 @@ DESELECT: dict[str, list[str]] = {
           "tests/test_seeds.py::test_default_campaign_has_seed_ensembles_on_a_strip_only",
           "tests/test_campaign.py::test_default_config_and_test_configs_validate",
           "tests/test_campaign.py::test_ten_thousand_reference_scenes_make_at_most_a_hundred_cluster_jobs"],
+    "maps": ["tests/test_seeds.py::test_the_cli_refuses_a_bad_band_with_one_line",  # a subprocess
+             "tests/test_seeds.py::test_default_campaign_has_seed_ensembles_on_a_strip_only"],  # 13 s
 }
 
 #: copied into each working directory (what the tests read besides analysis/ and tests/)
