@@ -300,3 +300,101 @@ def test_the_default_check_uses_the_memory_limit_of_the_config():
         load(grid)
     assert "memory" in str(info.value)
     assert len(load(grid, limits={"memory_gb": 1e6}).rows) == 1
+
+
+# --------------------------------------------------------------------------- mutation survivors (issue 18)
+
+# a schema with only the defaults load_campaign needs, so load_campaign's own checks are reached
+NO_SCHEMA = {"properties": {"figures": {"default": {"trajectories": {"periods": 4, "samples_per_period": 100}}},
+                            "limits": {"default": {"memory_gb": 16}}}}
+
+
+def own_error(config) -> ConfigError:
+    with pytest.raises(ConfigError) as info:
+        G.load_campaign(config, schema=NO_SCHEMA)
+    return info.value
+
+
+def test_a_grid_description_is_not_a_column():
+    plain = load({"name": "g", "N": 8, "omega": [1.0, 1.1]})
+    described = load({"name": "g", "description": "two omegas", "N": 8, "omega": [1.0, 1.1]})
+    assert described.ids() == plain.ids() == [
+        "reference/N~8_e~0.95_e_wall~0.95/omega~1_a~2_seed~1",
+        "reference/N~8_e~0.95_e_wall~0.95/omega~1.1_a~2_seed~1"]
+
+
+def test_errors_of_load_campaign_show_the_value_that_was_refused():
+    base = cfg()
+    e = own_error({**base, "grids": [{"name": "g", "colour": "red"}]})
+    assert (e.field, e.value) == ("grids[0].colour", "red") and "got 'red';" in str(e)
+    e = own_error({**base, "grids": [{"name": "g", "points": [{"colour": "red"}]}]})
+    assert (e.field, e.value) == ("grids[0].points[0].colour", "red")
+    e = own_error({**base, "grids": [{"name": "g", "omega": 1.0, "points": [{"omega": 1.1}]}]})
+    assert (e.field, e.value) == ("grids[0].points[0].omega", 1.1)
+    e = own_error({**base, "grids": [{"name": "g", "seed": {"start": 1, "stop": 1000, "num": 1000},
+                                      "N": {"start": 6, "stop": 1000, "num": 300}}]})
+    assert (e.field, e.value) == ("grids[0]", f"{1000 * 300} scenes")
+    assert str(e) == ("campaign config: grids[0]: got '300000 scenes'; "
+                      "allowed: a grid of at most 200000 scenes")
+    e = own_error({**base, "trajectories": [{"colour": "red"}]})
+    assert (e.field, e.value, e.allowed) == ("trajectories[0].colour", "red", "a column: " + ", ".join(G.COLUMNS))
+    assert e.allowed.startswith("a column: geometry, N, omega, a, e, e_wall, ")
+
+
+def test_a_bad_range_in_a_grid_names_the_grid_column():
+    e = own_error({**cfg(), "grids": [{"name": "g", "omega": {"start": 0.5, "stop": 1.0, "step": 0}}]})
+    assert (e.field, e.value, e.allowed) == ("grids[0].omega.step", 0, "a number > 0")
+
+
+def test_a_grid_of_exactly_the_scene_limit_is_accepted(monkeypatch):
+    monkeypatch.setattr(G, "MAX_SCENES_PER_GRID", 4)
+    assert len(load({"name": "g", "N": 8, "omega": [1.0, 1.1], "a": [2.0, 2.5]}).rows) == 4
+    e = error({"name": "g", "N": 8, "omega": [1.0, 1.1], "a": [2.0, 2.5], "points": [{"seed": 1}, {"seed": 2}]})
+    assert (e.field, e.value, e.allowed) == ("grids[0]", "8 scenes", "a grid of at most 4 scenes")
+
+
+def test_a_band_that_keeps_nothing_is_named_with_its_bounds():
+    band = {"Gamma": {"min": 100.0}}
+    e = error({"name": "g", "N": 8, "omega": [1.0, 1.1], "where": band})
+    assert (e.field, e.value, e.allowed) == ("grids[0].where", band,
+                                             "a band that keeps at least one point of the grid")
+
+
+def test_bad_bands_are_named():
+    for spec in ({}, [1], "Gamma"):
+        with pytest.raises(ConfigError) as info:
+            G._band("grids[2]", spec)
+        assert (info.value.field, info.value.value, info.value.allowed) == (
+            "grids[2].where", spec, "a mapping of Gamma, a_omega to {min, max}"), spec
+    with pytest.raises(ConfigError) as info:
+        G._band("grids[2]", {"gamma": {"min": 1.0}})
+    assert (info.value.field, info.value.value, info.value.allowed) == (
+        "grids[2].where.gamma", {"min": 1.0}, "one of Gamma, a_omega")
+    assert str(info.value) == ("campaign config: grids[2].where.gamma: got {'min': 1.0}; "
+                               "allowed: one of Gamma, a_omega")
+
+
+def test_maps_seeds_are_per_cell():
+    # one seed in each cell (N, omega, a): accepted although the grid holds two seeds
+    camp = load({"name": "m", "use": ["maps"], "N": 8, "points": [{"omega": 1.0, "seed": 1}, {"omega": 1.1, "seed": 2}]})
+    assert [(r.scene.omega, r.scene.seed) for r in camp.rows] == [(1.0, 1), (1.1, 2)]
+    e = error({"name": "m", "use": ["maps"], "N": 8, "omega": 1.0, "seed": [1, 2]})
+    assert (e.field, e.value) == ("grids[0].seed", [1, 2])
+    assert e.allowed == ("one seed per cell, or initial: random: the seed only enters through a random "
+                         "initial state, so the seeds of a touching column are copies, not samples")
+
+
+def test_map_slices_skip_lammps_rows_before_reference_rows():
+    camp = G.load_campaign(cfg({"name": "m", "use": ["maps"], "N": 8, "solver": ["lammps", "reference"],
+                                "omega": [1.0, 1.1], "a": [2.0, 2.5]}), SCHEMA, check=lambda s: None)
+    assert [r.scene.solver for r in camp.rows][:4] == ["lammps"] * 4
+    assert camp.map_slices() == ["N~8_e~0.95_e_wall~0.95"]
+
+
+def test_a_range_from_any_mapping_is_shown_as_a_plain_dict():
+    from collections import OrderedDict
+
+    e = error({"name": "g", "N": 8, "omega": OrderedDict(start=-1, stop=1, num=3)})
+    assert e.field == "grids[0].omega"
+    assert repr(e.value) == "-1.0 (from the range {'start': -1, 'stop': 1, 'num': 3})"
+    assert repr(G._FromSpec(5.0, [1.0, 5.0])) == "5.0 (from the list [1.0, 5.0])"
