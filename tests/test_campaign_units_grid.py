@@ -398,3 +398,14 @@ def test_a_range_from_any_mapping_is_shown_as_a_plain_dict():
     assert e.field == "grids[0].omega"
     assert repr(e.value) == "-1.0 (from the range {'start': -1, 'stop': 1, 'num': 3})"
     assert repr(G._FromSpec(5.0, [1.0, 5.0])) == "5.0 (from the list [1.0, 5.0])"
+
+
+def test_base_numbers_are_canonical_like_the_grid_values():
+    # omega 0.1 + 0.2 in the base and omega 0.3 in a grid are one scene, one identifier, one row
+    base = {**BASE, "omega": 0.1 + 0.2, "reference": {"tc": 0.1 + 0.2}}
+    camp = load({"name": "g", "N": 8}, {"name": "h", "N": 8, "omega": 0.3, "reference_tc": 0.3}, base=base)
+    assert [(r.scene_id, r.grids) for r in camp.rows] == [
+        ("reference/N~8_e~0.95_e_wall~0.95/omega~0.3_a~2_seed~1", ("g", "h"))]
+    assert camp.rows[0].scene.omega == 0.3 and camp.rows[0].scene.reference.tc == 0.3
+    assert camp.base_scene.omega == 0.3 and camp.base_scene.reference.tc == 0.3
+    assert camp.rows[0].values["omega"] == 0.3

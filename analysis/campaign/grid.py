@@ -388,7 +388,7 @@ def load_campaign(config: Mapping, schema: Mapping | str | Path | None = None, *
 
     config = resolve_data(config, schema=SCHEMA if schema is None else schema)
     name = config["campaign"]
-    base = dict(config.get("base") or {})
+    base = _canonical_base(config.get("base") or {})
     try:
         base_scene = Scene.from_dict(base)
     except SceneError as exc:
@@ -433,6 +433,18 @@ def load_campaign(config: Mapping, schema: Mapping | str | Path | None = None, *
         except SceneError as exc:
             raise ConfigError(f"scene {sid}: {exc.field}", exc.value, exc.allowed) from None
     return camp
+
+
+def _canonical_base(base: Mapping) -> dict:
+    """The base with the numbers of its columns canonical, as a grid's values are: a scene taken
+    from the base and the same scene set by a grid are one scene, with one identifier."""
+    out = dict(base)
+    for k, v in base.items():
+        if k in TOP_COLUMNS:
+            out[k] = _canonical_value(k, v)
+        elif k in ("reference", "lammps") and isinstance(v, Mapping):
+            out[k] = {s: _canonical_value(f"{k}_{s}", x) if f"{k}_{s}" in COLUMNS else x for s, x in v.items()}
+    return out
 
 
 def runnable_check(config: Mapping) -> Callable[[Scene], None]:
