@@ -92,6 +92,8 @@ def test_trajectory_table_is_long_form_and_skips_failed_runs(tmp_path):
     assert sorted(zip(sa["t"], sa["bead"], sa["z"])) == [(0.0, "z1", 0.5), (0.0, "z2", 1.5),
                                                           (0.1, "z1", 0.6), (0.1, "z2", 1.7)]
     assert sorted(sa["plate"]) == [0.1, 0.1, 0.2, 0.2]
+    assert out["t"].dtype == float and out["z"].dtype == float  # a failed run's empty CSV adds no text column
+    assert out.index.tolist() == [0, 1, 2, 3, 0, 1]  # each run's own rows
     none = T.trajectory_table([f], ["F"])
     assert none.empty and list(none.columns) == ["label", "trajectory", "t", "plate", "bead", "z"]
 
@@ -213,6 +215,16 @@ def test_combine_seeds_prop_error_wins_and_one_ok_run_among_failures():
     assert all(math.isnan(y[c]) for c in ("beta", "beta_prop_err", "beta_seed_sem", "regime_share"))
     z = out.loc["z2"]  # a run without beta does not count as a seed
     assert (z["n_runs"], z["n_seeds"], z["beta"]) == (2, 1, 0.05)
+    # the regime is the mode over the runs that count: not a failed run's, not a run without beta
+    rows = [_run("m1", 1, 2, 0.03, 0.004, seed=1, initial="random", regime="T"),
+            _run("m2", 1, 2, 0.03, 0.004, seed=2, initial="random", regime="irregular"),
+            _run("m3", 1, 2, 0.03, 0.004, seed=3, initial="random", regime="irregular"),
+            dict(_run("m4", 1, 2, seed=4, initial="random", status="failed"), regime="T"),
+            _run("m5", 1, 2, np.nan, 0.004, seed=5, initial="random", regime="T"),
+            _run("m6", 1, 2, np.nan, 0.004, seed=6, initial="random", regime="T")]
+    m = T.combine_seeds(pd.DataFrame(rows)).iloc[0]
+    assert (m["regime"], m["n_runs"], m["n_seeds"]) == ("irregular", 6, 3)
+    assert m["regime_share"] == pytest.approx(2 / 3)
     assert T.combine_seeds(None) is None
     empty = pd.DataFrame(columns=["omega", "a"])
     assert T.combine_seeds(empty) is empty
@@ -456,6 +468,8 @@ def test_map_table_a_maximum_without_a_wavelength_is_not_counted():
     c = tab.loc["c11"]
     assert c["is_max"] and not c["on_edge"] and c["lambda"] == math.inf and not c["counted"]
     assert c["omega_step"] == pytest.approx(0.1) and c["a_step"] == 0.5
+    two = T.map_table(pd.DataFrame([_run("p", 0.9, 1.0), _run("q", 1.3, 1.75)]), None, SLICE)
+    assert two["omega_step"].tolist() == pytest.approx([0.4, 0.4]) and two["a_step"].tolist() == [0.75, 0.75]
     one = T.map_table(pd.DataFrame(rows[:1]), None, SLICE)  # one cell: no grid step
     assert math.isnan(one["omega_step"].item()) and math.isnan(one["a_step"].item())
 
@@ -513,6 +527,8 @@ def test_significant_cells_need_beta_above_two_errors_status_ok_and_a_finite_lam
         status=["ok", "ok", "ok", "failed", "ok", "ok"],
         **{"lambda": [TWO_PI / 0.03, math.inf, TWO_PI / 0.0021, TWO_PI / 0.03, math.nan, math.inf]}))
     assert T.significant_cells(cells).index.tolist() == [0, 2]  # 0.002 = 2 errors is not above
+    cells.loc[1, "lambda"] = TWO_PI / 0.002  # even with a number in the lambda column
+    assert T.significant_cells(cells).index.tolist() == [0, 2]
     assert T.significant_cells(None) is None
     assert T.significant_cells(cells.iloc[:0]).empty
 
@@ -725,3 +741,15 @@ def test_profile_columns_need_two_profiles_of_one_length():
     out = T._profile_columns(short, short)
     assert math.isnan(out["reference_exp_intercept"]) and math.isnan(out["lammps_exp_p"])
     assert out["profile_dof"] == 3 and out["worst_bead"] == 1
+
+
+def test_fit_rows_leave_out_points_without_a_wavelength():
+    pts = _maxima([2.0, 2.5, 3.0, 3.5, 4.0], [1.0] * 5, "f/2", noise=[1.0, -2.0, 0.5, 1.5, 0.0])
+    pts.loc[4, "lambda"] = math.inf
+    extra = [("mine", pts.assign(**{"lambda": [1.0, math.nan, math.nan, 2.0, math.inf]}))]
+    rows = T._fit_rows(pts, "a", 3, extra)
+    assert [(r["group"], r["n"]) for r in rows] == [("all maxima", 4), ("branch f/2", 4), ("mine", 2)]
+    assert rows[2]["slope"] is None and rows[2]["x"] == "a" and rows[2]["x_intercept"] is None
+    f = pts.iloc[:4]
+    _check_weighted_line(rows[0], f["a"].to_numpy(), f["lambda"].to_numpy(), f["lambda_err"].to_numpy())
+    assert T._fit_rows(pts.iloc[:0], "a", 3) == []
