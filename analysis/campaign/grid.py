@@ -231,7 +231,6 @@ def _scene_or_error(where: str, data: Mapping, values: Mapping, specs: Mapping |
 
 def expand_grid(index: int, grid: Mapping, base: Mapping, base_scene: Scene) -> list[tuple[Scene, dict]]:
     """Scenes of one grid (before deduplication), each with its column values."""
-    name = grid.get("name", f"grid{index}")
     where = f"grids[{index}]"
     cols = {k: v for k, v in grid.items() if k not in ("name", "use", "points", "description", "where")}
     band = _band(where, grid.get("where"))
