@@ -174,7 +174,7 @@ def test_combine_seeds_keeps_a_single_run_cell_and_combines_several():
     rows = [_run("one", 1.0, 2.0, 0.021, 0.003, beta_err=0.0011),
             _run("s1", 1.1, 2.0, 0.030, 0.004, seed=1, initial="random", regime="T", beta_err=0.001),
             _run("s2", 1.1, 2.0, 0.034, 0.002, seed=2, initial="random", regime="2T", beta_err=0.002),
-            _run("s3", 1.1, 2.0, 0.026, 0.003, seed=3, initial="random", regime="T", beta_err=np.nan),
+            _run("s3", 1.1, 2.0, 0.025, 0.003, seed=3, initial="random", regime="T", beta_err=np.nan),
             _run("s4", 1.1, 2.0, 0.099, 0.003, seed=0, initial="random", status="failed")]
     out = T.combine_seeds(pd.DataFrame(rows))
     assert out["scene_id"].tolist() == ["one", "s1"]  # cells in their order; the lowest ok seed names it
@@ -182,7 +182,7 @@ def test_combine_seeds_keeps_a_single_run_cell_and_combines_several():
     assert (one["beta"], one["beta_total_err"], one["beta_err"]) == (0.021, 0.003, 0.0011)
     assert (one["n_runs"], one["n_seeds"], one["regime_share"], one["beta_prop_err"]) == (1, 1, 1.0, 0.003)
     assert math.isnan(one["beta_seed_sem"])
-    b, E = np.array([0.030, 0.034, 0.026]), np.array([0.004, 0.002, 0.003])
+    b, E = np.array([0.030, 0.034, 0.025]), np.array([0.004, 0.002, 0.003])  # mean != median
     prop, sem = np.sqrt(np.sum(E**2)) / 3, np.std(b, ddof=1) / np.sqrt(3)
     assert c["beta"] == pytest.approx(b.mean(), rel=1e-12)
     assert c["beta_prop_err"] == pytest.approx(prop, rel=1e-12)
@@ -226,6 +226,13 @@ def test_combine_seeds_prop_error_wins_and_one_ok_run_among_failures():
     assert (m["regime"], m["n_runs"], m["n_seeds"]) == ("irregular", 6, 3)
     assert m["regime_share"] == pytest.approx(2 / 3)
     assert T.combine_seeds(None) is None
+    # cells keep the order they come in; a run's NaN total error adds nothing to the propagated one
+    rows = [_run("b1", 2.0, 3.0, 0.03, 0.004, seed=1, initial="random"),
+            _run("b2", 2.0, 3.0, 0.03, np.nan, seed=2, initial="random"),
+            _run("a1", 1.0, 2.0, 0.02, 0.002)]
+    out = T.combine_seeds(pd.DataFrame(rows))
+    assert out["scene_id"].tolist() == ["b1", "a1"] and out.index.tolist() == [0, 1]
+    assert out.iloc[0]["beta_prop_err"] == pytest.approx(0.004 / 2, rel=1e-12)
     empty = pd.DataFrame(columns=["omega", "a"])
     assert T.combine_seeds(empty) is empty
 
@@ -470,6 +477,9 @@ def test_map_table_a_maximum_without_a_wavelength_is_not_counted():
     assert c["omega_step"] == pytest.approx(0.1) and c["a_step"] == 0.5
     two = T.map_table(pd.DataFrame([_run("p", 0.9, 1.0), _run("q", 1.3, 1.75)]), None, SLICE)
     assert two["omega_step"].tolist() == pytest.approx([0.4, 0.4]) and two["a_step"].tolist() == [0.75, 0.75]
+    other = T.map_table(pd.DataFrame([_run("p", 0.9, 1.0, N=12, e=0.9, e_wall=0.8)]), None, "N~12_e~0.9_e_wall~0.8")
+    assert (other["N"].item(), other["e"].item(), other["e_wall"].item()) == (12, 0.9, 0.8)
+    assert other["slice"].item() == "N~12_e~0.9_e_wall~0.8"
     one = T.map_table(pd.DataFrame(rows[:1]), None, SLICE)  # one cell: no grid step
     assert math.isnan(one["omega_step"].item()) and math.isnan(one["a_step"].item())
 
@@ -564,6 +574,7 @@ def test_lambda_fit_table_lines_per_group_against_numpy():
     bad = _maxima([4.0], [1.0], "f/4").assign(**{"lambda": math.nan})  # no wavelength: left out
     maxima = pd.concat([f2, f4, bad], ignore_index=True)
     out = T.lambda_fit_table(maxima)
+    assert list(out.columns) == ["x", "group", "n", "slope", "slope_err", "intercept", "intercept_err", "x_intercept", "x_intercept_err", "chi2_red", "weighted", "cov", "rel_scatter"]
     assert out[["x", "group"]].values.tolist() == [
         ["a", "all maxima"], ["a", "branch f/2"], ["a", "branch f/4"],
         ["a_omega", "all maxima"], ["a_omega", "branch f/2"], ["a_omega", "branch f/4"]]
@@ -606,6 +617,9 @@ def test_lambda_fit_table_line_through_every_significant_cell_and_unweighted_fit
     # maxima and cells together: the cells' line comes after each x's maxima lines
     both = T.lambda_fit_table(_maxima([2.0, 2.5, 3.0], [1.0, 1.1, 0.9], "f/2"), cells)
     assert both["group"].tolist() == ["all maxima", "branch f/2", T.ALL_CELLS] * 2
+    assert np.isfinite(both["slope"]).all() and (both["n"] == [3, 3, 5] * 2).all()  # 3 points make a line
+    few = T.lambda_fit_table(_maxima([2.0, 2.5], [1.0, 1.1], "f/2"))
+    assert list(few.columns) == ["x", "group", "n", "slope", "slope_err", "intercept", "intercept_err", "x_intercept", "x_intercept_err", "chi2_red", "weighted"] and few["slope"].isna().all()
 
 
 def test_line_of_rebuilds_the_fit_of_a_row():
@@ -655,9 +669,12 @@ def test_atlas_table_the_two_part_criterion_per_scene():
     assert a["solid_gap_mean"] == pytest.approx(0.1) and a["upper_gap_mean"] == pytest.approx(0.8)
     assert a["sigma_ratio"] == pytest.approx(8.0 / np.mean([2.0, 3.0, 4.0, 5.0]))
     assert (a["regime"], a["beta"], a["beta_total_err"]) == ("2T", 0.02, 0.002)
+    assert (a["N"], a["e"], a["e_wall"], a["omega"], a["a"], a["status"]) == (8, 0.9, 0.95, 1.0, 2.0, "ok")
+    assert r.loc["F", "status"] == "failed" and r.loc["C", "N"] == 12
     b = r.loc["B"]
     assert b["n_solid"] == 7 and b["two_part"] == False  # noqa: E712  nothing above the solid part
     for sid in ("F", "C"):
+        assert r.loc[sid, ["solid_fraction", "solid_gap_mean", "upper_gap_mean", "sigma_ratio"]].isna().all()
         assert r.loc[sid, "two_part"] is None and pd.isna(r.loc[sid, "n_solid"])
     # the criterion's settings reach it
     strict = T.atlas_table(scenes, pd.DataFrame(profs), ["atlas"], solid_gap=0.05).set_index("scene_id")
@@ -726,6 +743,20 @@ def test_crosscheck_table_pairs_the_solvers_and_compares_beta_and_profiles():
     assert z["delta_beta"] == 0.0 and z["delta_beta_err"] == 0.0 and math.isnan(z["z_score"])
     assert math.isnan(z["profile_chi2"])  # no profiles
     assert pd.isna(r.loc["l3", "reference_scene"]) and pd.isna(r.loc["l3", "delta_beta"])  # no reference run
+    assert list(out.columns) == T.CROSS_KEYS + [
+        "lammps_scene", "lammps_status", "lammps_beta", "lammps_beta_err", "lammps_regime", "lammps_kn",
+        "lammps_normal", "lammps_wall_seconds", "lammps_error", "reference_scene", "reference_status",
+        "reference_beta", "reference_beta_err", "reference_regime", "reference_wall_seconds", "delta_beta",
+        "delta_beta_err", "z_score", "profile_chi2", "profile_dof", "profile_p", "worst_bead", "worst_z",
+        "reference_sigma_top", "reference_sigma_top_err", "lammps_sigma_top", "lammps_sigma_top_err",
+        "reference_exp_intercept", "lammps_exp_intercept", "reference_exp_p", "lammps_exp_p"]
+    assert (x["lammps_status"], x["lammps_regime"], x["lammps_normal"], x["reference_status"]) == (
+        "ok", "irregular", "hooke", "ok")
+    assert x["reference_regime"] == "irregular" and pd.isna(x["lammps_error"]) and f["lammps_error"].startswith("Sim")
+    assert x["lammps_exp_intercept"] == pytest.approx(_expected_exp(sorted(pl, key=lambda p: p["bead"]))[1])
+    assert x["reference_exp_p"] == pytest.approx(_expected_exp(pr)[4], rel=1e-9)
+    assert T.CROSS_KEYS == ["N", "omega", "a", "e", "e_wall", "seed", "transient", "measure",
+                            "samples_per_period", "plate_law"]
 
 
 def test_profile_columns_need_two_profiles_of_one_length():
@@ -753,3 +784,16 @@ def test_fit_rows_leave_out_points_without_a_wavelength():
     f = pts.iloc[:4]
     _check_weighted_line(rows[0], f["a"].to_numpy(), f["lambda"].to_numpy(), f["lambda_err"].to_numpy())
     assert T._fit_rows(pts.iloc[:0], "a", 3) == []
+    assert rows[2] == dict(x="a", group="mine", n=2, slope=None, slope_err=None, intercept=None, intercept_err=None,
+                           x_intercept=None, x_intercept_err=None, chi2_red=None, weighted=None)
+
+
+@pytest.mark.parametrize("col", ["solver", "N", "e", "e_wall", "omega", "a", "transient", "measure",
+                                 "samples_per_period", "plate_law", "initial_gap", "width", "geometry",
+                                 "reference_dt", "lammps_kn"])
+def test_touching_runs_that_differ_in_a_physics_column_are_two_runs(col):
+    base = dict(initial_gap=0.0, width=1.0, geometry="column", reference_dt=1e-3)
+    one, two = _run("t1", 1, 2, seed=1, **base), _run("t2", 1, 2, seed=2, **base)
+    assert T._distinct_runs(pd.DataFrame([one, two]))["scene_id"].tolist() == ["t1"]
+    two[col] = "other" if isinstance(two[col], str) else two[col] * 2 + 1
+    assert T._distinct_runs(pd.DataFrame([one, two]))["scene_id"].tolist() == ["t1", "t2"]
