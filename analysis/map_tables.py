@@ -414,6 +414,9 @@ def atlas_answer(atlas) -> dict:
 
 CROSS_KEYS = ["N", "omega", "a", "e", "e_wall", "seed", "transient", "measure", "samples_per_period",
               "plate_law"]
+#: Scene columns a pair must also share where the table has them (a grid may list several initial
+#: states or gaps: each LAMMPS run is compared with the reference run of its own initial state).
+CROSS_EXTRA_KEYS = ["initial", "initial_gap", "width", "geometry"]
 
 
 def _profile_columns(prof_ref, prof_lmp) -> dict:
@@ -446,12 +449,13 @@ def crosscheck_table(scenes, grids, profiles=None):
     import pandas as pd
 
     df = scenes[in_grids(scenes, grids)]
+    keys = CROSS_KEYS + [c for c in CROSS_EXTRA_KEYS if c in df]
     profs = _profiles_by_scene(profiles)
     out = []
-    for key, g in df.groupby(CROSS_KEYS, sort=True):
+    for key, g in df.groupby(keys, sort=True, dropna=False):
         ref = g[g["solver"] == "reference"]
         for _, l in g[g["solver"] == "lammps"].iterrows():
-            rec = dict(zip(CROSS_KEYS, key))
+            rec = dict(zip(keys, key))
             rec.update(lammps_scene=l["scene_id"], lammps_status=l["status"], lammps_beta=l["beta"],
                        lammps_beta_err=l["beta_total_err"], lammps_regime=l["regime"],
                        lammps_kn=l["lammps_kn"], lammps_normal=l["lammps_normal"],

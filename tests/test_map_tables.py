@@ -743,7 +743,7 @@ def test_crosscheck_table_pairs_the_solvers_and_compares_beta_and_profiles():
     assert z["delta_beta"] == 0.0 and z["delta_beta_err"] == 0.0 and math.isnan(z["z_score"])
     assert math.isnan(z["profile_chi2"])  # no profiles
     assert pd.isna(r.loc["l3", "reference_scene"]) and pd.isna(r.loc["l3", "delta_beta"])  # no reference run
-    assert list(out.columns) == T.CROSS_KEYS + [
+    assert list(out.columns) == T.CROSS_KEYS + ["initial"] + [  # the extra keys the table has
         "lammps_scene", "lammps_status", "lammps_beta", "lammps_beta_err", "lammps_regime", "lammps_kn",
         "lammps_normal", "lammps_wall_seconds", "lammps_error", "reference_scene", "reference_status",
         "reference_beta", "reference_beta_err", "reference_regime", "reference_wall_seconds", "delta_beta",
@@ -757,6 +757,7 @@ def test_crosscheck_table_pairs_the_solvers_and_compares_beta_and_profiles():
     assert x["reference_exp_p"] == pytest.approx(_expected_exp(pr)[4], rel=1e-9)
     assert T.CROSS_KEYS == ["N", "omega", "a", "e", "e_wall", "seed", "transient", "measure",
                             "samples_per_period", "plate_law"]
+    assert T.CROSS_EXTRA_KEYS == ["initial", "initial_gap", "width", "geometry"]
 
 
 def test_profile_columns_need_two_profiles_of_one_length():
@@ -797,3 +798,22 @@ def test_touching_runs_that_differ_in_a_physics_column_are_two_runs(col):
     assert T._distinct_runs(pd.DataFrame([one, two]))["scene_id"].tolist() == ["t1"]
     two[col] = "other" if isinstance(two[col], str) else two[col] * 2 + 1
     assert T._distinct_runs(pd.DataFrame([one, two]))["scene_id"].tolist() == ["t1", "t2"]
+
+
+def test_crosscheck_pairs_only_runs_of_one_initial_state():
+    """A cross-check grid may list initial: [touching, random] (or several initial gaps); the
+    LAMMPS run of each initial state is compared with the reference run of that state."""
+    rows = [_run("r-touch", 0.9, 2.0, 0.030, 0.001, grids="cross"),
+            _run("r-rand", 0.9, 2.0, 0.050, 0.001, grids="cross", initial="random"),
+            _run("r-rand2", 0.9, 2.0, 0.060, 0.001, grids="cross", initial="random", initial_gap=0.3),
+            _run("l-rand2", 0.9, 2.0, 0.061, 0.001, grids="cross", initial="random", initial_gap=0.3,
+                 solver="lammps"),
+            _run("l-rand", 0.9, 2.0, 0.051, 0.001, grids="cross", initial="random", solver="lammps"),
+            _run("l-touch", 0.9, 2.0, 0.031, 0.001, grids="cross", solver="lammps")]
+    rows = [dict(r, initial_gap=r.get("initial_gap", 0.5), width=100.0, geometry="column1d") for r in rows]
+    out = T.crosscheck_table(pd.DataFrame(rows), ["cross"])
+    pairs = dict(zip(out["lammps_scene"], out["reference_scene"]))
+    assert pairs == {"l-touch": "r-touch", "l-rand": "r-rand", "l-rand2": "r-rand2"}
+    assert out["delta_beta"].tolist() == pytest.approx([0.001] * 3)
+    assert set(zip(out["lammps_scene"], out["initial"], out["initial_gap"])) == {
+        ("l-touch", "touching", 0.5), ("l-rand", "random", 0.5), ("l-rand2", "random", 0.3)}
