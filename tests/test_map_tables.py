@@ -572,7 +572,8 @@ def test_lambda_fit_table_lines_per_group_against_numpy():
     f2 = _maxima([2.0, 2.5, 3.0, 3.5], [1.0, 1.1, 0.9, 1.2], "f/2", noise=[1.0, -2.0, 0.5, 1.5])
     f4 = _maxima([2.0, 2.5], [1.3, 1.4], "f/4")
     bad = _maxima([4.0], [1.0], "f/4").assign(**{"lambda": math.nan})  # no wavelength: left out
-    maxima = pd.concat([f2, f4, bad], ignore_index=True)
+    gone = _maxima([4.5], [1.0], "unassigned").assign(**{"lambda": math.inf})  # a branch of none: no row
+    maxima = pd.concat([f2, f4, bad, gone], ignore_index=True)
     out = T.lambda_fit_table(maxima)
     assert list(out.columns) == ["x", "group", "n", "slope", "slope_err", "intercept", "intercept_err", "x_intercept", "x_intercept_err", "chi2_red", "weighted", "cov", "rel_scatter"]
     assert out[["x", "group"]].values.tolist() == [
@@ -817,3 +818,11 @@ def test_crosscheck_pairs_only_runs_of_one_initial_state():
     assert out["delta_beta"].tolist() == pytest.approx([0.001] * 3)
     assert set(zip(out["lammps_scene"], out["initial"], out["initial_gap"])) == {
         ("l-touch", "touching", 0.5), ("l-rand", "random", 0.5), ("l-rand2", "random", 0.3)}
+
+
+def test_crosscheck_pairs_runs_whose_key_column_is_empty_for_both():
+    rows = [_run("r", 0.9, 2.0, 0.030, 0.001, grids="cross", initial_gap=np.nan),
+            _run("l", 0.9, 2.0, 0.031, 0.001, grids="cross", initial_gap=np.nan, solver="lammps")]
+    out = T.crosscheck_table(pd.DataFrame(rows), ["cross"])
+    assert out["lammps_scene"].tolist() == ["l"] and out["reference_scene"].tolist() == ["r"]
+    assert out["delta_beta"].item() == pytest.approx(0.001)
