@@ -114,11 +114,6 @@ SEED_RULE = ("β of a cell is the mean over its k runs (seeds, random initial ga
              "counts once), with error max(sample standard error of the mean, √(Σ Eᵢ²)/k), Eᵢ each "
              "run's own total error; a cell of one run keeps that run's β and error")
 
-#: Columns that say which scene a run is, not what it computes: equal touching runs that differ
-#: only in these are one run (a touching column starts the same for every seed).
-_NOT_PHYSICS = {"scene_id", "grids", "seed", "scene", "result_file"}
-
-
 def _distinct_runs(g):
     """The runs of one cell, with touching runs that differ only in their seed counted once
     (the lowest seed kept): their initial state is the same, so they are copies, not samples."""
