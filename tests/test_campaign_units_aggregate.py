@@ -137,3 +137,19 @@ def test_aggregate_reads_results_in_the_current_directory_by_default(tmp_path, m
     scenes, _ = A.aggregate(cp)
     assert list(scenes["status"]) == ["ok"] + ["missing"] * (len(cp.rows) - 1)
     assert scenes["result_file"].iloc[0] == str(A.result_path("results", "t", cp.rows[0].scene_id))
+
+
+def test_a_record_filed_under_another_scene_id_is_stale(tmp_path):
+    cp = camp()
+    r0, r1 = cp.rows[0], cp.rows[1]
+    rec = write(tmp_path, r0)
+    other = A.result_path(tmp_path, "t", r1.scene_id)
+    other.parent.mkdir(parents=True, exist_ok=True)
+    # r0's record (its scene and id) copied where r1's belongs, then r1's scene put in: right scene, wrong id
+    from analysis.campaign.records import make_record
+
+    moved = make_record(status="ok", campaign="t", scene_id=r0.scene_id, scene=r1.scene, result=result(r1.scene.N),
+                        error=None, provenance=PROV)
+    write_json_atomic(other, moved)
+    scenes, _ = A.aggregate(cp, tmp_path)
+    assert list(scenes["status"][:2]) == ["ok", "stale"] and rec["scene_id"] == r0.scene_id

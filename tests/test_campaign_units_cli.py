@@ -248,3 +248,20 @@ def test_listing_names_every_map_slice_comma_separated(tmp_path, capsys):
     code, out, _ = run(capsys, p)
     assert code == 0
     assert out.splitlines()[0].endswith("map slices: N~6_e~0.95_e_wall~0.95, N~8_e~0.95_e_wall~0.95")
+
+
+def test_a_schema_given_by_file_is_the_one_that_decides(config, tmp_path, capsys):
+    """A more lenient schema (one more top-level key allowed) accepts what the project's refuses:
+    both the config's resolution and the campaign's expansion use the file given."""
+    data = yaml.safe_load(config.read_text())
+    data["notes"] = "free text the project schema does not know"
+    p = tmp_path / "notes.yaml"
+    p.write_text(yaml.safe_dump(data))
+    code, _, err = run(capsys, p)
+    assert code == 2 and "notes" in err  # the project's schema refuses the key
+    lenient = yaml.safe_load(SCHEMA.read_text())
+    lenient["properties"]["notes"] = {"type": "string"}
+    sp = tmp_path / "lenient.yaml"
+    sp.write_text(yaml.safe_dump(lenient))
+    code, out, err = run(capsys, p, "--schema", sp)
+    assert code == 0 and err == "" and out.startswith("campaign u: 5 scenes")

@@ -536,13 +536,14 @@ def test_a_single_scene_is_durable_and_a_batch_leaves_durability_to_its_syncs(tm
 def test_a_long_batch_syncs_its_records_every_SYNC_SECONDS(tmp_path, stub, monkeypatch):
     synced = []
     monkeypatch.setattr(E, "sync_to_disk", lambda where: synced.append(where))
-    clock = iter(float(k) for k in range(10_000))
+    clock = iter(float(k) for k in range(1000, 10_000))
     monkeypatch.setattr(E.time, "perf_counter", lambda: next(clock))  # one second per reading
     monkeypatch.setattr(E, "SYNC_SECONDS", 15.0)  # about two scenes' worth of clock readings
     E.run_batch(items_of([1.0, 1.1, 1.2, 1.3, 1.4, 1.5]), tmp_path, tmp_path / "m.json", campaign="c", batch="b",
                 repo=tmp_path)
     periodic = len(synced) - 1  # the last one is before the manifest
     assert 1 <= periodic < 6  # some, not one per scene
+    assert synced == [tmp_path] * len(synced)  # the results folder's file system
     monkeypatch.setattr(E, "SYNC_SECONDS", 1e9)
     synced.clear()
     E.run_batch(items_of([2.0, 2.1]), tmp_path, tmp_path / "m.json", campaign="c", batch="b", repo=tmp_path)
@@ -582,3 +583,20 @@ def test_log_lines_go_to_stderr_and_never_to_stdout(tmp_path, monkeypatch, capfd
     assert "batch b: 2 scenes" in err and "[2/2] reference/w1.1: failed" in err
     assert "scene FAILED: RuntimeError: boom at omega 1.1" in err and "Traceback" in err
     assert re.search(r"status failed in \d+\.\d\d s", err)
+
+
+def test_run_batch_hands_its_checkout_and_folder_choice_to_every_scene(tmp_path, monkeypatch):
+    stub = Stub()
+    monkeypatch.setitem(RUN.SOLVERS, "lammps", stub)
+    seen = []
+    monkeypatch.setattr(E, "git_revision", lambda where: seen.append(str(where)) or (None, None))
+    items = [{"scene_id": f"lammps/k{k}", "scene": scene_dict(solver="lammps", omega=1.0 + 0.1 * k)}
+             for k in range(2)]
+    E.run_batch(items, tmp_path / "res", tmp_path / "m.json", campaign="c", batch="b", repo=tmp_path / "repo",
+                keep_workdir=False)
+    assert seen == [str(tmp_path / "repo")] * 2
+    assert not any((tmp_path / "res" / it["scene_id"] / "lammps").exists() for it in items)  # removed
+    seen.clear()
+    monkeypatch.chdir(tmp_path)
+    E.run_batch(items[:1], tmp_path / "res2", tmp_path / "m2.json", campaign="c", batch="b")
+    assert seen == ["."] and (tmp_path / "res2" / "lammps/k0" / "lammps").is_dir()  # defaults: ".", kept
