@@ -82,7 +82,7 @@ def test_expand_lists_scalars_and_ranges():
     ({"start": 0, "stop": float("nan"), "num": 2}, "w.stop", "a finite number"),
     ({"start": 0, "stop": 1, "step": None}, "w.step", "a finite number"),
     ({"start": 0, "stop": 1, "num": "2"}, "w.num", "a finite number"),
-    ({"start": 0, "stop": 1e9, "step": 1}, "w", "a range of at most 200000 values"),
+    ({"start": 0, "stop": 1, "step": 2e-6}, "w", "a range of at most 200000 values"),  # 500001 values
     ({"start": 2, "stop": 1, "step": 0.1}, "w", "a range with start <= stop and step > 0"),
     ([], "w", "a non-empty list"),
     ([1.0, 2.0, 1.0], "w", "a list without repeated values"),
@@ -409,3 +409,146 @@ def test_base_numbers_are_canonical_like_the_grid_values():
     assert camp.rows[0].scene.omega == 0.3 and camp.rows[0].scene.reference.tc == 0.3
     assert camp.base_scene.omega == 0.3 and camp.base_scene.reference.tc == 0.3
     assert camp.rows[0].values["omega"] == 0.3
+
+
+# --------------------------------------------------------------------------- mutation survivors, second round
+
+
+def expand_error(spec, column="omega") -> ConfigError:
+    with pytest.raises(ConfigError) as info:
+        G._expand_values("grids[0].omega", column, spec)
+    return info.value
+
+
+def test_bad_values_show_the_refused_value():
+    e = expand_error({"start": "a", "stop": 1, "num": 2})
+    assert (e.field, e.value, e.allowed) == ("grids[0].omega.start", "a", "a finite number")
+    assert str(e) == "campaign config: grids[0].omega.start: got 'a'; allowed: a finite number"
+    e = expand_error({"start": 0, "stop": 1, "num": 0})
+    assert (e.field, e.value) == ("grids[0].omega.num", 0)
+    assert str(e) == f"campaign config: grids[0].omega.num: got 0; allowed: an integer in [1, {G.MAX_SCENES_PER_GRID}]"
+    big = {"start": 0, "stop": 1, "step": 2e-6}
+    e = expand_error(big)
+    assert (e.field, e.value, e.allowed) == ("grids[0].omega", big, f"a range of at most {G.MAX_SCENES_PER_GRID} values")
+    backwards = {"start": 2, "stop": 1, "step": 0.1}
+    e = expand_error(backwards)
+    assert (e.field, e.value, e.allowed) == ("grids[0].omega", backwards, "a range with start <= stop and step > 0")
+    assert str(e) == ("campaign config: grids[0].omega: got {'start': 2, 'stop': 1, 'step': 0.1}; "
+                      "allowed: a range with start <= stop and step > 0")
+    e = expand_error([])
+    assert (e.field, e.value, e.allowed) == ("grids[0].omega", [], "a non-empty list")
+    assert str(e) == "campaign config: grids[0].omega: got []; allowed: a non-empty list"
+    e = expand_error([1.0, 2.0, 1.0])
+    assert (e.field, e.value, e.allowed) == ("grids[0].omega", [1.0, 2.0, 1.0], "a list without repeated values")
+
+
+def test_the_range_limit_counts_values_not_the_span_times_the_step():
+    # span / step = 1 (two values), span * step = 1e6: accepted
+    assert G._expand_values("w", "omega", {"start": 0, "stop": 1000, "step": 1000}) == [0.0, 1000.0]
+    # span / step = 300000 > the limit, span * step = 0.3: refused, before any value is made
+    with pytest.raises(ConfigError) as info:
+        G._expand_values("w", "omega", {"start": 0, "stop": 300, "step": 0.001})
+    assert info.value.allowed == f"a range of at most {G.MAX_SCENES_PER_GRID} values"
+    # span / step one over the limit with step 1: refused by the range check itself
+    with pytest.raises(ConfigError) as info:
+        G._expand_values("w", "seed", {"start": 0, "stop": G.MAX_SCENES_PER_GRID + 1, "step": 1})
+    assert info.value.allowed == f"a range of at most {G.MAX_SCENES_PER_GRID} values"
+
+
+BAND_SHAPE = "a mapping {min: number, max: number} (either may be left out)"
+
+
+def band_error(spec) -> ConfigError:
+    with pytest.raises(ConfigError) as info:
+        G._band("grids[1]", spec)
+    return info.value
+
+
+def test_a_band_of_the_wrong_shape_is_named_with_its_value():
+    for b in ({}, {"min": 1.0, "mid": 2.0}, 5, [1.0, 2.0]):
+        e = band_error({"Gamma": b})
+        assert (e.field, e.value, e.allowed) == ("grids[1].where.Gamma", b, BAND_SHAPE), b
+        assert str(e) == f"campaign config: grids[1].where.Gamma: got {b!r}; allowed: {BAND_SHAPE}"
+
+
+def test_a_band_bound_that_is_no_finite_number_is_named_with_its_value():
+    for v in (True, "x", float("nan"), float("inf"), None):
+        e = band_error({"a_omega": {"min": 0.5, "max": v}})
+        assert e.field == "grids[1].where.a_omega.max" and e.allowed == "a finite number", v
+        assert e.value is v
+        assert str(e) == f"campaign config: grids[1].where.a_omega.max: got {v!r}; allowed: a finite number"
+
+
+def test_a_band_with_min_above_max_is_named_with_both():
+    b = {"min": 3.0, "max": 1.5}
+    e = band_error({"Gamma": b})
+    assert (e.field, e.value, e.allowed) == ("grids[1].where.Gamma", b, "min <= max")
+    assert str(e) == "campaign config: grids[1].where.Gamma: got {'min': 3.0, 'max': 1.5}; allowed: min <= max"
+
+
+def test_band_bounds_are_inclusive_within_a_relative_tolerance():
+    def kept(a, lo=None, hi=None):
+        b = {k: v for k, v in (("min", lo), ("max", hi)) if v is not None}
+        return G._band("g", {"Gamma": b})(Scene.from_dict({"a": a, "omega": 1.0}))  # Gamma = a exactly
+
+    # Gamma = 2: the tolerance is 1e-9 * 2 = 2e-9; the bounds 2 +- 2e-9 (exactly 2 - tol and 2 + tol in floats) keep it
+    lo, hi = 2.000000002, 1.999999998
+    assert lo - 2e-9 == 2.0 and hi + 2e-9 == 2.0
+    assert kept(2.0, lo=lo) and kept(2.0, hi=hi)
+    assert not kept(2.0, lo=2.000000003) and not kept(2.0, hi=1.999999997)
+    # Gamma = 10: the tolerance is relative (1e-8), not 1e-9 / 10
+    assert kept(10.0, hi=10.0 - 5e-9) and kept(10.0, lo=10.0 + 5e-9)
+    assert not kept(10.0, hi=10.0 - 2e-8)
+    # Gamma = 1: the tolerance is 1e-9 (the floor of |x| is 1, not 2)
+    assert kept(1.0, hi=1.0 - 0.5e-9) and not kept(1.0, hi=1.0 - 1.5e-9) and not kept(1.0, lo=1.0 + 1.5e-9)
+
+
+def test_errors_of_load_campaign_show_the_refused_value_and_what_is_allowed():
+    base = cfg()
+    with pytest.raises(SceneError) as scene_info:  # what the scene itself says of omega -1
+        Scene.from_dict({"omega": -1})
+    e = own_error({**base, "base": {**BASE, "omega": -1}})
+    assert (e.field, e.value, e.allowed) == ("base.omega", -1, scene_info.value.allowed)
+    assert str(e) == f"campaign config: base.omega: got -1.0; allowed: {scene_info.value.allowed}"
+    for grids in ([], "g", {"name": "g"}):
+        e = own_error({**base, "grids": grids})
+        assert (e.field, e.value, e.allowed) == ("grids", grids, "a non-empty list of grids"), grids
+    e = own_error({**base, "grids": [{"name": "g"}, 5]})
+    assert (e.field, e.value, e.allowed) == ("grids[1]", 5, "a mapping of columns")
+    for name in ("a b", None, 7):
+        grid = {"N": 8} if name is None else {"name": name}
+        e = own_error({**base, "grids": [grid]})
+        assert (e.field, e.value) == ("grids[0].name", name), name
+    e = own_error({**base, "grids": [{"name": "g"}, {"name": "h"}, {"name": "g"}]})
+    assert (e.field, e.value, e.allowed) == ("grids[2].name", "g", "a grid name not used twice")
+    e = own_error({**base, "grids": [{"name": "g", "use": ["maps", "movies"]}]})
+    assert (e.field, e.value) == ("grids[0].use", "movies")
+    assert str(e) == "campaign config: grids[0].use: got 'movies'; allowed: one of maps, atlas, crosscheck"
+
+
+def test_a_scene_refused_by_the_runnable_check_shows_the_value():
+    def refuse(s):
+        if s.omega == 1.1:
+            raise SceneError("omega", s.omega, "something runnable")
+
+    with pytest.raises(ConfigError) as info:
+        G.load_campaign(cfg({"name": "g", "N": 8, "omega": [1.0, 1.1]}), SCHEMA, check=refuse)
+    e = info.value
+    assert (e.field, e.value, e.allowed) == (
+        "scene reference/N~8_e~0.95_e_wall~0.95/omega~1.1_a~2_seed~1: omega", 1.1, "something runnable")
+
+
+def test_base_solver_settings_are_canonical_and_other_keys_are_left_to_the_scene():
+    # the lammps block of the base is canonical too (the reference block: test_base_numbers_are_canonical...)
+    kn = (0.1 + 0.2) * 1e5  # 30000.000000000004
+    assert kn != 30000.0
+    camp = load({"name": "g", "N": 8}, base={**BASE, "lammps": {"kn": kn}})
+    assert camp.base_scene.lammps.kn == 30000.0
+    # an unknown settings key is refused by the scene, naming it and showing its value as written
+    e = own_error({**cfg(), "base": {**BASE, "reference": {"colour": 1}}})
+    assert (e.field, e.value) == ("base.reference.colour", 1)
+    # an unknown base key whose name and sub-key happen to spell a column (lammps_dt + fraction) is not
+    # a settings block: its value is shown as written, not made canonical
+    odd = {"fraction": 0.1 + 0.2}
+    e = own_error({**cfg(), "base": {**BASE, "lammps_dt": odd}})
+    assert e.field == "base.lammps_dt" and e.value == {"fraction": 0.1 + 0.2} and e.value["fraction"] != 0.3
