@@ -246,3 +246,108 @@ def test_reserved_names_case_insensitive_and_the_quasi2d_name():
     assert info.value.allowed == ("a name other than the reserved results folders "
                                   "accuracy, benchmarks, cells, logs, quasi2d, quasi2d_wide")
     assert K.check_name({"campaign": "x", "quasi2d": None}) == "x"
+
+
+# --------------------------------------------------------------------------- the holes mutation testing found
+
+
+def test_unknown_key_where_the_object_names_no_keys():
+    schema = {"type": "object", "properties": {"o": {"type": "object", "additionalProperties": False}}}
+    e = err({"o": {"b": 2, "a": 1}}, schema)
+    assert e.field == "o.a" and e.value == 1 and e.allowed == "a known key (no keys)"
+    assert str(e) == "campaign config: o.a: got 1; allowed: a known key (no keys)"
+
+
+def test_missing_keys_name_the_first_one_even_without_its_property():
+    e = err({})  # both required keys of SMALL missing: the first in the schema's order is named
+    assert e.field == SMALL["required"][0] and e.value is None
+    assert e.allowed == "this key is required (a value of type string)"
+    assert str(e) == "campaign config: campaign: got None; allowed: this key is required (a value of type string)"
+    e = err({"a": 1}, {"type": "object", "properties": {"a": {"type": "integer"}}, "required": ["b"]})
+    assert e.field == "b" and e.value is None and e.allowed == "this key is required (a value matching the schema)"
+    e = err({}, {"type": "object", "required": ["b", "c"]})  # no properties at all
+    assert e.field == "b" and e.value is None and e.allowed == "this key is required (a value matching the schema)"
+
+
+def test_any_of_gives_its_description_alone():
+    schema = {"type": "object", "properties": {"v": {"description": "a number or a string",
+                                                     "anyOf": [{"type": "number"}, {"type": "string"}]}}}
+    e = err({"v": [1]}, schema)
+    assert e.field == "v" and e.value == [1] and e.allowed == "a number or a string"
+    assert str(e) == "campaign config: v: got [1]; allowed: a number or a string"
+    e = err({"campaign": "c", "n": 1, "either": {"a": 1}})  # oneOf alike
+    assert e.field == "either" and e.value == {"a": 1} and e.allowed == SMALL["properties"]["either"]["description"]
+
+
+def test_boolean_property_schemas_are_passed_over_by_defaults_and_coercion():
+    schema = {"$defs": {"any": True}, "properties": {"x": True, "r": {"$ref": "#/$defs/any"},
+                                                     "y": {"default": 2}, "n": {"type": "integer"}}}
+    assert K.fill_defaults({"x": 1, "r": {"a": 1}}, schema) == {"x": 1, "r": {"a": 1}, "y": 2}
+    assert K.coerce_scalars({"x": "1", "r": "2", "n": "3"}, schema) == {"x": "1", "r": "2", "n": 3}
+
+
+def test_object_defaults_are_deep_copies():
+    schema = {"properties": {"o": {"type": "object", "default": {"inner": {"q": 1}, "l": [1]}}}}
+    snapshot = copy.deepcopy(schema)
+    a = K.fill_defaults({}, schema)
+    assert a == {"o": {"inner": {"q": 1}, "l": [1]}}
+    a["o"]["inner"]["q"] = 99
+    a["o"]["l"].append(2)
+    b = K.fill_defaults({"o": {"l": [7]}}, schema)  # an object's default under keys that are given
+    assert b == {"o": {"inner": {"q": 1}, "l": [7]}}
+    b["o"]["inner"]["q"] = 98
+    assert schema == snapshot
+
+
+def test_coerce_scalars_leaves_a_scalar_where_an_object_is_wanted_and_goes_on_after_bad_yaml():
+    assert K.coerce_scalars({"opt": 5, "deep": "m"}, SMALL) == {"opt": 5, "deep": "m"}
+    with pytest.raises(K.ConfigError) as info:  # the schema names it, no TypeError on the way
+        K.resolve_data({"campaign": "c", "n": 1, "opt": 5}, schema=SMALL)
+    assert info.value.field == "opt" and info.value.value == 5
+    assert info.value.allowed.startswith("a value of type object (")
+    out = K.coerce_scalars({"n": "[", "x": "2.5", "flag": "false"}, SMALL)  # "[" is no YAML: kept, and the rest read
+    assert out == {"n": "[", "x": 2.5, "flag": False} and type(out["x"]) is float
+
+
+def test_merge_copies_nested_values():
+    extra = {"new": {"a": {"b": 1}}, "s": [[1]]}
+    base = K.merge({"s": 1}, extra)
+    extra["new"]["a"]["b"] = 2
+    extra["s"][0].append(2)
+    assert base == {"new": {"a": {"b": 1}}, "s": [[1]]}
+
+
+def test_resolve_data_names_the_refused_value_and_leaves_its_input_alone():
+    with pytest.raises(K.ConfigError) as info:
+        K.resolve_data([1], schema=None)
+    assert info.value.value == [1]
+    assert str(info.value) == "campaign config: (top level): got [1]; allowed: a mapping of campaign keys"
+    with pytest.raises(K.ConfigError) as info:
+        K.resolve_data({"campaign": "c", "g": [0.5, {"w": float("-inf")}]}, schema=None)
+    assert info.value.field == "g[1].w" and info.value.value == float("-inf")
+    assert str(info.value) == "campaign config: g[1].w: got -inf; allowed: a finite number"
+    with pytest.raises(K.ConfigError) as info:
+        K.resolve_data({"campaign": "c", "x": float("nan")}, schema=None)
+    assert info.value.field == "x" and info.value.value != info.value.value  # the NaN itself
+    given = {"campaign": "c", "n": 1, "opt": {"k": "4"}}
+    snapshot = copy.deepcopy(given)
+    out = K.resolve_data(given, schema=SMALL)
+    assert out["opt"] == {"k": 4, "f": False} and given == snapshot
+
+
+@pytest.mark.parametrize("name", ["", "-x", "a b", "é", 5])
+def test_a_bad_campaign_name_is_shown(name):
+    with pytest.raises(K.ConfigError) as info:
+        K.check_name({"campaign": name})
+    assert info.value.value == name
+    assert str(info.value) == f"campaign config: campaign: got {name!r}; allowed: a name of letters, digits, '_' and '-'"
+
+
+def test_a_reserved_campaign_name_is_named_and_shown():
+    reserved = ", ".join(sorted(K.RESERVED_NAMES))
+    for name in ("logs", "Accuracy"):
+        with pytest.raises(K.ConfigError) as info:
+            K.check_name({"campaign": name})
+        assert info.value.field == "campaign" and info.value.value == name
+        assert str(info.value) == (f"campaign config: campaign: got {name!r}; "
+                                   f"allowed: a name other than the reserved results folders {reserved}")
