@@ -106,7 +106,8 @@ def test_type_errors_name_the_deepest_key():
     assert e.field == "either" and e.value == "s" and e.allowed == "a number or a list"
 
 
-def test_a_type_error_inside_an_item_uses_the_parent_description():
+def test_a_type_error_inside_an_item_describes_the_item_schema():
+    # not the list's description: an error from iter_errors has no parent (err.parent is None)
     schema = {"type": "object", "properties": {"v": {"description": "a list of numbers", "type": "array",
                                                      "items": {"type": "number"}}}}
     e = err({"v": [1, "x"]}, schema)
