@@ -352,3 +352,19 @@ def test_a_reserved_campaign_name_is_named_and_shown():
         assert info.value.field == "campaign" and info.value.value == name
         assert str(info.value) == (f"campaign config: campaign: got {name!r}; "
                                    f"allowed: a name other than the reserved results folders {reserved}")
+
+
+def test_keys_allowed_by_a_pattern_are_not_the_unknown_one():
+    schema = {"type": "object", "properties": {"name": {"type": "string"}},
+              "patternProperties": {"^x_": {"type": "number"}}, "additionalProperties": False}
+    with pytest.raises(K.ConfigError) as info:
+        K.check_schema({"name": "n", "x_1": 1, "y": 2}, schema)
+    assert (info.value.field, info.value.value, info.value.allowed) == ("y", 2, "a known key (name, /^x_/)")
+
+
+def test_a_false_subschema_is_named_not_a_crash():
+    with pytest.raises(K.ConfigError) as info:
+        K.check_schema({"x": 1}, {"type": "object", "properties": {"x": False}})
+    # (jsonschema 4 reports a false subschema's error without the instance path, so no key to name)
+    assert info.value.value == 1
+    assert info.value.allowed.startswith("no value (the schema allows nothing here) (")

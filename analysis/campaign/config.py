@@ -62,7 +62,11 @@ def _path_text(parts: Iterable) -> str:
     return out or "(top level)"
 
 
-def _describe(schema: Mapping) -> str:
+def _describe(schema: Mapping | bool) -> str:
+    if schema is False:
+        return "no value (the schema allows nothing here)"
+    if not isinstance(schema, Mapping):
+        return "a value matching the schema"
     if "description" in schema:
         return schema["description"]
     if "enum" in schema:
@@ -84,21 +88,20 @@ def check_schema(config: Mapping, schema: Mapping) -> None:
     err = errors[0]
     path = list(err.absolute_path)
     if err.validator == "additionalProperties":
-        extra = sorted(set(err.instance) - set(err.schema.get("properties", {})))
-        key = extra[0] if extra else "?"
-        allowed = ", ".join(sorted(err.schema.get("properties", {}))) or "no keys"
-        raise ConfigError(_path_text(path + [key]), err.instance.get(key) if extra else None,
-                          f"a known key ({allowed})")
+        known = err.schema.get("properties", {})
+        patterns = list(err.schema.get("patternProperties", {}))
+        # jsonschema reports this error only for an object with at least one such key
+        key = sorted(k for k in err.instance if k not in known and not any(re.search(p, k) for p in patterns))[0]
+        allowed = ", ".join(sorted(known) + [f"/{p}/" for p in patterns]) or "no keys"
+        raise ConfigError(_path_text(path + [key]), err.instance[key], f"a known key ({allowed})")
     if err.validator == "required":
         missing = [k for k in err.validator_value if k not in err.instance]
         raise ConfigError(_path_text(path + missing[:1]), None,
                           f"this key is required ({_describe(err.schema.get('properties', {}).get(missing[0], {}))})")
     if err.validator in ("oneOf", "anyOf"):
         raise ConfigError(_path_text(path), err.instance, _describe(err.schema))
-    described = err.schema if "description" in err.schema else None
-    parent = err.parent.schema if err.parent is not None else None
-    allowed = _describe(described or parent or err.schema)
-    raise ConfigError(_path_text(path), err.instance, f"{allowed} ({err.message})")
+    # (an error of iter_errors has no parent: the failing schema itself is described)
+    raise ConfigError(_path_text(path), err.instance, f"{_describe(err.schema)} ({err.message})")
 
 
 def _resolve_ref(node: Mapping, root: Mapping) -> Mapping:
