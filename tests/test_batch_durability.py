@@ -12,7 +12,6 @@ What that must keep:
 """
 from __future__ import annotations
 
-import ctypes
 import errno
 import json
 import os
@@ -68,21 +67,6 @@ def test_write_without_durable_skips_the_fsync_and_stays_atomic(tmp_path, monkey
         aio.write_json_atomic(tmp_path / "b.json", {"x": 3, "pad": "z" * 1000}, durable=False)
     assert json.loads((tmp_path / "b.json").read_text()) == {"x": 2}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "b.json", "c.txt"]
-
-
-def test_sync_to_disk_raises_when_the_file_system_reports_an_error(tmp_path, monkeypatch):
-    aio.sync_to_disk(tmp_path)  # a real syncfs (or os.sync) succeeds
-    with pytest.raises(FileNotFoundError):
-        aio.sync_to_disk(tmp_path / "nowhere")
-
-    def eio(fd):
-        ctypes.set_errno(errno.EIO)
-        return -1
-
-    monkeypatch.setattr(aio, "_syncfs", lambda: eio)
-    with pytest.raises(OSError) as info:
-        aio.sync_to_disk(tmp_path)
-    assert info.value.errno == errno.EIO
 
 
 def test_a_batch_syncs_after_its_records_and_before_its_manifest(tmp_path, monkeypatch):

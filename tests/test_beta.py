@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from analysis import beta as B
 from analysis.beta import fit_beta, fit_range
 from analysis.errors import FitError
 
@@ -183,3 +184,46 @@ def test_float32_profiles_are_fitted_in_float64():
     z32, s32 = (zbar + 30.0).astype(np.float32), sigma.astype(np.float32)
     fit, ref = fit_beta(z32, s32), fit_beta(z32.astype(np.float64), s32.astype(np.float64))
     assert (fit.beta, fit.beta_err, fit.intercept) == (ref.beta, ref.beta_err, ref.intercept)
+
+
+# --------------------------------------------------------------------------- wavelength
+
+
+def test_wavelength_where_beta_is_significantly_positive():
+    assert B.LAMBDA_N_SIGMA == 2.0
+    lam, err, status = B.wavelength(0.02, 0.003)
+    assert (lam, err, status) == (2 * math.pi / 0.02, 2 * math.pi * 0.003 / 0.02**2, B.LAMBDA_OK)
+    assert B.wavelength(0.02, None) == (2 * math.pi / 0.02, 0.0, B.LAMBDA_OK)  # no error: 0
+    assert B.wavelength(0.02, math.nan) == (2 * math.pi / 0.02, 0.0, B.LAMBDA_OK)
+    assert B.wavelength(np.float64(0.5), np.float64(0.1))[2] == B.LAMBDA_OK
+
+
+@pytest.mark.parametrize("beta,err,n_sigma,status", [
+    (0.02, 0.01, 2.0, B.LAMBDA_ZERO),        # exactly 2 sigma: not significant
+    (0.0201, 0.01, 2.0, B.LAMBDA_OK),
+    (0.02, 0.005, 5.0, B.LAMBDA_ZERO),       # n_sigma is a parameter
+    (0.02, 0.005, 3.0, B.LAMBDA_OK),
+    (0.0, 0.0, 2.0, B.LAMBDA_ZERO),          # exactly flat, no error
+    (-0.02, 0.01, 2.0, B.LAMBDA_ZERO),       # exactly -2 sigma: consistent with 0
+    (-0.0201, 0.01, 2.0, B.LAMBDA_NEGATIVE),
+    (-1e-9, 0.0, 2.0, B.LAMBDA_NEGATIVE),
+    (None, 0.01, 2.0, B.LAMBDA_NO_BETA), (math.nan, 0.01, 2.0, B.LAMBDA_NO_BETA),
+    (math.inf, 0.01, 2.0, B.LAMBDA_NO_BETA),
+])
+def test_wavelength_status(beta, err, n_sigma, status):
+    lam, lam_err, st_ = B.wavelength(beta, err, n_sigma)
+    assert st_ == status
+    if status == B.LAMBDA_OK:
+        assert lam == 2 * math.pi / beta and lam_err == 2 * math.pi * err / beta**2
+    elif status == B.LAMBDA_ZERO:
+        assert lam == math.inf and math.isnan(lam_err)
+    else:
+        assert math.isnan(lam) and math.isnan(lam_err)
+
+
+def test_wavelength_above_lambda_max_is_infinite_and_the_bound_itself_is_a_number():
+    b_edge = 2 * math.pi / B.LAMBDA_MAX  # lambda exactly LAMBDA_MAX
+    assert B.wavelength(b_edge, 0.0) == (2 * math.pi / b_edge, 0.0, B.LAMBDA_OK)
+    lam, err, status = B.wavelength(b_edge * (1 - 1e-9), 0.0)
+    assert (lam, status) == (math.inf, B.LAMBDA_HUGE) and math.isnan(err)
+    assert B.LAMBDA_MAX == 1e6

@@ -368,3 +368,78 @@ def test_save_figure_closes_the_figure_it_saved_not_the_current_one(tmp_path):
     save_figure(tmp_path / "f.png", fig)
     assert not plt.fignum_exists(fig.number) and plt.fignum_exists(other.number)
     plt.close(other)
+
+
+# --------------------------------------------------------------------------- durability
+
+
+def test_the_text_and_json_writers_pass_their_durable_flag_on(tmp_path, monkeypatch):
+    fsynced = []
+    real = os.fsync
+    monkeypatch.setattr(aio.os, "fsync", lambda fd: fsynced.append(fd) or real(fd))
+    write_text_atomic(tmp_path / "a.txt", "x")
+    write_json_atomic(tmp_path / "a.json", {"x": 1})
+    n = len(fsynced)
+    assert n >= 2  # durable by default: each fsynced
+    write_text_atomic(tmp_path / "b.txt", "x", durable=False)
+    write_json_atomic(tmp_path / "b.json", {"x": 1}, durable=False)
+    assert len(fsynced) == n  # no fsync at all
+    assert (tmp_path / "b.txt").read_text() == "x" and json.loads((tmp_path / "b.json").read_text()) == {"x": 1}
+
+
+def test_sync_to_disk_syncs_the_file_system_of_the_path_and_closes_its_descriptor(tmp_path, monkeypatch):
+    aio.sync_to_disk(tmp_path)  # a real syncfs (or os.sync) succeeds
+    aio.sync_to_disk(tmp_path / ".")
+    seen = []
+
+    def fake_syncfs(fd):
+        seen.append((os.fstat(fd).st_ino, os.fstat(fd).st_dev))
+        return 0
+
+    monkeypatch.setattr(aio, "_syncfs", lambda: fake_syncfs)
+    closed = []
+    real_close = os.close
+    monkeypatch.setattr(aio.os, "close", lambda fd: closed.append(fd) or real_close(fd))
+    f = tmp_path / "f.txt"
+    f.write_text("x")
+    aio.sync_to_disk(f)
+    st_ = os.stat(f)
+    assert seen == [(st_.st_ino, st_.st_dev)] and len(closed) == 1
+    with pytest.raises(OSError):
+        os.fstat(closed[0])  # closed
+    with pytest.raises(FileNotFoundError):
+        aio.sync_to_disk(tmp_path / "nowhere")
+
+
+def test_sync_to_disk_reports_the_file_systems_error(tmp_path, monkeypatch):
+    import ctypes
+
+    def eio(fd):
+        ctypes.set_errno(errno.EIO)
+        return -1
+
+    monkeypatch.setattr(aio, "_syncfs", lambda: eio)
+    with pytest.raises(OSError) as info:
+        aio.sync_to_disk(tmp_path)
+    assert info.value.errno == errno.EIO and info.value.filename == str(tmp_path)
+    assert info.value.strerror == f"syncfs: {os.strerror(errno.EIO)}"
+    monkeypatch.setattr(aio, "_syncfs", lambda: (lambda fd: 1))  # any non-zero return is a failure
+    with pytest.raises(OSError):
+        aio.sync_to_disk(tmp_path)
+
+
+def test_sync_to_disk_falls_back_to_sync_without_syncfs(tmp_path, monkeypatch):
+    calls = []
+    monkeypatch.setattr(aio, "_syncfs", lambda: None)
+    monkeypatch.setattr(aio.os, "sync", lambda: calls.append(1))
+    monkeypatch.setattr(aio.os, "open", lambda *a, **k: pytest.fail("no descriptor is needed for sync()"))
+    aio.sync_to_disk(tmp_path / "even-a-missing-path")
+    assert calls == [1]
+
+
+def test_syncfs_is_found_on_linux():
+    import sys
+
+    fn = aio._syncfs()
+    if sys.platform.startswith("linux"):
+        assert fn is not None and fn.argtypes is not None

@@ -470,41 +470,6 @@ def test_neighbour_upper_defaults_and_a_lone_cell():
     assert M.neighbour_upper(np.array([[0.5]]), np.array([[0.1]]))[0, 0] == -np.inf
 
 
-# --------------------------------------------------------------------------- wavelength
-
-
-def test_wavelength_where_beta_is_significantly_positive():
-    assert M.LAMBDA_N_SIGMA == 2.0
-    lam, err, status = M.wavelength(0.02, 0.003)
-    assert (lam, err, status) == (2 * math.pi / 0.02, 2 * math.pi * 0.003 / 0.02**2, M.LAMBDA_OK)
-    assert M.wavelength(0.02, None) == (2 * math.pi / 0.02, 0.0, M.LAMBDA_OK)  # no error: 0
-    assert M.wavelength(0.02, math.nan) == (2 * math.pi / 0.02, 0.0, M.LAMBDA_OK)
-    assert M.wavelength(np.float64(0.5), np.float64(0.1))[2] == M.LAMBDA_OK
-
-
-@pytest.mark.parametrize("beta,err,n_sigma,status", [
-    (0.02, 0.01, 2.0, M.LAMBDA_ZERO),        # exactly 2 sigma: not significant
-    (0.0201, 0.01, 2.0, M.LAMBDA_OK),
-    (0.02, 0.005, 5.0, M.LAMBDA_ZERO),       # n_sigma is a parameter
-    (0.02, 0.005, 3.0, M.LAMBDA_OK),
-    (0.0, 0.0, 2.0, M.LAMBDA_ZERO),          # exactly flat, no error
-    (-0.02, 0.01, 2.0, M.LAMBDA_ZERO),       # exactly -2 sigma: consistent with 0
-    (-0.0201, 0.01, 2.0, M.LAMBDA_NEGATIVE),
-    (-1e-9, 0.0, 2.0, M.LAMBDA_NEGATIVE),
-    (None, 0.01, 2.0, M.LAMBDA_NO_BETA), (math.nan, 0.01, 2.0, M.LAMBDA_NO_BETA),
-    (math.inf, 0.01, 2.0, M.LAMBDA_NO_BETA),
-])
-def test_wavelength_status(beta, err, n_sigma, status):
-    lam, lam_err, st_ = M.wavelength(beta, err, n_sigma)
-    assert st_ == status
-    if status == M.LAMBDA_OK:
-        assert lam == 2 * math.pi / beta and lam_err == 2 * math.pi * err / beta**2
-    elif status == M.LAMBDA_ZERO:
-        assert lam == math.inf and math.isnan(lam_err)
-    else:
-        assert math.isnan(lam) and math.isnan(lam_err)
-
-
 # --------------------------------------------------------------------------- the exponential premise
 
 
