@@ -552,3 +552,24 @@ def test_base_solver_settings_are_canonical_and_other_keys_are_left_to_the_scene
     odd = {"fraction": 0.1 + 0.2}
     e = own_error({**cfg(), "base": {**BASE, "lammps_dt": odd}})
     assert e.field == "base.lammps_dt" and e.value == {"fraction": 0.1 + 0.2} and e.value["fraction"] != 0.3
+
+
+def test_numbers_written_as_text_in_points_are_canonical_too():
+    # YAML 1.1 reads 1.0000000001e0 and 1e-5 as text; the schema leaves points and trajectories
+    # untyped and the scene reads numeric text as numbers, so a point's text must become the same
+    # canonical number a grid value does: omega 1.0000000001 (11 digits) is omega 1, one scene, one row
+    import yaml
+
+    point = yaml.safe_load("{omega: 1.0000000001e0, reference_tc: 100000000001e-15}")
+    assert point == {"omega": "1.0000000001e0", "reference_tc": "100000000001e-15"}
+    camp = load({"name": "g", "N": 8, "points": [point]}, {"name": "h", "N": 8, "omega": 1.0})
+    assert [(r.scene_id, r.grids) for r in camp.rows] == [
+        ("reference/N~8_e~0.95_e_wall~0.95/omega~1_a~2_seed~1", ("g", "h"))]
+    assert camp.rows[0].scene.omega == 1.0 and camp.rows[0].scene.reference.tc == 1e-4
+    camp = load(trajectories=[point])
+    assert camp.trajectories[0][1].omega == 1.0 and camp.trajectories[0][1].reference.tc == 1e-4
+    assert G._canonical_value("omega", "0.30000000000000004") == 0.3
+    assert G._canonical_value("N", "8.0") == 8 and type(G._canonical_value("N", "8.0")) is int
+    for text in ("x", "nan", "inf", ""):  # left for the scene to refuse, as written
+        assert G._canonical_value("omega", text) == text
+    assert G._canonical_value("plate_law", "1.5") == "1.5"

@@ -86,8 +86,16 @@ def _kind_of(column: str) -> type:
 
 
 def _canonical_value(column: str, value):
-    """Numbers of float columns pass through their canonical text, so paths and scenes agree."""
+    """Numbers of float columns pass through their canonical text, so paths and scenes agree (numeric
+    text too: the scene reads it as a number)."""
     kind = _kind_of(column)
+    if kind in (float, int) and isinstance(value, str):  # numeric text (YAML reads 1e-5 so), read as the scene reads it
+        try:
+            number = float(value)
+        except ValueError:
+            number = math.nan
+        if math.isfinite(number):
+            value = number
     if kind is float and isinstance(value, (int, float)) and not isinstance(value, bool):
         if math.isfinite(value):
             return float(canon(float(value)))
