@@ -221,8 +221,8 @@ def test_wavelength_status(beta, err, n_sigma, status):
         assert math.isnan(lam) and math.isnan(lam_err)
 
 
-def test_wavelength_above_lambda_max_is_infinite_and_the_bound_itself_is_a_number():
-    b_edge = 2 * math.pi / B.LAMBDA_MAX  # lambda exactly LAMBDA_MAX
+def test_wavelength_above_lambda_max_is_infinite_and_just_below_it_a_number():
+    b_edge = 2 * math.pi / B.LAMBDA_MAX  # lambda = LAMBDA_MAX to the last bit (999999.9999999999)
     assert B.wavelength(b_edge, 0.0) == (2 * math.pi / b_edge, 0.0, B.LAMBDA_OK)
     lam, err, status = B.wavelength(b_edge * (1 - 1e-9), 0.0)
     assert (lam, status) == (math.inf, B.LAMBDA_HUGE) and math.isnan(err)
