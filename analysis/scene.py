@@ -93,9 +93,9 @@ def _choice(where, value, choices):
     return value
 
 
-def _check_keys(where, data: Mapping, cls):
-    if not isinstance(data, Mapping):
-        raise SceneError(where or "scene", data, "a mapping")
+def _check_keys(where, data: dict, cls):
+    """Every key of ``data`` (a dict: each caller has refused a non-mapping already, naming what
+    it wanted) is a field of ``cls``."""
     names = {f.name for f in dataclasses.fields(cls)}
     for key in data:
         if key not in names:
