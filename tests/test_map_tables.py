@@ -826,3 +826,127 @@ def test_crosscheck_pairs_runs_whose_key_column_is_empty_for_both():
     out = T.crosscheck_table(pd.DataFrame(rows), ["cross"])
     assert out["lammps_scene"].tolist() == ["l"] and out["reference_scene"].tolist() == ["r"]
     assert out["delta_beta"].item() == pytest.approx(0.001)
+
+
+# --------------------------------------------------------------------------- second round of mutants
+
+
+def test_trajectory_table_melts_only_the_bead_columns(tmp_path):
+    p = tmp_path / "x.csv"
+    p.write_text("# scene x\nt,plate,z1,step,z2\n0.0,0.1,0.5,7,1.5\n")  # a column that is no bead
+    out = T.trajectory_table([p], ["X"])
+    assert sorted(zip(out["bead"], out["z"])) == [("z1", 0.5), ("z2", 1.5)]
+    assert "step" not in out.columns and len(out) == 2
+
+
+def test_in_grids_a_scene_without_grids_is_in_no_grid_whatever_its_name():
+    s = pd.DataFrame(dict(grids=[None, "XXXX", math.nan, ""]))
+    assert T.in_grids(s, ["XXXX"]).tolist() == [False, True, False, False]
+    assert T.in_grids(s, [""]).tolist() == [True, False, True, True]  # only the empty name matches nothing
+
+
+def test_distinct_runs_without_seed_column_and_with_an_unsorted_index():
+    g = pd.DataFrame([_run("t1", 1, 2), _run("t2", 1, 2), _run("r1", 1, 2, initial="random")]).drop(columns="seed")
+    assert T._distinct_runs(g)["scene_id"].tolist() == ["t1", "r1"]  # the first copy kept
+    rows = [_run("r9", 1, 2, seed=9, initial="random"), _run("t5", 1, 2, seed=5), _run("r1", 1, 2, seed=1, initial="random"),
+            _run("t2", 1, 2, seed=2), _run("r4", 1, 2, seed=4, initial="random")]
+    g = pd.DataFrame(rows, index=[40, 7, 30, 2, 11])
+    out = T._distinct_runs(g)
+    assert out["scene_id"].tolist() == ["r9", "r1", "t2", "r4"] and out.index.tolist() == [40, 30, 2, 11]
+
+
+def test_modal_regime_a_tie_keeps_the_representatives_regime_even_when_it_sorts_last():
+    assert T._modal_regime(["T", "2T"], "T") == ("T", 0.5)
+    assert T._modal_regime(["2T", "irregular", "irregular", "2T"], "irregular") == ("irregular", 0.5)
+    rows = [_run("s1", 1, 2, 0.03, 0.004, seed=1, initial="random", regime="T"),
+            _run("s2", 1, 2, 0.03, 0.004, seed=2, initial="random", regime="2T")]
+    c = T.combine_seeds(pd.DataFrame(rows)).iloc[0]
+    assert (c["scene_id"], c["regime"], c["regime_share"]) == ("s1", "T", 0.5)  # s1 names the cell
+
+
+def test_combine_seeds_columns_of_single_run_and_all_failed_cells():
+    added = {"n_runs", "n_seeds", "beta_seed_sem", "beta_prop_err", "regime_share"}
+    single = pd.DataFrame([_run("a", 1, 2, 0.02, 0.002), _run("b", 2, 2, 0.03, 0.003)], index=[5, 9])
+    out = T.combine_seeds(single)
+    assert set(out.columns) == set(single.columns) | added and out.index.tolist() == [0, 1]
+    assert out["beta_seed_sem"].isna().all() and out["regime_share"].tolist() == [1.0, 1.0]
+    failed = pd.DataFrame([_run("f1", 1, 2, seed=1, initial="random", status="failed"),
+                           _run("f2", 1, 2, seed=2, initial="random", status="failed")], index=[3, 8])
+    out = T.combine_seeds(failed)
+    assert set(out.columns) == set(failed.columns) | added and out.index.tolist() == [0]
+    r = out.iloc[0]
+    for c in ("beta_prop_err", "beta_seed_sem", "regime_share"):
+        assert isinstance(r[c], float) and math.isnan(r[c]), c
+    assert (r["n_runs"], r["n_seeds"], r["scene_id"]) == (2, 0, "f1")
+
+
+def test_combine_seeds_one_ok_run_among_several_warns_of_nothing():
+    import warnings
+
+    rows = [_run("x1", 1, 2, 0.04, 0.005, seed=1, initial="random"),
+            _run("x2", 1, 2, seed=2, initial="random", status="failed")]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no std of one value (ddof=1: a RuntimeWarning and NaN)
+        c = T.combine_seeds(pd.DataFrame(rows)).iloc[0]
+    assert math.isnan(c["beta_seed_sem"]) and c["beta_total_err"] == 0.005
+
+
+def test_fit_quality_p_equal_to_the_threshold_is_exponential(monkeypatch):
+    noise = 0.02 * np.array([0.3, -0.5, 1.0, -1.2, 0.4, 0.9, -0.7, 0.2, -0.3, 0.6])
+    prof = pd.DataFrame(_profile("a", 10, 0.3, noise=noise, rel_err=0.01))
+    row = pd.Series(_run("a", 1, 2))
+    p = T._fit_quality(row, prof)["exp_p"]
+    assert p == pytest.approx(_expected_exp(_profile("a", 10, 0.3, noise=noise, rel_err=0.01))[4], rel=1e-9)
+    monkeypatch.setattr(T.M, "EXP_P_MIN", p)  # the documented rule: p >= EXP_P_MIN accepts
+    assert T._fit_quality(row, prof)["exponential"] is True
+    monkeypatch.setattr(T.M, "EXP_P_MIN", float(np.nextafter(p, 1.0)))
+    assert T._fit_quality(row, prof)["exponential"] is False
+
+
+def test_map_table_maxima_by_value_use_the_footprint_size():
+    beta = BETA.copy()
+    beta[FAILED] = np.nan
+    for size in (3, 5):
+        tab = T.map_table(_grid_scenes(), None, SLICE, grids=["maps"], size=size)
+        want0, _ = _brute_maxima(beta, ERR, 0.0, size=size)
+        assert sorted(tab.loc[tab["is_max_by_value"], "scene_id"]) == sorted(
+            f"c{i}{j}" for i, j in zip(*np.nonzero(want0))) == (["c11", "c13", "c34"] if size == 3 else [])  # 5 x 5: a cell without beta next to each
+
+
+def test_lambda_fit_table_a_group_too_small_for_a_line_does_not_end_the_table():
+    few = T.lambda_fit_table(_maxima([2.0, 2.5], [1.0, 1.1], "f/2"))
+    assert few[["x", "group", "n"]].values.tolist() == [["a", "all maxima", 2], ["a", "branch f/2", 2],
+                                                       ["a_omega", "all maxima", 2], ["a_omega", "branch f/2", 2]]
+    cells = _maxima([1.0, 1.5, 2.0], [1.0] * 3, "f/2", noise=[0.5, -1, 0.5])
+    cells = cells.assign(beta=TWO_PI / cells["lambda"], beta_total_err=1e-4, status="ok")
+    mx = pd.concat([_maxima([2.0, 2.5, 3.0], [1.0, 1.1, 0.9], "f/2", noise=[1, -1, 0.5]),
+                    _maxima([2.0, 3.0], [1.3, 1.4], "f/4")], ignore_index=True)
+    out = T.lambda_fit_table(mx, cells)
+    assert out["group"].tolist() == ["all maxima", "branch f/2", "branch f/4", T.ALL_CELLS] * 2
+    r = out.set_index(["x", "group"]).loc[("a", T.ALL_CELLS)]  # after the f/4 group without a line
+    _check_weighted_line(r, cells["a"].to_numpy(), cells["lambda"].to_numpy(), cells["lambda_err"].to_numpy())
+
+
+def test_atlas_answer_a_point_without_verdict_before_others():
+    atlas = pd.DataFrame(dict(omega=[0.8, 0.8, 1.0, 1.0], a=[2.0] * 4, N_1_minus_e=[0.4, 0.8, 0.4, 0.8],
+                              two_part=[None, None, False, True]))
+    out = T.atlas_answer(atlas)
+    assert sorted(out) == [(1.0, 2.0)]
+    p = out[(1.0, 2.0)]
+    assert (p["n"], p["n_yes"], p["first_yes"], p["last_no_below"], p["clean"]) == (2, 1, 0.8, 0.4, True)
+    assert p["threshold"] == pytest.approx(0.6)
+
+
+def test_profile_columns_defaults_are_nan_and_a_failed_reference_fit_leaves_the_lammps_fit():
+    out = T._profile_columns(None, None)
+    assert out["worst_bead"] is None
+    for k, v in out.items():
+        if k != "worst_bead":
+            assert isinstance(v, float) and math.isnan(v), k
+    pr, pl = pd.DataFrame(_profile("r", 8, 0.03)), pd.DataFrame(_profile("l", 8, 0.034))
+    pr.loc[3, "sigma"] = 0.0  # bead 4 in the fit range: no exponential fit of the reference
+    out = T._profile_columns(pr, pl)
+    assert math.isnan(out["reference_exp_intercept"]) and math.isnan(out["reference_exp_p"])
+    assert out["lammps_exp_intercept"] == pytest.approx(-3.0, abs=1e-9) and out["lammps_exp_p"] == pytest.approx(1.0)
+    (sr, er), (sl, el) = (p[["sigma", "sigma_err"]].to_numpy().T for p in (pr, pl))
+    assert out["profile_chi2"] == pytest.approx(float(np.sum((sl - sr) ** 2 / (el**2 + er**2))), rel=1e-9)
