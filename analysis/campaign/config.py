@@ -63,10 +63,8 @@ def _path_text(parts: Iterable) -> str:
 
 
 def _describe(schema: Mapping | bool) -> str:
-    if schema is False:
+    if not isinstance(schema, Mapping):  # false: the one schema not a mapping that any value fails
         return "no value (the schema allows nothing here)"
-    if not isinstance(schema, Mapping):
-        return "a value matching the schema"
     if "description" in schema:
         return schema["description"]
     if "enum" in schema:
