@@ -95,9 +95,12 @@ def test_bad_values_are_named(spec, key, allowed):
 
 def test_range_of_exactly_the_limit_is_accepted():
     assert len(G._expand_values("w", "seed", {"start": 1, "stop": 200000, "num": 200000})) == 200000
-    with pytest.raises(ConfigError):
-        G._expand_values("w", "seed", {"start": 0, "stop": 200001, "step": 1})
-    assert len(G._expand_values("w", "seed", {"start": 1, "stop": 200001, "step": 1})) == 200001 - 1 + 1
+    # a stepped range counts its values (stop - start) / step + 1, as the message says
+    assert len(G._expand_values("w", "seed", {"start": 1, "stop": 200000, "step": 1})) == 200000
+    for stop in (200001, 200002):
+        with pytest.raises(ConfigError) as info:
+            G._expand_values("w", "seed", {"start": 1, "stop": stop, "step": 1})
+        assert info.value.allowed == "a range of at most 200000 values"
 
 
 # --------------------------------------------------------------------------- identifiers

@@ -116,7 +116,7 @@ def _expand_values(where: str, column: str, spec) -> list:
             raise ConfigError(f"{where}.step", spec["step"], "a number > 0")
         if "num" in spec and (spec["num"] < 1 or spec["num"] > MAX_SCENES_PER_GRID):
             raise ConfigError(f"{where}.num", spec["num"], f"an integer in [1, {MAX_SCENES_PER_GRID}]")
-        if "step" in spec and (stop - start) / spec["step"] > MAX_SCENES_PER_GRID:
+        if "step" in spec and (stop - start) / spec["step"] + 1 > MAX_SCENES_PER_GRID:  # values, not steps
             raise ConfigError(where, dict(spec), f"a range of at most {MAX_SCENES_PER_GRID} values")
         if "num" in spec:
             num = int(spec["num"])
