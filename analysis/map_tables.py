@@ -122,9 +122,9 @@ def _distinct_runs(g):
     touching = g["initial"].astype(str) == "touching"
     if touching.sum() < 2:
         return g
-    keys = [c for c in ("solver", "N", "e", "e_wall", "omega", "a", "transient", "measure",
-                        "samples_per_period", "plate_law", "initial_gap", "width", "geometry")
-            if c in g] + sorted(c for c in g if c.startswith(("reference_", "lammps_")))
+    # what makes a run another scene (the cross-check's pairing keys), but its seed and start
+    keys = [c for c in ("solver", *CROSS_KEYS, *CROSS_EXTRA_KEYS) if c in g and c not in ("seed", "initial")] \
+        + sorted(c for c in g if c.startswith(("reference_", "lammps_")))
     t = g[touching].sort_values("seed") if "seed" in g else g[touching]
     t = t[~t[keys].astype(str).duplicated(keep="first")]
     return g.loc[sorted(set(t.index) | set(g.index[~touching]), key=list(g.index).index)]

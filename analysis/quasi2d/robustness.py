@@ -80,8 +80,9 @@ def strobe_metrics(s: dict) -> dict:
                band_corr2=bp.corr2, band_corr4=bp.corr4)
     mode = surf_.get("mode") or bp.mode
     if mode:
-        out["peak_height"], out["peak_height_err"] = peak_height(h, mode, BLOCK)
-        out["peak_power"], out["peak_power_err"] = peak_power(h, mode, BLOCK)
+        P = _mode_power(h)  # one transform for both
+        out["peak_height"], out["peak_height_err"] = _height_of(P, mode, BLOCK)
+        out["peak_power"], out["peak_power_err"] = _power_of(P, mode, BLOCK, PEAK_BAND)
     sat = surf.saturation(h, width, mode=mode, block=BLOCK, lambda_min=lmin)
     out.update(saturation=sat["verdict"])
     for key in ("relief", "peak"):
@@ -96,13 +97,20 @@ PEAK_BAND = 0.2  # peak_power: modes with |n / n* - 1| <= PEAK_BAND
 
 def peak_height(h: np.ndarray, mode: int, block: int = BLOCK) -> tuple[float, float | None]:
     """S(mode) over all frames and the standard error of its block means (units d^2)."""
-    return _block_mean(_mode_power(h)[:, mode], block)
+    return _height_of(_mode_power(h), mode, block)
 
 
 def peak_power(h: np.ndarray, mode: int, block: int = BLOCK,
                band: float = PEAK_BAND) -> tuple[float, float | None]:
     """Sum of S over the modes n >= 1 with |n / mode - 1| <= band, and its block error (d^2)."""
-    P = _mode_power(h)
+    return _power_of(_mode_power(h), mode, block, band)
+
+
+def _height_of(P: np.ndarray, mode: int, block: int) -> tuple[float, float | None]:
+    return _block_mean(P[:, mode], block)
+
+
+def _power_of(P: np.ndarray, mode: int, block: int, band: float) -> tuple[float, float | None]:
     n = np.arange(P.shape[1])
     sel = (n >= 1) & (np.abs(n / mode - 1.0) <= band + 1e-12)
     return _block_mean(P[:, sel].sum(axis=1), block)

@@ -60,6 +60,8 @@ MODULES: dict[str, tuple[list[str], list[str]]] = {
 #: (mutmut follows only its own process).  The in-process unit tests cover the same behaviour
 #: (tests/test_campaign_units_execute.py with stub solvers, ..._cli.py with ``cli.main(argv)``).
 #: ``make test`` still runs all of them.
+_SEEDS_LEFT_OUT = ["tests/test_seeds.py::test_the_cli_refuses_a_bad_band_with_one_line",  # a subprocess
+                   "tests/test_seeds.py::test_default_campaign_has_seed_ensembles_on_a_strip_only"]  # 13 s
 DESELECT: dict[str, list[str]] = {
     "campaign": [f"tests/test_campaign.py::{name}" for name in (
         "test_one_scene_that_raises_does_not_lose_its_batch_mates",       # real solver, 6 scenes
@@ -68,14 +70,12 @@ DESELECT: dict[str, list[str]] = {
         "test_scene_table_is_the_same_from_two_working_directories",     # subprocesses
         "test_aggregate_on_a_path_without_the_campaign_is_an_error",     # subprocess
         "test_impossible_scenes_are_refused_before_any_job_with_the_scene_named",  # subprocesses
-    )] + ["tests/test_seeds.py::test_the_cli_refuses_a_bad_band_with_one_line",  # a subprocess
-          # 6-13 s each (the 7548-scene default campaign, 10 000 scenes): 45 s per surviving
-          # mutant of every grid or config function; the unit tests cover the same code in ms
-          "tests/test_seeds.py::test_default_campaign_has_seed_ensembles_on_a_strip_only",
-          "tests/test_campaign.py::test_default_config_and_test_configs_validate",
-          "tests/test_campaign.py::test_ten_thousand_reference_scenes_make_at_most_a_hundred_cluster_jobs"],
-    "maps": ["tests/test_seeds.py::test_the_cli_refuses_a_bad_band_with_one_line",  # a subprocess
-             "tests/test_seeds.py::test_default_campaign_has_seed_ensembles_on_a_strip_only"],  # 13 s
+    )] + _SEEDS_LEFT_OUT + [
+        # 6-10 s each (the default campaign, 10 000 scenes): 45 s per surviving mutant of every
+        # grid or config function; the unit tests cover the same code in ms
+        "tests/test_campaign.py::test_default_config_and_test_configs_validate",
+        "tests/test_campaign.py::test_ten_thousand_reference_scenes_make_at_most_a_hundred_cluster_jobs"],
+    "maps": _SEEDS_LEFT_OUT,
 }
 
 #: copied into each working directory (what the tests read besides analysis/ and tests/)
