@@ -1,13 +1,14 @@
 # Two commands set up everything on a fresh machine:
 #   make run    -- venv + pinned dependencies, then the default campaign to figures and a report
-#   make test   -- venv + pinned dependencies, then the test suite
+#   make test   -- venv + pinned dependencies, then the test suite (both cores: pytest-xdist)
+#   make docs   -- the documentation site, docs/_build/html/index.html (warnings are errors)
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 CORES  ?= 2
 
-.PHONY: run test test-slow bench lint dryrun clean-results mutants
+.PHONY: run test test-slow docs bench lint dryrun clean-results mutants
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -22,12 +23,18 @@ run: $(STAMP)
 	@$(PY) -m analysis where
 	@echo "results/default/comparison.html  (our results against the paper's claims)"
 	@$(PY) -m analysis.report readme --check || true
+	@$(PY) -m analysis.quasi2d dispersion-report --out results/quasi2d_dispersion_committed \
+		--readme README.md docs/quasi2d/first_study.md --check || true
 
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(CORES) --dist loadfile
 
 test-slow: $(STAMP)
 	$(PY) -m pytest -q -m slow
+
+docs: $(STAMP)
+	$(PY) -m sphinx -W --keep-going -q -b html docs docs/_build/html -d docs/_build/doctrees
+	@echo "docs/_build/html/index.html"
 
 bench: $(STAMP)
 	for b in benchmarks/*.py; do $(PY) $$b || exit 1; done

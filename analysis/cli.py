@@ -178,9 +178,9 @@ def table(res: dict) -> str:
     lines = [
         f"scene   N={sc['N']} omega={sc['omega']} a={sc['a']} e={sc['e']} e'={sc['e_wall']} "
         f"solver={res['solver']}/{res['method']} seed={sc['seed']}",
-        f"beta    {_fmt(res['beta'])} +- {_fmt(res.get('beta_total_err'))} "
+        f"beta    {_fmt(res['beta'])} ± {_fmt(res.get('beta_total_err'))} "
         f"(fit {_fmt(res['beta_err'])}, stat {_fmt(res.get('beta_stat_err'))})",
-        f"lambda  {_fmt(res['lambda'])} +- {_fmt(res.get('lambda_err'))} d",
+        f"lambda  {_fmt(res['lambda'])} ± {_fmt(res.get('lambda_err'))} d",
         f"regime  {res['regime']}",
         f"cost    {res['events']} events, {_fmt(res['wall_seconds'])} s, "
         f"{_fmt(res.get('events_per_second'))} events/s",
@@ -189,7 +189,7 @@ def table(res: dict) -> str:
         lines.append(f"fit     {res['fit_error']}")
     if res.get("surface") is not None:  # quasi-2D cell: the free surface and its ripple
         lines.append(f"surface pattern {res['pattern']}, structure-factor peak at {_fmt(res['lambda_peak'])} d"
-                     + (f", ripple lambda {_fmt(res['lambda_measured'])} +- {_fmt(res['lambda_measured_err'])} d"
+                     + (f", ripple lambda {_fmt(res['lambda_measured'])} ± {_fmt(res['lambda_measured_err'])} d"
                         if res.get("lambda_measured") is not None else ", no ripple above the noise"))
         lines.append(f"layers  {res['layers_used']} layers by height rank within slices; beta above is theirs")
     lines.append(" bead       zbar      sigma  sigma_err")

@@ -36,8 +36,8 @@ from .errors import FitError
 MAP_COLUMNS = [
     "slice", "scene_id", "N", "e", "e_wall", "omega", "a", "a_omega", "Gamma", "status", "regime",
     "beta", "beta_err", "beta_total_err", "lambda", "lambda_err", "lambda_status",
-    "is_max", "is_max_by_value", "on_edge", "counted", "neighbour_upper", "nearest_regular",
-    "branch", "omega_step", "a_step",
+    "is_max", "above_errors", "is_max_by_value", "on_edge", "counted", "neighbour_upper", "nearest_regular",
+    "branch", "omega_step", "a_step", "rigid",
     "fit_rel_err", "exp_intercept", "exp_chi2", "exp_dof", "exp_chi2_red", "exp_p", "exponential",
     "beta_lower", "beta_upper",
     "n_runs", "n_seeds", "beta_seed_sem", "beta_prop_err", "regime_share",
@@ -229,13 +229,16 @@ def _fit_quality(row, prof) -> dict:
 
 def map_table(scenes, profiles, slice_id: str, grids=None, size=3, n_sigma=1.0, include_edge=False):
     """Every cell of a slice: beta, lambda and its status, maximum flags, branch, grid steps and
-    the quality of the exponential fit (columns MAP_COLUMNS).  A maximum is ``counted`` (Fig. 9)
+    the quality of the exponential fit (columns MAP_COLUMNS).  A maximum is ``counted`` (Fig. 9;
+    ``is_max`` is the same flag, what the figures show; ``above_errors`` the first test alone)
     when it stands above its neighbours' error bars, is off the grid's edge (unless include_edge)
     and has a wavelength (lambda_status ok: beta > 2 sigma and 2 pi d / beta <= 1e6 d; a rigid
     column's beta of 1e-6 over neighbours of 1e-15 is no ripple maximum).  The runs of a cell (seeds) are
     combined first (:func:`combine_seeds`), so maxima and lambda use the ensemble's beta; the fit
     quality columns (fit_rel_err, exp_*, beta_lower/upper) are those of the cell's representative
-    run (its own profile, beta and fit error), a shape measure that averaging does not change."""
+    run (its own profile, beta and fit error), a shape measure that averaging does not change.
+    ``rigid`` marks a rigid-block cell (:func:`analysis.maps.is_rigid`: the spread is the same for
+    every bead), where the exponential premise is not tested: its ``exponential`` is empty."""
     import pandas as pd
 
     df = slice_table(scenes, slice_id, grids)
@@ -262,27 +265,31 @@ def map_table(scenes, profiles, slice_id: str, grids=None, size=3, n_sigma=1.0, 
             lam, lam_err, lam_status = M.wavelength(g.beta[i, j], g.err[i, j])
             if g.status[i, j] != "ok":
                 lam_status = f"scene {g.status[i, j]}"
+            # the maximum the figures show (Fig. 9): above its neighbours' errors, off the edge,
+            # with a wavelength; ``above_errors`` is the first test alone
+            counted = bool(is_max[i, j] and (include_edge or not on_edge[i, j]) and lam_status == M.LAMBDA_OK)
             rec = dict(slice=slice_id, scene_id=sid, N=int(r["N"]), e=float(r["e"]),
                        e_wall=float(r["e_wall"]), omega=float(w), a=float(a), a_omega=float(w * a),
                        Gamma=float(a * w * w), status=g.status[i, j], regime=g.regime[i, j],
                        beta=g.beta[i, j], beta_err=r.get("beta_err"), beta_total_err=g.err[i, j],
                        **{"lambda": lam, "lambda_err": lam_err}, lambda_status=lam_status,
-                       is_max=bool(is_max[i, j]), is_max_by_value=bool(is_max0[i, j]),
-                       on_edge=bool(on_edge[i, j]),
-                       counted=bool(is_max[i, j] and (include_edge or not on_edge[i, j])
-                                    and lam_status == M.LAMBDA_OK),
+                       above_errors=bool(is_max[i, j]), is_max_by_value=bool(is_max0[i, j]),
+                       on_edge=bool(on_edge[i, j]), counted=counted, is_max=counted,
+                       rigid=M.is_rigid(g.beta[i, j], g.status[i, j]),
                        neighbour_upper=float(upper[i, j]), nearest_regular=near[i, j],
                        branch=M.branch_of(near[i, j]), omega_step=dw, a_step=da,
                        **{c: r.get(c) for c in ("n_runs", "n_seeds", "beta_seed_sem", "beta_prop_err",
                                                 "regime_share")})
             rec.update(_fit_quality(runs.loc[sid], profs.get(sid)))  # the representative run's own fit
+            if rec["rigid"]:  # a flat profile: no growth to test, neither accepted nor rejected
+                rec["exponential"] = None
             out.append(rec)
     return pd.DataFrame(out, columns=MAP_COLUMNS)
 
 
 #: Columns of fit_quality.csv: the exponential premise, cell by cell over every map.
 FIT_QUALITY_COLUMNS = ["slice", "scene_id", "N", "e", "e_wall", "omega", "a", "status", "regime", "beta",
-                       "beta_err", "fit_rel_err", "exp_chi2", "exp_dof", "exp_chi2_red", "exp_p", "exponential",
+                       "beta_err", "rigid", "fit_rel_err", "exp_chi2", "exp_dof", "exp_chi2_red", "exp_p", "exponential",
                        "beta_lower", "beta_upper"]
 
 
@@ -318,8 +325,12 @@ ALL_CELLS = "all map cells, beta > 2 sigma"
 
 
 def _fit_rows(pts, xcol, min_points, extra=()):
+    """Lines through the maxima (weighted by their errors: few points, the paper's Fig. 12 test)
+    and through the ``extra`` groups of map cells, unweighted: over a cloud of cells the errors
+    of λ grow as λ², so weights would pull the line along the bottom of the cloud."""
     rows = []
     groups = [("all maxima", pts)] + [(f"branch {b}", g) for b, g in pts.groupby("branch")] if len(pts) else []
+    unweighted = {name for name, _ in extra}
     groups += list(extra)
     for name, g in groups:
         g = g[np.isfinite(g["lambda"].astype(float))]
@@ -328,7 +339,8 @@ def _fit_rows(pts, xcol, min_points, extra=()):
                              intercept_err=None, x_intercept=None, x_intercept_err=None, chi2_red=None,
                              weighted=None))
             continue
-        f = M.fit_line(g[xcol].astype(float), g["lambda"].astype(float), g["lambda_err"].astype(float))
+        f = M.fit_line(g[xcol].astype(float), g["lambda"].astype(float),
+                       None if name in unweighted else g["lambda_err"].astype(float))
         rows.append(dict(x=xcol, group=name, n=f.n, slope=f.slope, slope_err=f.slope_err,
                          intercept=f.intercept, intercept_err=f.intercept_err, x_intercept=f.x_intercept,
                          x_intercept_err=f.x_intercept_err, chi2_red=f.chi2_red, weighted=f.weighted,

@@ -179,6 +179,21 @@ class ExpFit:
 #: The exponential describes a profile when the chi2 test of ExpFit gives p >= EXP_P_MIN.
 EXP_P_MIN = 0.01
 
+#: Below this |beta| (1/d) the spread is the same for every bead to a few parts in 1e5 over the
+#: column: the column moves as one rigid block (the converged hard-sphere answer in the dense and
+#: periodic regimes: beta ~ 1e-16 with errors ~ 1e-15).  2 pi d / beta would exceed LAMBDA_MAX.
+RIGID_BETA = 2 * math.pi / LAMBDA_MAX
+
+
+def is_rigid(beta, status="ok") -> bool:
+    """A rigid-block cell: a finished scene whose |beta| < RIGID_BETA.  Its profile is flat, so
+    there is no growth to fit and the exponential is neither accepted nor rejected there."""
+    try:
+        b = float(beta)
+    except (TypeError, ValueError):
+        return False
+    return status == "ok" and math.isfinite(b) and abs(b) < RIGID_BETA
+
 
 def exp_fit(zbar, sigma, sigma_err, first: int = 3, last_from_top: int = 2) -> ExpFit:
     """The fit of analysis.beta.fit_beta and its chi2 against the sampling errors (see ExpFit).

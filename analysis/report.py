@@ -39,10 +39,12 @@ KEY_FIGURES = [
 
 
 def key_figures(figdir, map_slices, crosscheck: bool, atlas: bool) -> dict[str, str]:
-    """The PNGs comparison.html embeds (KEY_FIGURES keys -> paths), those a campaign makes."""
+    """The PNGs comparison.html embeds (KEY_FIGURES keys -> paths), those a campaign makes: the β
+    map of every slice (``beta_map_<slice>``), so that every piece of evidence has its figure."""
     out = {}
     if map_slices:
-        out.update(beta_map=f"{figdir}/beta_map_{map_slices[0]}.png", lambda_vs_aomega=f"{figdir}/lambda_vs_aomega.png",
+        out.update({f"beta_map_{sl}": f"{figdir}/beta_map_{sl}.png" for sl in map_slices})
+        out.update(lambda_vs_aomega=f"{figdir}/lambda_vs_aomega.png",
                    beta_maxima=f"{figdir}/beta_maxima.png", fit_quality=f"{figdir}/fit_quality.png")
     if crosscheck:
         out["crosscheck"] = f"{figdir}/crosscheck.png"
@@ -102,13 +104,15 @@ def _lambda_lines(df) -> list[str]:
         size = (f"about {F.num(v, 2)}× the paper's line" if r["verdict"] == "differs"
                 else f"on the paper's line (median ratio {F.num(v, 2)})")
         n = re.search(r"over (\d+) map cells", str(r["ours"]))
-        out.append(f"λ = 2πd/β is {size} λ = −30.418 + 17.378 aω (median over "
-                   f"{n.group(1) if n else 'the'} map cells with β > 2σ).")
+        out.append(f"The wavelength the 1D column predicts, λ = 2πd/β, is {size} λ = −30.418 + 17.378 aω "
+                   f"(median over {n.group(1) if n else 'the'} map cells where β > 2σ).")
     r = _one(df, "lambda_line")
     if r is not None:
         if r["verdict"] == "inconclusive" and "not distinguishable from 0" in str(r["ours"]):
-            out.append(f"The line of λ against aω through the maxima of β has a slope not distinguishable from 0 "
-                       f"({r['ours'].split(': the slope')[0]}), so the paper's line and (aω)_c ≈ 1.75 are not tested.")
+            slope = re.search(r"slope ([^,]+)", str(r["ours"]))
+            out.append("At the few maxima of β, λ shows no trend with aω within the errors"
+                       + (f" (slope {slope.group(1)} d)" if slope else "")
+                       + ", so the paper's line through the maxima and its threshold (aω)_c ≈ 1.75 are not tested.")
         elif r["verdict"] == "inconclusive":
             n = int(r["value"]) if np.isfinite(r["value"]) else 0
             lead = ("No local maximum of β stands" if n == 0 else
@@ -127,8 +131,9 @@ def _exp_line(df) -> list[str]:
         return []
     parts = []
     if r is not None:
-        holds = "holds" if r["verdict"] == "agrees" else "is only approximate"
-        parts.append(f"σᵢ ∝ exp(βz) {holds}: median relative fit error of β {F.num(r['value'])} (rule: below 0.1)")
+        holds = "grows as exp(βz)" if r["verdict"] == "agrees" else "grows only roughly as exp(βz)"
+        parts.append(f"The spread σᵢ of the beads' heights {holds}: median relative fit error of β "
+                     f"{F.num(r['value'])} (rule: below 0.1)")
     if c is not None:
         m = re.search(r"accepts the exponential in (\d+) of (\d+)", str(c["ours"]))
         if m:
@@ -184,12 +189,15 @@ def exponential_where(cells) -> str:
     if cells is None or not len(cells) or "exp_p" not in cells:
         return ""
     c = cells[(cells["status"] == "ok") & np.isfinite(cells["exp_p"].astype(float))]
+    rigid = c["rigid"].astype(bool) if "rigid" in c else np.zeros(len(c), bool)
+    n_rigid, c = int(rigid.sum()), c[~rigid]  # rigid blocks: a flat profile, nothing to test
     if not len(c):
         return ""
     acc = c["exp_p"].astype(float) >= M.EXP_P_MIN
     by = lambda col: ", ".join(f"{k}: {int(acc[g.index].sum())} of {len(g)}" for k, g in c.groupby(col))  # noqa: E731
     text = (f"The χ² test (p ≥ {M.EXP_P_MIN:g}) accepts σᵢ ∝ exp(βz) in {int(acc.sum())} of {len(c)} map cells; "
-            f"by regime, {by('regime')}; by N, {by('N')}.")
+            f"by regime, {by('regime')}; by N, {by('N')}"
+            + (f"; {n_rigid} rigid-block cells (the same σᵢ for every bead) are not tested." if n_rigid else "."))
     if "beta_lower" in c:
         halves = ", ".join(f"N = {N}: {F.num(float(g['beta_lower'].median()), 2)} → {F.num(float(g['beta_upper'].median()), 2)}"
                            for N, g in c.groupby("N"))
@@ -207,21 +215,38 @@ def _badge(verdict) -> str:
             f"{html.escape(F.verdict_word(v))}</span>")
 
 
+#: the figure that shows a table named as evidence (the CSV behind it)
+TABLE_FIGURE = {"beta_maxima.csv": "beta_maxima", "lambda_fit.csv": "lambda_vs_aomega",
+                "crosscheck.csv": "crosscheck", "regime_atlas.csv": "regime_atlas",
+                "fit_quality.csv": "fit_quality"}
+
+
+def _figure_of(item: str, figures) -> str | None:
+    """The key of the embedded figure an evidence item points to, if any."""
+    name = Path(item).name
+    stem = Path(item).stem
+    if stem in figures:
+        return stem
+    if name in TABLE_FIGURE and TABLE_FIGURE[name] in figures:
+        return TABLE_FIGURE[name]
+    if "*" in name and name.startswith("beta_map_"):  # every map: the first one on the page
+        return next((k for k in figures if k.startswith("beta_map_")), None)
+    return None
+
+
 def _links(evidence, figures) -> str:
-    """Each piece of evidence as a link to its file (relative to comparison.html), and to the
-    embedded figure of the same name where there is one."""
+    """Each piece of evidence by name, linked to the figure on this page that shows it.  Links go
+    only to anchors of this page: they work in comparison.html and inside the Snakemake report
+    (which embeds the page as a data: URL, where a relative link to a file goes nowhere).  The files
+    themselves are under the campaign's results folder."""
     out = []
     for item in str(evidence).split(", "):
         item = item.strip()
-        stem = Path(item).stem
-        anchor = next((k for k in figures if stem.startswith(k)), None)
-        href = item if "*" not in item else str(Path(item).parent) + "/"
         m = re.fullmatch(r"(?:figures/)?beta_map_(N~.+)\.(csv|png)", item)
         text = f"β map {m.group(2).upper()}, {F.slice_name(m.group(1))}" if m else item
-        link = f"<a href='{html.escape(href)}'>{html.escape(text)}</a>"
-        if anchor:
-            link += f" (<a href='#fig-{anchor}'>figure</a>)"
-        out.append(link)
+        key = _figure_of(item, figures)
+        out.append(f"<a href='#fig-{html.escape(key)}'>{html.escape(text)}</a>" if key
+                   else f"<code>{html.escape(text)}</code>")
     return ", ".join(out)
 
 
@@ -305,19 +330,28 @@ def _scenes_section(scenes) -> str:
     return out
 
 
+def _figure_text(key: str) -> str:
+    """What a key figure shows (KEY_FIGURES), for the β map of one slice with the slice named."""
+    if key.startswith("beta_map_"):
+        return dict(KEY_FIGURES)["beta_map"] + f"; {F.slice_name(key[len('beta_map_'):])}"
+    return dict(KEY_FIGURES).get(key, key)
+
+
 def _figures_section(figures) -> str:
     parts = []
-    for key, what in KEY_FIGURES:
+    order = [k for k, _ in KEY_FIGURES]
+    keys = sorted(figures, key=lambda k: (order.index("beta_map") if k.startswith("beta_map") else
+                                          order.index(k) if k in order else len(order), k))
+    for key in keys:
         p = figures.get(key)
         if not p or not Path(p).exists():
             continue
         data = base64.b64encode(Path(p).read_bytes()).decode("ascii")
-        m = re.fullmatch(r"beta_map_(N~.+)\.png", Path(p).name)
-        what = f"{what}; {F.slice_name(m.group(1))}" if m else what
-        href = html.escape(f"figures/{Path(p).name}")
-        parts.append(f"<figure id='fig-{key}'><img alt='{html.escape(what)}' src='data:image/png;base64,{data}'>"
-                     f"<figcaption>{html.escape(what[0].upper() + what[1:] if what[0].isascii() else what)} (<a href='{href}'>PNG file</a>)."
-                     "</figcaption></figure>")
+        what = _figure_text(key)
+        parts.append(f"<figure id='fig-{html.escape(key)}'><img alt='{html.escape(what)}' "
+                     f"src='data:image/png;base64,{data}'><figcaption>"
+                     f"{html.escape(what[0].upper() + what[1:] if what[0].isascii() else what)} "
+                     f"(<code>figures/{html.escape(Path(p).name)}</code>).</figcaption></figure>")
     return "<h3 id='figures'>Key figures</h3>" + "".join(parts) if parts else ""
 
 
@@ -345,6 +379,8 @@ def render_html(df, *, scenes=None, crosscheck=None, atlas=None, campaign="", de
              "(analysis/verdicts.py); nothing is fitted or tuned toward the paper. Units: m = d = g = 1; "
              "lengths in bead diameters d, ω in √(g/d), β in 1/d. Errors are 1σ (fit residuals and 10 blocks "
              "of the window in quadrature).</p>",
+             f"<p>Files named on this page are in the campaign's results folder (results/{e(campaign)}/); "
+             "the links go to the figures below.</p>",
              "<p>Contents: <a href='#claims'>claim by claim</a> · <a href='#atlas'>regime atlas</a> · "
              "<a href='#crosscheck'>LAMMPS against the reference</a> · <a href='#figures'>key figures</a> · "
              "<a href='#scenes'>scenes</a></p>",
@@ -360,10 +396,42 @@ def write_html(path, df, **kw) -> None:
     write_text_atomic(path, render_html(df, **kw))
 
 
-# --------------------------------------------------------------------------- README
+# --------------------------------------------------------------------------- generated blocks
 
 
 BEGIN, END = "<!-- {name}: begin (generated by python -m analysis.report readme; do not edit) -->", "<!-- {name}: end -->"
+#: where the blocks of ``readme_blocks`` live: the findings on the README's first screen, the
+#: claim-by-claim results on the documentation page of the model against the paper
+PAGES = ("README.md", "docs/paper/findings.md")
+
+
+def update_blocks(paths, blocks: dict, check: bool = False) -> list[Path]:
+    """Splice generated blocks into the files that hold their markers.
+
+    ``blocks`` maps a name to ``(begin, end, body)``; each block replaces the text between its
+    markers in every file of ``paths`` that has them.  A block found in none of the files is a
+    ValueError (nothing is written then).  Returns the files whose text changes; with ``check``
+    nothing is written."""
+    paths = [Path(p) for p in paths]
+    texts = {p: p.read_text(encoding="utf-8") for p in paths}
+    new = dict(texts)
+    for name, (b, e, body) in blocks.items():
+        found = False
+        for p in paths:
+            t = new[p]
+            i = t.find(b)
+            j = t.find(e, i + len(b)) if i >= 0 else -1
+            if i >= 0 and j >= 0:
+                new[p] = t[: i + len(b)] + "\n" + body.strip("\n") + "\n" + t[j:]
+                found = True
+        if not found:
+            raise ValueError(f"no generated block {name!r} (markers {b!r} … {e!r}) in "
+                             + ", ".join(str(p) for p in paths))
+    changed = [p for p in paths if new[p] != texts[p]]
+    if not check:
+        for p in changed:
+            write_text_atomic(p, new[p])
+    return changed
 
 
 def readme_blocks(results_dir) -> dict[str, str]:
@@ -391,46 +459,43 @@ def readme_blocks(results_dir) -> dict[str, str]:
     return {"findings": "\n".join(f"- {x}" for x in found[1:5]), "results": "\n".join(lines)}
 
 
-def splice(text: str, name: str, block: str) -> str:
-    """Replace the generated block ``name`` between its markers in ``text`` (ValueError if absent)."""
-    b, e = BEGIN.format(name=name), END.format(name=name)
-    i, j = text.find(b), text.find(e)
-    if i < 0 or j < i:
-        raise ValueError(f"README has no generated block {name!r} (markers {b!r} … {e!r})")
-    return text[: i + len(b)] + "\n" + block.rstrip("\n") + "\n" + text[j:]
+def build_parser() -> argparse.ArgumentParser:
+    """The command line of ``python -m analysis.report`` (the documentation renders it too)."""
+    ap = argparse.ArgumentParser(prog="python -m analysis.report",
+                                 description="Write or check the blocks of the README and the documentation "
+                                             "generated from a results folder.")
+    sub = ap.add_subparsers(dest="command", required=True)
+    rd = sub.add_parser("readme", help="write (or --check) the generated blocks of the README and the docs")
+    rd.add_argument("--results", default="results/default", help="campaign results folder (default: %(default)s)")
+    rd.add_argument("--readme", nargs="+", metavar="PAGE",
+                    help="the pages holding the blocks (default: " + " ".join(PAGES) + ")")
+    rd.add_argument("--check", action="store_true", help="only check; exit 1 when a page differs")
+    return ap
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m analysis.report",
-                                 description="Write or check the README's blocks generated from a results folder.")
-    sub = ap.add_subparsers(dest="command", required=True)
-    rd = sub.add_parser("readme", help="write (or --check) the README's results blocks")
-    rd.add_argument("--results", default="results/default", help="campaign results folder (default: %(default)s)")
-    rd.add_argument("--readme", default="README.md", help="README to update (default: %(default)s)")
-    rd.add_argument("--check", action="store_true", help="only check; exit 1 when the README differs")
-    args = ap.parse_args(argv)
+    args = build_parser().parse_args(argv)
     if not (Path(args.results) / "comparison.csv").exists():
         print(f"analysis.report: no {Path(args.results) / 'comparison.csv'}: run the campaign first", file=sys.stderr)
         return 2
-    readme = Path(args.readme)
-    text = readme.read_text(encoding="utf-8")
-    new = text
+    pages = args.readme or list(PAGES)
+    blocks = {name: (BEGIN.format(name=name), END.format(name=name), body)
+              for name, body in readme_blocks(args.results).items()}
     try:
-        for name, block in readme_blocks(args.results).items():
-            new = splice(new, name, block)
-    except ValueError as exc:
+        changed = update_blocks(pages, blocks, check=args.check)
+    except (ValueError, OSError) as exc:
         print(f"analysis.report: {exc}", file=sys.stderr)
         return 2
+    names = ", ".join(str(p) for p in pages)
     if args.check:
-        if new != text:
-            print(f"{readme}: its results blocks differ from {args.results}; refresh them with "
-                  f"`python -m analysis.report readme --results {args.results}`")
+        if changed:
+            print(f"{', '.join(str(p) for p in changed)}: generated blocks differ from {args.results}; refresh "
+                  f"them with `python -m analysis.report readme --results {args.results}`")
             return 1
-        print(f"{readme}: results blocks agree with {args.results}/comparison.csv")
+        print(f"{names}: generated blocks agree with {args.results}/comparison.csv")
         return 0
-    if new != text:
-        write_text_atomic(readme, new)
-    print(f"{readme}: results blocks {'updated' if new != text else 'unchanged'} from {args.results}")
+    print(f"{names}: generated blocks {'updated in ' + ', '.join(str(p) for p in changed) if changed else 'unchanged'}"
+          f" from {args.results}")
     return 0
 
 

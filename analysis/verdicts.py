@@ -385,13 +385,17 @@ def exponential_claims(ok, cells) -> list[dict]:
                           "campaign.csv, figures/fit_quality.png", med))
     if cells is not None and len(cells) and "exp_p" in cells:
         c = cells[(cells["status"] == "ok") & np.isfinite(cells["exp_p"].astype(float))]
+        rigid = c["rigid"].astype(bool) if "rigid" in c else np.zeros(len(c), bool)
+        n_rigid, c = int(rigid.sum()), c[~rigid]  # a flat profile has no growth to test
         if len(c):
             good = int((c["exp_p"].astype(float) >= M.EXP_P_MIN).sum())
             frac = good / len(c)
+            left_out = f"; {n_rigid} rigid-block cells (σᵢ equal over the column) not tested" if n_rigid else ""
             rows.append(claim("exponential_chi2", "σᵢ ∝ exp(βz) describes each map cell's profile within its "
                               "sampling errors (beads 3..N−2)", "well approximated by an exponential (Sec. 3)",
                               f"the χ² test accepts the exponential in {good} of {len(c)} map cells "
-                              f"({F.num(100 * frac, 2)} %); median χ²/dof = {F.num(float(np.median(c['exp_chi2_red'])))}",
+                              f"({F.num(100 * frac, 2)} %); median χ²/dof = {F.num(float(np.median(c['exp_chi2_red'])))}"
+                              + left_out,
                               "agrees" if frac >= 0.9 else "differs",
                               f"χ² of ln σᵢ about the fitted line with each bead's sampling error, p ≥ {M.EXP_P_MIN} "
                               "accepts; agrees when at least 90 % of the cells are accepted",

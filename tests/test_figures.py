@@ -14,7 +14,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from campaign_fixture import campaign_tables, trajectory_csv  # noqa: E402
-from figure_checks import problems  # noqa: E402
+from figure_checks import ascii_problems, colour_problems, figure_text, hatched_centres, problems  # noqa: E402
 
 from analysis import map_tables as T  # noqa: E402
 from analysis import maps as M  # noqa: E402
@@ -49,14 +49,21 @@ def _legend_problems(fig) -> list[str]:
     return out
 
 
+class Drawn(dict):
+    """The problems found in every figure saved, by file name; ``figures``: the figures themselves."""
+
+
 @pytest.fixture
 def drawn(monkeypatch):
     """Every figure saved by analysis.plots, checked for readability before it is written."""
-    seen = {}
+    seen = Drawn()
+    seen.figures = figs = {}
     save = style.save_figure
 
     def check_and_save(path, fig, **kw):
-        seen[Path(path).name] = problems(fig) + _legend_problems(fig)
+        seen[Path(path).name] = (problems(fig) + _legend_problems(fig) + colour_problems(fig)
+                                 + ascii_problems(figure_text(fig)))
+        figs[Path(path).name] = fig
         save(path, fig, **kw)
 
     monkeypatch.setattr(style, "save_figure", check_and_save)
@@ -161,7 +168,9 @@ def test_exponential_premise_is_tested_against_exact_profiles(tables):
     bumped = ok[(ok["omega"] == 1.0) & (ok["a"] == 3.0)]
     clean = ok.drop(bumped.index)
     assert np.allclose(clean["exp_chi2"].astype(float), 0.0, atol=1e-12)
-    assert (clean["exponential"] == True).all()  # noqa: E712
+    rigid = clean["rigid"].astype(bool)  # the resting columns: a flat profile, not tested
+    assert rigid.sum() == 2 and clean[rigid]["exponential"].isna().all()
+    assert (clean[~rigid]["exponential"] == True).all()  # noqa: E712
     assert (bumped["exponential"] == False).all() and (bumped["exp_p"].astype(float) < M.EXP_P_MIN).all()  # noqa: E712
     assert np.allclose(clean["exp_intercept"].astype(float), -3.0)
 
@@ -209,3 +218,53 @@ def test_half_slopes_exact():
     y = np.where(z < z[6], 0.05 * z, 0.05 * z[6] + 0.01 * (z - z[6]))  # kink between beads 6 and 7
     lo, hi = M.half_slopes(z, np.exp(y))
     assert lo == pytest.approx(0.05) and hi == pytest.approx(0.01)
+
+
+def test_hatching_marks_only_cells_whose_exponential_was_fitted_and_rejected(tables, drawn, tmp_path):
+    """The β map hatches "exp(βz) rejected" only on cells with a fit that the χ² test rejects;
+    rigid-block cells (the resting columns of the fixture, β ~ 1e-32) and failed scenes carry no
+    such hatch, and the rigid ones are dotted instead."""
+    from analysis.plots.plane import RIGID_HATCH
+
+    for sl in SLICES:
+        tab = tables["maps"][sl]
+        plots.beta_map(tab, sl, tmp_path / f"b_{sl}.png")
+        ax = drawn.figures[f"b_{sl}.png"].axes[0]
+        rejected = {(round(x, 6), round(y, 6)) for x, y in hatched_centres(ax, "////")}
+        fitted_and_rejected = tab[(tab["exponential"] == False) & ~tab["rigid"].astype(bool)]  # noqa: E712
+        assert rejected == {(round(w, 6), round(a, 6)) for w, a in zip(fitted_and_rejected["omega"], fitted_and_rejected["a"])}
+        not_fitted = tab[tab["rigid"].astype(bool) | (tab["status"] != "ok")]
+        assert not rejected & {(round(w, 6), round(a, 6)) for w, a in zip(not_fitted["omega"], not_fitted["a"])}
+        dotted = {(round(x, 6), round(y, 6)) for x, y in hatched_centres(ax, RIGID_HATCH)}
+        rigid = tab[tab["rigid"].astype(bool)]
+        assert dotted == {(round(w, 6), round(a, 6)) for w, a in zip(rigid["omega"], rigid["a"])}
+    assert sum(int(t["rigid"].sum()) for t in tables["maps"].values()) == 2  # the two resting columns
+
+
+def test_rigid_cells_are_not_rejected_and_is_max_is_what_the_figures_show(tables):
+    m = tables["cells"]
+    rigid = m[m["rigid"].astype(bool)]
+    assert len(rigid) == 2 and rigid["exponential"].isna().all()
+    assert (m["is_max"] == m["counted"]).all() and (m["above_errors"] | ~m["counted"]).all()
+
+
+def test_the_checks_can_fail():
+    """figure_checks flags a colour with two meanings, ASCII stand-ins and finds hatched cells."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    fig, ax = plt.subplots()
+    ax.plot([1, 2], [1, 2], "o", color="C0", label="N = 10: map cells")
+    ax.plot([1, 2], [2, 1], "*", color="C0", label="maxima of β, branch f/2")
+    ax.plot([1, 2], [1, 1], "-", color="C0", label="N = 10: line")
+    ax.add_patch(Rectangle((0.5, 0.5), 1, 1, hatch="////", fill=False))
+    ax.set_title("chi2/dof = 6.95 +- 0.63, differs: x 1.2 (43x)")
+    assert len(colour_problems(fig)) == 1 and "maxima of β" in colour_problems(fig)[0]
+    found = " ".join(ascii_problems(figure_text(fig)))
+    assert all(w in found for w in ("'+-'", "'chi2'", "' x '", "'(43x)'"))
+    assert hatched_centres(ax, "////") == [(1.0, 1.0)] and hatched_centres(ax, "....") == []
+    assert ascii_problems("χ²/dof = 6.95 ± 0.63, differs: × 1.2 (43×), 30 × 30, x (d)") == []
+    plt.close(fig)

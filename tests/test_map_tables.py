@@ -409,7 +409,8 @@ def test_map_table_cell_by_cell_against_the_documented_rules():
         assert (r["omega_step"], r["a_step"]) == (0.25, 0.5)
         assert (r["n_runs"], r["n_seeds"]) == (1, 0 if (i, j) == FAILED else 1)
         edge = i in (0, 3) or j in (0, 4)
-        assert r["is_max"] == is_max[i, j] and r["is_max_by_value"] == is_max0[i, j]
+        assert r["above_errors"] == is_max[i, j] and r["is_max_by_value"] == is_max0[i, j]
+        assert r["is_max"] == r["counted"]  # what the figures show
         assert r["on_edge"] == (is_max[i, j] and edge)
         assert r["neighbour_upper"] == pytest.approx(up[i, j], rel=1e-12)
         assert r["nearest_regular"] == near[i, j]
@@ -432,9 +433,9 @@ def test_map_table_cell_by_cell_against_the_documented_rules():
         assert r["counted"] == (is_max[i, j] and not edge and b > 2 * E)
     # what the rules give on this grid, spelled out
     byid = tab.set_index("scene_id")
-    assert sorted(tab.loc[tab["is_max"], "scene_id"]) == ["c11", "c34"]
+    assert sorted(tab.loc[tab["above_errors"], "scene_id"]) == ["c11", "c34"]
     assert sorted(tab.loc[tab["is_max_by_value"], "scene_id"]) == ["c11", "c13", "c34"]
-    assert tab.loc[tab["counted"], "scene_id"].tolist() == ["c11"]
+    assert tab.loc[tab["counted"], "scene_id"].tolist() == tab.loc[tab["is_max"], "scene_id"].tolist() == ["c11"]
     assert byid.loc["c34", "on_edge"] and byid.loc["c34", "branch"] == "f/4"
     assert byid.loc["c11", "branch"] == "f/2" and byid.loc["c13", "nearest_regular"] == "2T"
     assert byid.loc["c33", "nearest_regular"] == "4T"
@@ -453,13 +454,13 @@ def test_map_table_options_edge_n_sigma_and_footprint():
     beta = BETA.copy()
     beta[FAILED] = np.nan
     want, up = _brute_maxima(beta, ERR, 0.5)
-    assert sorted(half.loc[half["is_max"], "scene_id"]) == sorted(
+    assert sorted(half.loc[half["above_errors"], "scene_id"]) == sorted(
         f"c{i}{j}" for i, j in zip(*np.nonzero(want))) == ["c11", "c13", "c34"]
     assert half.set_index("scene_id").loc["c13", "neighbour_upper"] == pytest.approx(up[1, 3], rel=1e-12)
     assert half["counted"].sum() == 2
     big = T.map_table(s, None, SLICE, grids=["maps"], size=5)
     want5, up5 = _brute_maxima(beta, ERR, 1.0, size=5)
-    assert sorted(big.loc[big["is_max"], "scene_id"]) == sorted(f"c{i}{j}" for i, j in zip(*np.nonzero(want5)))
+    assert sorted(big.loc[big["above_errors"], "scene_id"]) == sorted(f"c{i}{j}" for i, j in zip(*np.nonzero(want5)))
     assert big["neighbour_upper"].tolist() == pytest.approx(
         [up5[int(x[1]), int(x[2])] for x in big["scene_id"]], rel=1e-12)
     assert not big["counted"].any()  # a 4 x 5 grid is all edge for a 5 x 5 footprint
@@ -473,7 +474,8 @@ def test_map_table_a_maximum_without_a_wavelength_is_not_counted():
     rows.append(_run("c11", 1.0, 1.5, 0.010, 0.006))  # stands out, but beta < 2 errors
     tab = T.map_table(pd.DataFrame(rows), None, SLICE).set_index("scene_id")
     c = tab.loc["c11"]
-    assert c["is_max"] and not c["on_edge"] and c["lambda"] == math.inf and not c["counted"]
+    assert c["above_errors"] and not c["on_edge"] and c["lambda"] == math.inf and not c["counted"]
+    assert not c["is_max"]  # the figures do not show it
     assert c["omega_step"] == pytest.approx(0.1) and c["a_step"] == 0.5
     two = T.map_table(pd.DataFrame([_run("p", 0.9, 1.0), _run("q", 1.3, 1.75)]), None, SLICE)
     assert two["omega_step"].tolist() == pytest.approx([0.4, 0.4]) and two["a_step"].tolist() == [0.75, 0.75]
@@ -517,7 +519,7 @@ def test_fit_quality_and_maxima_tables_over_slices():
     t2 = T.map_table(other, None, "N~10_e~0.95_e_wall~0.95", grids=["maps"])
     fq = T.fit_quality_table([t1, None, t2.iloc[:0], t2])
     assert list(fq.columns) == T.FIT_QUALITY_COLUMNS == [
-        "slice", "scene_id", "N", "e", "e_wall", "omega", "a", "status", "regime", "beta", "beta_err",
+        "slice", "scene_id", "N", "e", "e_wall", "omega", "a", "status", "regime", "beta", "beta_err", "rigid",
         "fit_rel_err", "exp_chi2", "exp_dof", "exp_chi2_red", "exp_p", "exponential", "beta_lower", "beta_upper"]
     assert len(fq) == len(t1) + len(t2) and fq.index.tolist() == list(range(len(fq)))
     assert fq["N"].tolist() == [8] * len(t1) + [10] * len(t2)
@@ -924,7 +926,12 @@ def test_lambda_fit_table_a_group_too_small_for_a_line_does_not_end_the_table():
     out = T.lambda_fit_table(mx, cells)
     assert out["group"].tolist() == ["all maxima", "branch f/2", "branch f/4", T.ALL_CELLS] * 2
     r = out.set_index(["x", "group"]).loc[("a", T.ALL_CELLS)]  # after the f/4 group without a line
-    _check_weighted_line(r, cells["a"].to_numpy(), cells["lambda"].to_numpy(), cells["lambda_err"].to_numpy())
+    # the cells' line is unweighted although every cell has an error (weights ~ 1/λ⁴ would pull it
+    # along the bottom of the cloud)
+    lr = stats.linregress(cells["a"].to_numpy(), cells["lambda"].to_numpy())
+    assert r["weighted"] == False and r["n"] == 3  # noqa: E712
+    assert r["slope"] == pytest.approx(lr.slope, rel=1e-9) and r["intercept"] == pytest.approx(lr.intercept, rel=1e-9)
+    assert r["slope_err"] == pytest.approx(lr.stderr, rel=1e-9)
 
 
 def test_atlas_answer_a_point_without_verdict_before_others():

@@ -18,7 +18,7 @@ from analysis.quasi2d import check_supported, collect, default_scene, dispersion
 from analysis.quasi2d import dispersion_figures as DF
 from analysis.quasi2d import experiment as X
 from analysis.quasi2d import figures as F
-from figure_checks import assert_readable
+from figure_checks import ascii_problems, assert_readable
 
 REPO = Path(__file__).resolve().parents[1]
 SNAKEMAKE = Path(sys.executable).with_name("snakemake")
@@ -173,7 +173,7 @@ def test_committed_point_is_copied_only_with_the_same_parameters(tmp_path):
 
 def test_verdict_rule():
     assert collect.verdict(30.0, 2.0, 34.0, 0.0) == "agrees"  # 4 <= 2 * 2
-    assert collect.verdict(30.0, 1.0, 90.0, 10.0) == "differs: x 3"
+    assert collect.verdict(30.0, 1.0, 90.0, 10.0) == "differs: × 3"
     assert collect.verdict(None, None, 30.0, 0.0) == "no ripple"
     assert collect.verdict(30.0, 1.0, None, None) == "no prediction"
 
@@ -380,8 +380,8 @@ def test_robustness_verdicts_on_synthetic_summaries(tmp_path):
     assert w["cell_size_verdict"].startswith("independent of W")
     assert w["peak_verdict"] == "agrees"
     k = rows[kn]
-    assert k["lambda_verdict"] == "differs: x 1.5" and "cell_size_verdict" not in k
-    assert k["peak_verdict"].startswith("differs: x")  # S ~ A^2: x 4 up to noise
+    assert k["lambda_verdict"] == "differs: × 1.5" and "cell_size_verdict" not in k
+    assert k["peak_verdict"].startswith("differs: ×")  # S ~ A^2: × 4 up to noise
     assert 3.0 < k["peak"] / k["peak_base"] < 5.0
     assert rows[dt]["status"].startswith("failed") and "lost atoms" in rows[dt]["status"]
     assert rows[mu]["status"] == "not run yet"
@@ -438,9 +438,9 @@ def test_collapse_names_the_variable_and_says_whether_the_difference_decides():
         return collect.scaling_claims(collect.group_rows([collect.cell_row(s) for s in ss]))[0]
 
     exact = line(lambda aw: 10.0 + 5.0 * aw)  # lambda exactly linear in a omega
-    assert "Smallest: a omega; next" in exact and exact.endswith(": decides.")
+    assert "Smallest: aω; next" in exact and exact.endswith(": aω fits better.")
     flat = line(lambda aw: 30.0)  # every variable fits a constant equally well
-    assert flat.endswith(": does not decide.")
+    assert flat.endswith(" fit alike.")
 
 
 def test_a_peak_below_mode_5_is_flagged_and_a_second_collapse_leaves_it_out():
@@ -458,8 +458,22 @@ def test_a_peak_below_mode_5_is_flagged_and_a_second_collapse_leaves_it_out():
     table = collect.table_markdown(groups)
     assert table.count("(mode 4 < 5)") == 1 and "(mode 6 < 5)" not in table
     lines = collect.scaling_claims(groups)
-    assert lines[0].startswith("Collapse of lambda over 5 ripple points")
-    assert lines[1].startswith("Collapse of lambda over 4 ripple points with the peak at mode >= 5")
+    assert lines[0].startswith("Collapse of λ over 5 ripple points")
+    assert lines[1].startswith("Collapse of λ over 4 ripple points with the peak at mode ≥ 5")
     for g in groups:  # every peak resolved: no second line
         g["ripple_min_mode"] = 6
     assert not collect.scaling_claims(groups)[1].startswith("Collapse")
+
+
+def test_the_study_text_is_unicode():
+    """table.md, verdicts.md and the generated blocks say ±, χ², ×, aω and f√(H/g), never ASCII."""
+    from analysis.quasi2d import study_report as SR
+
+    pts = ((0.8, 3.0, 10), (1.0, 3.0, 10), (1.2, 3.0, 10), (1.0, 3.0, 5), (1.0, 2.0, 10))
+    ss = [_fake_summary(1, 10.0 + 5.0 * G / w, 0.5, omega=w, gamma=G, N=N) for w, G, N in pts]
+    cells = [collect.cell_row(s) for s in ss]
+    groups = collect.group_rows(cells)
+    out = {"cells": cells, "groups": groups, "claims": collect.scaling_claims(groups)}
+    text = "\n".join([collect.table_markdown(groups), *out["claims"], SR.headline_block(out)])
+    assert ascii_problems(text) == [] and "χ²/dof" in text and "aω" in text
+

@@ -87,10 +87,13 @@ def test_verdicts_follow_their_rules(tables):
     ratio = np.median(sig["lambda"][pos] / paper_lambda(sig["a_omega"][pos]))
     r = _verdict(df, "lambda_scale")
     assert r["verdict"] == "differs" and r["value"] == pytest.approx(ratio)
-    # the exponential is exact except for one bumped cell per map
+    # the exponential is exact except for one bumped cell per map; the two rigid blocks (resting
+    # columns, the same σᵢ for every bead) are not tested, and the row says so
     r = _verdict(df, "exponential_chi2")
     ok = tables["cells"][tables["cells"]["status"] == "ok"]
-    assert r["value"] == pytest.approx((len(ok) - 2) / len(ok)) and r["verdict"] == "agrees"
+    tested = ok[~ok["rigid"].astype(bool)]
+    assert len(ok) - len(tested) == 2 and "2 rigid-block cells" in r["ours"]
+    assert r["value"] == pytest.approx((len(tested) - 2) / len(tested)) and r["verdict"] == "agrees"
     # the LAMMPS top bead is 1.6 x the reference's: beta agrees, the whole profile does not
     assert _verdict(df, "crosscheck_beta_1_2.25")["verdict"] == "agrees"
     assert _verdict(df, "crosscheck_profile_1_2.25")["verdict"] == "differs"
@@ -120,6 +123,11 @@ def test_comparison_page(tables, tmp_path):
     visible = re.sub(r"<[^>]+>", " ", page.split("id='scenes'")[0])  # the text a reader sees
     assert "N = 10, e = e′ = 0.95" in visible and "N~10_e~" not in visible
     assert "data:image/png;base64," in page and "href='#fig-beta_maxima'" in page
+    # every link is to an anchor of the page itself: it works in comparison.html and inside the
+    # Snakemake report, which embeds the page as a data: URL
+    hrefs = re.findall(r"href='([^']*)'", page)
+    ids = set(re.findall(r"id='([^']*)'", page))
+    assert hrefs and all(h.startswith("#") and h[1:] in ids for h in hrefs), [h for h in hrefs if h[1:] not in ids]
     assert "{'" not in page  # no Python dicts
     failed = t["scenes"][t["scenes"]["status"] != "ok"]["scene_id"].iloc[0]
     assert failed in page  # the failed scene is listed (by its id, next to its physics)
@@ -165,6 +173,26 @@ def test_readme_blocks_are_generated_and_checked(tables, tmp_path, capsys):
     assert R.main(["readme", "--results", str(tmp_path / "nowhere"), "--readme", str(readme)]) == 2
 
 
+def test_generated_blocks_go_to_the_page_that_holds_their_markers(tables, tmp_path):
+    """The findings live on the README's first screen, the claim-by-claim results on a docs page:
+    each block is written into the file with its markers, checked there, and a block found in no
+    page is an error that writes nothing."""
+    res = _results_dir(tables, tmp_path / "results" / "default")
+    block = lambda n: f"{R.BEGIN.format(name=n)}\nstale\n{R.END.format(name=n)}\n"  # noqa: E731
+    readme, page = tmp_path / "README.md", tmp_path / "findings.md"
+    readme.write_text("# Title\n\n" + block("findings") + "\nmore\n")
+    page.write_text("# Results\n\n" + block("results"))
+    args = ["readme", "--results", str(res), "--readme", str(readme), str(page)]
+    assert R.main(args) == 0 and R.main(args + ["--check"]) == 0
+    assert R.findings(tables["df"])[1] in readme.read_text() and "**" not in readme.read_text()
+    assert all(f"{r['claim']}." in page.read_text() for _, r in tables["df"].iterrows())
+    page.write_text(page.read_text().replace("Ours:", "Ours (edited):", 1))
+    assert R.main(args + ["--check"]) == 1  # a hand edit inside a block is caught
+    before = readme.read_text()
+    page.write_text("# Results, without markers\n")
+    assert R.main(args) == 2 and readme.read_text() == before
+
+
 def test_optional_studies_enter_the_report_only_when_they_were_run(tmp_path):
     """report_all asks for the final files of the accuracy and quasi-2D rules only when they all
     exist (outputs, or the inputs of a target rule without outputs); it never runs a study."""
@@ -177,3 +205,16 @@ def test_optional_studies_enter_the_report_only_when_they_were_run(tmp_path):
     assert R.existing_outputs(rules, ("accuracy_cost", "quasi2d", "no_such_rule")) == [str(done)]
     missing.write_text("y")
     assert R.existing_outputs(rules, ("accuracy_cost", "quasi2d")) == [str(done), str(missing)]
+
+
+def test_generated_text_is_unicode(tables, tmp_path):
+    """No "+-", "chi2", " x " (for ×), "a omega" or "(43x)" in the page, the findings or the blocks."""
+    from figure_checks import ascii_problems
+
+    t = tables
+    res = _results_dir(t, tmp_path / "results" / "default")
+    page = R.render_html(t["df"], scenes=t["scenes"], crosscheck=t["cross"], atlas=t["atlas"], campaign="fixture")
+    blocks = R.readme_blocks(res)
+    text = "\n".join([re.sub(r"<[^>]+>", " ", page), *R.findings(t["df"]), *blocks.values()])
+    assert ascii_problems(text) == []
+

@@ -318,8 +318,9 @@ def test_a_rigid_column_is_no_counted_maximum():
             rows.append(_cell(w, a, 1, b, 1e-8 if b > 1e-9 else 1e-17, initial="touching", regime="T"))
     tab = T.map_table(pd.DataFrame(rows), None, SLICE)
     c = (tab["omega"] == 1.0) & (tab["a"] == 1.2)
-    assert tab.loc[c, "is_max"].item() and not tab.loc[c, "on_edge"].item()
-    assert not tab["counted"].any()
+    assert tab.loc[c, "above_errors"].item() and not tab.loc[c, "on_edge"].item()
+    assert not tab["counted"].any() and not tab["is_max"].any()
+    assert tab["rigid"].all()  # sigma constant over the column everywhere: rigid blocks
 
 
 def test_the_scatter_claim_uses_the_maxima_only_where_they_determine_the_lines():

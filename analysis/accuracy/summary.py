@@ -39,7 +39,7 @@ def verdict_headline(scene_name: str, df, best_doc: Mapping) -> str:
     ref = best_doc["reference"]
     b = best_doc["best"]
     parts = [f"reference {ref['method']} {ref['setting']['label']} "
-             f"({'converged' if ref['converged'] else 'not converged'}), beta = {fmt(b.get('beta'))} +- "
+             f"({'converged' if ref['converged'] else 'not converged'}), beta = {fmt(b.get('beta'))} ± "
              f"{fmt(b.get('beta_se'), '.2g')}, regime {b.get('regime')}"]
     tcr, clr = ran(d, "tc"), ran(d, "cluster")
     if len(tcr) and len(clr):

@@ -115,7 +115,7 @@ def _best_section(ref: Mapping, best: Mapping, criteria: Mapping) -> list[str]:
     lines.append(f"Reference method: **{ref['method']}** at **{ref['setting']['label']}** "
                  f"({'converged' if ref['converged'] else 'NOT converged'}).  {ref['reason']}.")
     lines.append("")
-    lines.append(f"Best answer ({bs['label']}): beta = {fmt(best.get('beta'))} +- {fmt(best.get('beta_se'), '.2g')} "
+    lines.append(f"Best answer ({bs['label']}): beta = {fmt(best.get('beta'))} ± {fmt(best.get('beta_se'), '.2g')} "
                  f"(jackknife over {len(best.get('seeds_done') or [])} runs), regime {best.get('regime')}, "
                  f"CPU {fmt(best.get('cpu_seconds'), '.3g')} s.  sigma_i = "
                  + ", ".join(fmt(x, ".4g") for x in (best.get("sigma") or [])) + ".")
@@ -149,9 +149,9 @@ def _regularizations_section(d, ref: Mapping) -> tuple[list[str], bool | None]:
     reach_t, reach_c = _is_true(tf["reach"]), _is_true(cf["reach"])
     ans = regularization_answer(conv["tc"], conv["cluster"], reach_t, reach_c)
     lines.append(
-        f"Answer: {ans}.  Finest TC rung {tf['setting']}: beta = {fmt(tf['beta'])} +- {fmt(tf['beta_se'], '.2g')}, "
+        f"Answer: {ans}.  Finest TC rung {tf['setting']}: beta = {fmt(tf['beta'])} ± {fmt(tf['beta_se'], '.2g')}, "
         f"sigma rms {pct(tf['sigma_rms'])} from the best; finest cluster rung {cf['setting']}: beta = "
-        f"{fmt(cf['beta'])} +- {fmt(cf['beta_se'], '.2g')}, sigma rms {pct(cf['sigma_rms'])}.")
+        f"{fmt(cf['beta'])} ± {fmt(cf['beta_se'], '.2g')}, sigma rms {pct(cf['sigma_rms'])}.")
     failed_tc = d[(d["method"] == "tc") & ~d["status"].isin(["ok", "partial"])]
     if len(failed_tc):
         lines.append("")

@@ -38,12 +38,9 @@ def _status(camp, results: str) -> int:
     return 0
 
 
-def main(argv=None) -> int:
-    """Check a campaign config and list its scenes, print its scene table, aggregate whatever
-    records exist, or count the scenes done."""
+def build_parser():
+    """The command line of ``python -m analysis.campaign`` (the documentation renders it too)."""
     import argparse
-
-    import yaml
 
     p = argparse.ArgumentParser(prog="python -m analysis.campaign", description=main.__doc__)
     p.add_argument("config", help="campaign YAML (e.g. config.yaml)")
@@ -54,7 +51,15 @@ def main(argv=None) -> int:
                         "(unfinished scenes are marked missing); for a campaign whose jobs crashed hard")
     p.add_argument("--status", metavar="RESULTS", nargs="?", const="results",
                    help="print how many scenes are done (valid records under RESULTS/<campaign>/), of how many")
-    args = p.parse_args(argv)
+    return p
+
+
+def main(argv=None) -> int:
+    """Check a campaign config and list its scenes, print its scene table, aggregate whatever
+    records exist, or count the scenes done."""
+    import yaml
+
+    args = build_parser().parse_args(argv)
     try:
         from .batches import plan_batches
         from .grid import load_campaign

@@ -150,7 +150,7 @@ def _profile_panel(axp, r, byid):
             zf = p["zbar"].to_numpy(float)[fit_range(len(p), FIT_FIRST, FIT_LAST_FROM_TOP)]
             zz = np.linspace(zf.min(), zf.max(), 50)
             axp.plot(zz, np.exp(c + b * zz), color=col, lw=1.2, ls="--" if who == "lammps" else "-",
-                     label=f"exp(βz) fit, beads {FIT_FIRST}..N−{FIT_LAST_FROM_TOP}: β = {F.num(b)} / d")
+                     label=f"{lab}: exp(βz) fit, beads {FIT_FIRST}..N−{FIT_LAST_FROM_TOP}, β = {F.num(b)} / d")
     axp.set_yscale("log")
     log_ticks(axp.yaxis, *axp.get_ylim())
     axp.set_xlabel(ZBAR)

@@ -41,7 +41,8 @@ def _frame(ax, tab, title):
 
 
 def _rejected_cells(ax, tab):
-    """Hatch the cells where the chi2 test rejects the exponential (analysis.maps.EXP_P_MIN)."""
+    """Hatch the cells where the exponential was fitted and the χ² test rejects it
+    (analysis.maps.EXP_P_MIN); rigid-block and failed cells have no test (``exponential`` empty)."""
     from matplotlib.patches import Rectangle
 
     bad = tab[tab["exponential"].astype("boolean").fillna(True) == False]  # noqa: E712
@@ -50,6 +51,22 @@ def _rejected_cells(ax, tab):
         ax.add_patch(Rectangle((r["omega"] - dw / 2, r["a"] - da / 2), dw, da, fill=False, hatch="////",
                                ec="0.35", lw=0, zorder=2))
     return len(bad)
+
+
+RIGID_HATCH = "...."
+
+
+def _rigid_cells(ax, tab):
+    """Dot the rigid-block cells (analysis.maps.is_rigid: the same σᵢ for every bead), where the
+    exponential is not tested; they are neither accepted nor rejected."""
+    from matplotlib.patches import Rectangle
+
+    rig = tab[tab["rigid"].astype("boolean").fillna(False)] if "rigid" in tab else tab.iloc[0:0]
+    dw, da = float(tab["omega_step"].iloc[0]), float(tab["a_step"].iloc[0])
+    for _, r in rig.iterrows():
+        ax.add_patch(Rectangle((r["omega"] - dw / 2, r["a"] - da / 2), dw, da, fill=False, hatch=RIGID_HATCH,
+                               ec="0.55", lw=0, zorder=2))
+    return len(rig)
 
 
 def _markers(ax, tab):
@@ -61,7 +78,7 @@ def _markers(ax, tab):
                        zorder=3, clip_on=False)
     bad = tab[tab["status"] != "ok"]
     if len(bad):
-        ax.scatter(bad["omega"], bad["a"], marker="x", c="red", s=30, label="failed scene", zorder=4, clip_on=False)
+        ax.scatter(bad["omega"], bad["a"], marker="x", c="magenta", s=30, label="failed scene", zorder=4, clip_on=False)
     nofit = tab[(tab["status"] == "ok") & ~np.isfinite(tab["beta"].astype(float))]
     if len(nofit):
         ax.scatter(nofit["omega"], nofit["a"], marker="+", c="k", s=25, label="no β fit", zorder=4, clip_on=False)
@@ -92,12 +109,16 @@ def beta_map(tab, slice_id, out_png):
         pc = _cells(ax, omegas, amps, B, cmap="RdBu_r", norm=CenteredNorm(vcenter=0.0))
         fig.colorbar(pc, ax=ax, label=BETA + "; white: β = 0")
     n_bad = _rejected_cells(ax, tab)
+    n_rigid = _rigid_cells(ax, tab)
     _markers(ax, tab)
     _frame(ax, tab, f"β, {name} (reference solver)")
     handles, labels = ax.get_legend_handles_labels()
     if n_bad:
         handles.append(Patch(fill=False, hatch="////", ec="0.35", lw=0))
-        labels.append(f"exp(βz) rejected by the χ² test (p < {M.EXP_P_MIN:g}): {n_bad} cells")
+        labels.append(f"exp(βz) fitted and rejected by the χ² test (p < {M.EXP_P_MIN:g}): {n_bad} cells")
+    if n_rigid:
+        handles.append(Patch(fill=False, hatch=RIGID_HATCH, ec="0.55", lw=0))
+        labels.append(f"rigid block (the same σᵢ for every bead, β ≈ 0): {n_rigid} cells, not tested")
     if handles:
         fig.legend(handles, labels, loc="outside lower center", ncol=min(len(handles), 4), fontsize=7,
                    frameon=False)
@@ -108,14 +129,20 @@ def beta_map(tab, slice_id, out_png):
     save_png(fig, out_png)
 
 
+def _not_rigid(t):
+    return t[~t["rigid"].astype("boolean").fillna(False)] if "rigid" in t else t
+
+
 def maxima(tables, counted, out_png):
-    """Fig. 9: where β has a local maximum by value (open) and where it stands above its error
-    bars (filled), per N, with position bars of half a grid step; right: β at each maximum by
-    value with its error bar against the highest neighbour's β + error."""
+    """Fig. 9.  Left: the local maxima of β that stand above their neighbours' error bars
+    (filled: counted, with a wavelength and off the grid's edge; open: above the errors but on the
+    edge or without a wavelength), per N, with position bars of half a grid step.  Right: β at every
+    maximum by value (rigid-block cells aside) with its error bar against the highest neighbour's
+    β + error, the test each one must pass."""
     import pandas as pd
 
     plt = mpl()
-    tables = [t for t in tables if t is not None and len(t)]
+    tables = [_not_rigid(t) for t in tables if t is not None and len(t)]
     fig, (ax, axb) = plt.subplots(1, 2, figsize=(11, 4.8), layout="constrained")
     cand = pd.concat([t[t["is_max_by_value"].astype(bool)] for t in tables], ignore_index=True) if tables else pd.DataFrame()
     if not tables or cand.empty:
@@ -126,66 +153,86 @@ def maxima(tables, counted, out_png):
     allc = pd.concat(tables, ignore_index=True)
     ax.set_xlim(*padded_limits(allc["omega"], float(allc["omega_step"].max())))
     ax.set_ylim(*padded_limits(allc["a"], float(allc["a_step"].max())))
+    above_col = "above_errors" if "above_errors" in cand else "counted"
     for k, (N, g) in enumerate(cand.groupby("N")):
         st = n_style(k)
-        sig = g["counted"].astype(bool)
-        for sel, fill, what in ((~sig, "none", "by value only"), (sig, st["color"], "above its errors")):
+        sig, above = g["counted"].astype(bool), g[above_col].astype(bool)
+        for sel, fill, what in ((above & ~sig, "none", "above its errors, on the edge or without λ"),
+                                (sig, st["color"], "counted (above its errors, with λ)")):
             if sel.any():
                 h = g[sel]
                 ax.errorbar(h["omega"], h["a"], xerr=h["omega_step"] / 2, yerr=h["a_step"] / 2, fmt=st["marker"],
                             color=st["color"], mfc=fill, capsize=2, ms=6, label=f"N = {N}, {what}", clip_on=False)
+        for sel, fill, what in ((~sig, "none", "β ± 1σ, by value only"), (sig, st["color"], "β ± 1σ, counted")):
+            if sel.any():
+                h = g[sel]
                 axb.errorbar(h["a_omega"], h["beta"], yerr=h["beta_total_err"], fmt=st["marker"], color=st["color"],
-                             mfc=fill, capsize=2, ms=6, label=f"N = {N}: β ± 1σ at the maximum")
+                             mfc=fill, capsize=2, ms=6, label=f"N = {N}: {what}")
         up = g["neighbour_upper"].astype(float)
         fin = np.isfinite(up)
         axb.scatter(g["a_omega"][fin], up[fin], marker="_", s=200, color=st["color"], lw=2,
                     label=f"N = {N}: highest neighbour β + 1σ")
+    if not cand[above_col].astype(bool).any():
+        note(ax, "no maximum of β stands above its neighbours' error bars", where="center")
     n_sig = int(len(counted)) if counted is not None else 0
     ax.set_xlabel(OMEGA)
     ax.set_ylabel(AMP)
-    ax.set_title(f"Local maxima of β (cf. Sano 2014, Fig. 9)\n{len(cand)} by value, {n_sig} above their "
-                 "error bars; bars: half the grid step", fontsize=9)
+    ax.set_title(f"Local maxima of β that stand above the error bars (cf. Sano 2014, Fig. 9)\n"
+                 f"{n_sig} counted; bars: half the grid step", fontsize=9)
     axb.set_xlabel(AOMEGA)
     axb.set_ylabel(BETA)
-    axb.set_title("β ± 1σ at each maximum by value; it counts when β − 1σ\n"
-                  "clears the highest neighbour's β + 1σ (bar)", fontsize=9)
+    axb.set_title(f"the {len(cand)} maxima by value (rigid blocks aside): a maximum counts when\n"
+                  "β − 1σ clears the highest neighbour's β + 1σ (bar)", fontsize=9)
     for a in (ax, axb):
-        a.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
     save_png(fig, out_png)
 
 
-def _draw_line(ax, f, x, label, color, **kw):
+#: colours of the maxima's branches and lines: none of them is a colour of an N (tab10 0-2)
+BRANCH_COLOURS = {"f/2": "tab:red", "f/4": "tab:purple", "all maxima": "k"}
+
+
+def _draw_line(ax, f, x, label, color, zorder=4, **kw):
     y = f.predict(x)
-    ax.plot(x, y, color=color, lw=1.2, label=label, **kw)
-    ax.fill_between(x, y - f.band(x), y + f.band(x), color=color, alpha=0.2, lw=0)
+    ax.plot(x, y, color=color, lw=1.6, label=label, zorder=zorder, **kw)
+    ax.fill_between(x, y - f.band(x), y + f.band(x), color=color, alpha=0.15, lw=0, zorder=zorder - 0.5)
 
 
 def _line_label(what, f, xname):
     sign = "+" if f.intercept >= 0 else "−"
-    return (f"least squares, {what}: λ = ({F.pm(f.slope, f.slope_err)})·{xname} {sign} "
+    return (f"{what}: λ = ({F.pm(f.slope, f.slope_err)})·{xname} {sign} "
             f"({F.pm(abs(f.intercept), f.intercept_err)}) d")
 
 
+def _branch(name: str) -> str:
+    return name.replace("branch ", "")
+
+
 def _lambda_panel(ax, xcol, pts, bg, fits):
-    """One of Figs. 11/12: every significant cell per N, the maxima per branch, the lines."""
+    """One of Figs. 11/12: every significant cell per N (one colour per N) with the unweighted
+    least-squares line through them (grey), the maxima per branch (stars, one colour per branch,
+    none an N's) and the weighted lines through the maxima, drawn above every marker."""
     rows = fits[fits["x"] == xcol] if len(fits) else fits
     xname = "a" if xcol == "a" else "aω"
     if bg is not None and len(bg):
         for k, (N, g) in enumerate(bg.groupby("N")):
             st = n_style(k)
             ax.errorbar(g[xcol], g["lambda"], yerr=g["lambda_err"], fmt=st["marker"], color=st["color"], ms=3,
-                        mfc="none", elinewidth=0.5, alpha=0.7, label=f"N = {N}: map cells with β > 2σ ({len(g)})")
+                        mfc="none", elinewidth=0.5, alpha=0.6, label=f"N = {N}: map cells with β > 2σ ({len(g)})",
+                        zorder=2)
         r = rows[rows["group"] == ALL_CELLS] if len(rows) else rows
         f = line_of(r.iloc[0]) if len(r) else None
         if f is not None:
             xb = np.linspace(float(bg[xcol].min()), float(bg[xcol].max()), 100)
-            _draw_line(ax, f, xb, _line_label("all cells", f, xname), "0.3")
+            _draw_line(ax, f, xb, _line_label("all map cells, unweighted least squares", f, xname), "0.3", zorder=3)
     if len(pts):
         xerr = pts["a_step"] / 2 if xcol == "a" else np.hypot(pts["omega"] * pts["a_step"] / 2,
                                                               pts["a"] * pts["omega_step"] / 2)
         for br, g in pts.groupby("branch"):
-            ax.errorbar(g[xcol], g["lambda"], yerr=g["lambda_err"], xerr=xerr[g.index], fmt="*", ms=9,
-                        mec="k", capsize=2, label=f"maxima of β, branch {br}", zorder=5)
+            ax.errorbar(g[xcol], g["lambda"], yerr=g["lambda_err"], xerr=xerr[g.index], fmt="*", ms=10,
+                        color=BRANCH_COLOURS.get(br, "tab:brown"), mec="k", capsize=2,
+                        label=f"maxima of β, branch {br}", zorder=5)
         lo = min(float(pts[xcol].min()), PAPER_AOMEGA_C) if xcol == "a_omega" else float(pts[xcol].min())
         xs = np.linspace(lo, float(pts[xcol].max()), 100)
         n_all = None
@@ -196,8 +243,11 @@ def _lambda_panel(ax, xcol, pts, bg, fits):
             n_all = int(r["n"]) if r["group"] == "all maxima" else n_all
             if f is None or (r["group"] != "all maxima" and int(r["n"]) == n_all):
                 continue  # a single branch: its line is the one through all maxima
-            _draw_line(ax, f, xs, _line_label(r["group"], f, xname) + f"; x₀ = {F.pm(f.x_intercept, f.x_intercept_err)}",
-                       None)
+            br = _branch(r["group"])
+            which = "all branches" if r["group"] == "all maxima" else r["group"]
+            _draw_line(ax, f, xs, _line_label(f"maxima of β, {which}, weighted line", f, xname)
+                       + f"; x₀ = {F.pm(f.x_intercept, f.x_intercept_err)}",
+                       BRANCH_COLOURS.get(br, "tab:brown"), zorder=6, ls="-.")
 
 
 def lambda_fits(maxima_df, fits, cells, out_png_a, out_png_aw):

@@ -20,9 +20,8 @@ def _parser_class():
     return OneLine
 
 
-def main(argv=None) -> int:
-    import sys
-
+def build_parser():
+    """The command line of ``python -m analysis.quasi2d`` (the documentation renders it too)."""
     p = _parser_class()(prog="python -m analysis.quasi2d", description=(
         "Quasi-2D ripples: measured lambda beside 2 pi d / beta of the 1D column (and of the layer)."))
     sub = p.add_subparsers(dest="command", required=True)
@@ -53,7 +52,12 @@ def main(argv=None) -> int:
     r.add_argument("--points", default="studies/quasi2d_dispersion/points",
                    help="folder of <point-id>/summary.json")
     r.add_argument("--out", required=True, help="output folder")
-    r.add_argument("--readme", help="also rewrite this README's quasi2d-dispersion results block")
+    r.add_argument("--readme", nargs="+", metavar="PAGE",
+                   help="also rewrite the study's generated blocks in these pages (the README's headline, "
+                        "the results on docs/quasi2d/first_study.md)")
+    r.add_argument("--check", action="store_true",
+                   help="with --readme: write nothing into the pages (and no figures), exit 1 when a "
+                        "block differs")
     r.add_argument("--config", default="config.yaml",
                    help="config whose quasi2d_dispersion section lists the planned cells")
     m = sub.add_parser("resummarize", help=(
@@ -63,6 +67,13 @@ def main(argv=None) -> int:
     m.add_argument("--out", required=True, help="folder of summary.json (an existing one keeps "
                    "its run commit and predictions)")
     m.add_argument("--config", default="config.yaml")
+    return p
+
+
+def main(argv=None) -> int:
+    import sys
+
+    p = build_parser()
     args = p.parse_args(argv)
     if args.command == "resummarize":
         return _resummarize(args, p.prog)
@@ -72,18 +83,28 @@ def main(argv=None) -> int:
         import yaml
 
         from .dispersion import plan
-        from .study_report import readme_block, update_readme, write_all
+        from .study_report import update_pages, write_all
 
         dirs = sorted(q.parent for q in Path(args.points).glob("*/summary.json"))
         planned = None
         if args.readme or Path(args.config).exists():
             section = (yaml.safe_load(Path(args.config).read_text()) or {}).get("quasi2d_dispersion")
             planned = plan(section or {})
-        out = write_all(dirs, Path(args.out), planned=planned)
-        if args.readme:
-            update_readme(args.readme, readme_block(out, [pt.id for pt in planned]))
+        out = write_all(dirs, Path(args.out), planned=planned, figures=not args.check)
         print(f"{len(dirs)} points; wrote {Path(args.out) / 'dispersion.csv'}, table.md, "
-              f"verdicts.md and the figures")
+              f"verdicts.md" + ("" if args.check else " and the figures"))
+        if args.readme:
+            try:
+                changed = update_pages(args.readme, out, [pt.id for pt in planned], check=args.check)
+            except (ValueError, OSError) as exc:
+                print(f"{p.prog}: {exc}", file=sys.stderr)
+                return 2
+            if args.check and changed:
+                print(f"{', '.join(map(str, changed))}: the study's generated blocks differ from the committed "
+                      "cells; refresh them with the same command without --check")
+                return 1
+            print(f"{', '.join(args.readme)}: the study's generated blocks "
+                  + ("agree" if args.check else ("updated" if changed else "unchanged")))
         return 0
     try:
         pts = [tuple(float(v) for v in s.split(":")) for s in args.points]

@@ -119,7 +119,7 @@ def verdict(lam: float | None, err: float | None, lp: float | None, ep: float | 
     sig = math.hypot(err or 0.0, ep or 0.0)
     if abs(lam - lp) <= AGREE_SIGMAS * sig:
         return "agrees"
-    return f"differs: x {lp / lam:.2g}"
+    return f"differs: × {lp / lam:.2g}"
 
 
 # --------------------------------------------------------------------------- per cell
@@ -211,7 +211,7 @@ def group_rows(cells: list[dict]) -> list[dict]:
                  ", ".join(f"{p} ({sum(r['pattern'] == p for r in ok)})" for p in patterns),
                  pattern_robust="/".join(robust), pattern_band=_pooled(band),
                  saturation=_pooled(sat),
-                 peak_n2=", ".join(f"{r['lambda_peak_n2']:.3g} ({r['prominence_peak_n2']:.2g}x)"
+                 peak_n2=", ".join(f"{r['lambda_peak_n2']:.3g} ({r['prominence_peak_n2']:.2g}×)"
                                    for r in ok if r.get("lambda_peak_n2") is not None),
                  lambda_measured=lam, lambda_measured_err=err,
                  ripple_min_mode=min((int(r["mode"]) for r in rip if r.get("mode")), default=None),
@@ -273,26 +273,36 @@ def _decides(res: dict, best: str) -> str:
         return ""
     c2, d2, k2 = others[0]
     tol = math.sqrt(2 / db) + (math.sqrt(2 / d2) if d2 > 0 else math.inf)
-    word = "decides" if c2 - cb > tol else "does not decide"
+    word = f"{best} fits better" if c2 - cb > tol else f"{best} and {k2} fit alike"
     return (f"; next {k2}, by {c2 - cb:.2g} against the sum of the standard errors {tol:.2g}: "
             f"{word}")
+
+
+def _no_line_fits(res: dict, best: str) -> str:
+    """A sentence when even the best variable's straight line misses the points: its χ²/dof is
+    more than 2 standard errors √(2/dof) above 1."""
+    cb, db = res[best]
+    if db > 0 and math.isfinite(cb) and cb - 1 > 2 * math.sqrt(2 / db):
+        return (f" Even so, no straight line fits within the errors (χ²/dof = {cb:.3g} ≫ 1), so the "
+                "scaling variable is not settled.")
+    return ""
 
 
 def _collapse(rip: list[dict], what: str) -> str:
     """The collapse line: weighted line fits of lambda on a omega, Gamma and f sqrt(H/g)."""
     if len(rip) < 3:
-        return (f"Collapse of lambda (a omega vs Gamma vs f sqrt(H/g)) over {what}: not tested, "
+        return (f"Collapse of λ (aω vs Γ vs f√(H/g)) over {what}: not tested, "
                 f"{len(rip)} point(s), 3 needed.")
-    x = {"a omega": [g["a_omega"] for g in rip], "Gamma": [g["gamma"] for g in rip],
-         "f sqrt(H/g)": [g["f_sqrt_H"] for g in rip]}
+    x = {"aω": [g["a_omega"] for g in rip], "Γ": [g["gamma"] for g in rip],
+         "f√(H/g)": [g["f_sqrt_H"] for g in rip]}
     y = [g["lambda_measured"] for g in rip]
     e = [g["lambda_measured_err"] or 1.0 for g in rip]
     res = {k: _fit_chi2(v, y, e) for k, v in x.items()}
-    parts = [f"{k}: chi2/dof = {c:.3g} +- {math.sqrt(2 / d) if d > 0 else math.nan:.2g} "
+    parts = [f"{k}: χ²/dof = {c:.3g} ± {math.sqrt(2 / d) if d > 0 else math.nan:.2g} "
              f"({d} dof)" for k, (c, d) in res.items()]
     best = min(res, key=lambda k: res[k][0] if math.isfinite(res[k][0]) else math.inf)
-    return (f"Collapse of lambda over {len(rip)} {what}: " + "; ".join(parts)
-            + f". Smallest: {best}" + _decides(res, best) + ".")
+    return (f"Collapse of λ over {len(rip)} {what}: " + "; ".join(parts)
+            + f". Smallest: {best}" + _decides(res, best) + "." + _no_line_fits(res, best))
 
 
 def scaling_claims(groups: list[dict]) -> list[str]:
@@ -304,7 +314,7 @@ def scaling_claims(groups: list[dict]) -> list[str]:
     # added after seeing the data: a peak at mode n < 5 has fewer than 5 wavelengths in the cell
     resolved = [g for g in rip if (g.get("ripple_min_mode") or 0) >= MIN_WAVELENGTHS]
     if len(resolved) < len(rip):
-        lines.append(_collapse(resolved, f"ripple points with the peak at mode >= "
+        lines.append(_collapse(resolved, f"ripple points with the peak at mode ≥ "
                                          f"{MIN_WAVELENGTHS} (restriction added after seeing the data)"))
     nrow = sorted((g for g in rip if g["omega"] == 1.0 and g["gamma"] == 3.0), key=lambda g: g["N"])
     if len({g["N"] for g in nrow}) >= 3:
@@ -312,10 +322,10 @@ def scaling_claims(groups: list[dict]) -> list[str]:
         d = b["lambda_measured"] - a["lambda_measured"]
         sig = math.hypot(a["lambda_measured_err"] or 0.0, b["lambda_measured_err"] or 0.0)
         word = "saturates" if abs(d) <= AGREE_SIGMAS * sig else ("keeps growing" if d > 0 else "falls")
-        lines.append(f"lambda(N) between N = {a['N']} and {b['N']}: {d:+.3g} +- {sig:.2g} d: {word}.")
+        lines.append(f"λ(N) between N = {a['N']} and {b['N']}: {d:+.3g} ± {sig:.2g} d: {word}.")
     else:
-        lines.append(f"lambda(N) saturation: not tested, {len({g['N'] for g in nrow})} N with a "
-                     "ripple at omega = 1, Gamma = 3 (3 needed: growth below, then the two largest).")
+        lines.append(f"λ(N) saturation: not tested, {len({g['N'] for g in nrow})} N with a "
+                     "ripple at ω = 1, Γ = 3 (3 needed: growth below, then the two largest).")
     lines += onsets(groups)
     return lines
 
@@ -345,10 +355,10 @@ def _onsets(groups: list[dict], key: str = "pattern", label: str = "") -> list[s
             if hit:
                 on = hit[0]
                 ok = rng[0] - step <= on <= rng[1] + step
-                out.append(f"{pre}omega = {omega:g}: {name} onset at Gamma = {on:g} (experiment "
-                           f"{rng[0]:g}-{rng[1]:g}; cells {seen}): {'agrees' if ok else 'differs'}.")
+                out.append(f"{pre}ω = {omega:g}: {name} onset at Γ = {on:g} (experiment "
+                           f"{rng[0]:g}–{rng[1]:g}; cells {seen}): {'agrees' if ok else 'differs'}.")
             else:
-                out.append(f"{pre}omega = {omega:g}: no {name} cell among Gamma = {seen}.")
+                out.append(f"{pre}ω = {omega:g}: no {name} cell among Γ = {seen}.")
     return out
 
 

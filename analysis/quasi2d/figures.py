@@ -139,21 +139,33 @@ def log_ticks(axis, lo: float, hi: float, max_ticks: int = 7) -> None:
 
 
 def fig_spacetime(strobe: np.ndarray, width: float, title: str | None = None, t0: float = 0.0,
-                  every: int = 1):
-    """Space-time image of stroboscopic frames strobe[k, j]: h - <h>_x, x across, periods up."""
+                  every: int = 1, mode: int | None = None):
+    """Space-time image of stroboscopic frames strobe[k, j]: h - <h>_x, x across, periods up.
+
+    With ``mode`` (the S(q) peak mode n*), a second panel shows the same relief band-passed to
+    the modes n* - 1 .. n* + 1 (:func:`analysis.surface.band_pass`, what pattern rule 2 reads):
+    the ripple of wavelength W/n*, which saltating beads hide in the raw relief."""
     plt = _plt()
     g = surf.relief(np.asarray(strobe, dtype=float))
-    # colour range: the 99th percentile of |h - <h>|, so that a few saltating beads do not
-    # wash out the relief (they saturate the scale instead)
-    lim = float(np.nanpercentile(np.abs(g), 99)) if g.size else 1.0
-    lim = lim if lim > 0 else 1.0
-    fig, ax = plt.subplots(figsize=(7.0, 4.2))
-    im = ax.imshow(g, aspect="auto", origin="lower", cmap="RdBu_r", vmin=-lim, vmax=lim,
-                   extent=[0, width, t0, t0 + g.shape[0] * every], interpolation="nearest")
-    ax.set_xlabel("x (d)")
-    ax.set_ylabel(f"t (periods T, one row per {every} T)" if every > 1 else "t (periods T)")
-    ax.set_title(title or "free surface h(x, t) - <h>, stroboscopic", fontsize=9)
-    fig.colorbar(im, ax=ax, label="h - <h>  (d)")
+    panels = [(g, "free surface h(x, t) − ⟨h⟩ₓ (topmost bead of each slice)")]
+    if mode and mode >= 1 and g.size:
+        lo, hi = max(1, mode - surf.BAND_HALF_WIDTH), mode + surf.BAND_HALF_WIDTH
+        gb = surf.band_pass(np.nan_to_num(g), lo, hi)
+        panels.append((gb, f"the same, modes n = {lo}…{hi} only: the ripple at λ = W/{mode} = "
+                           f"{width / mode:.3g} d"))
+    fig, axes = plt.subplots(len(panels), 1, figsize=(7.0, 3.0 + 2.6 * len(panels)), squeeze=False)
+    for ax, (v, what) in zip(axes[:, 0], panels):
+        # colour range: the 98th percentile of |value|, so that a few saltating beads do not wash
+        # out the relief (they saturate the scale instead)
+        lim = float(np.nanpercentile(np.abs(v), 98)) if v.size else 1.0
+        lim = lim if lim > 0 else 1.0
+        im = ax.imshow(v, aspect="auto", origin="lower", cmap="RdBu_r", vmin=-lim, vmax=lim,
+                       extent=[0, width, t0, t0 + v.shape[0] * every], interpolation="nearest")
+        ax.set_xlabel("x (d)")
+        ax.set_ylabel(f"t (periods T, one row per {every} T)" if every > 1 else "t (periods T, stroboscopic)")
+        ax.set_title(what, fontsize=8.5)
+        fig.colorbar(im, ax=ax, label="height (d)")
+    fig.suptitle(title or "free surface, stroboscopic", fontsize=9)
     fig.tight_layout()
     return fig
 
@@ -195,7 +207,7 @@ def fig_structure_factor(lam, S, median: float, peak: float | None, significant:
     ymin = float(S[ok].min()) / 2 if ok.any() else 1e-6
     ymax = max(float(S[ok].max()) * 3, thr * 3) if ok.any() else 1.0
     ax.fill_between([lo_x, hi_x], [ymin] * 2, [thr] * 2, color="0.85", zorder=0,
-                    label=f"not significant (< {prominence_min:g} x median S)")
+                    label=f"not significant (< {prominence_min:g} × median S)")
     if significant and peak:
         note = "significant" if mode != 1 else "significant, but mode 1 = the cell: no ripple"
         ax.axvline(peak, color="r", lw=1.5, label=f"peak {peak:.1f} d ({note})")
