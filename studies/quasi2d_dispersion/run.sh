@@ -10,24 +10,31 @@
 #     studies/quasi2d_dispersion/run.sh [PUBLISH]          # PUBLISH: a checkout to commit into
 #   detached, so that it outlives the shell:
 #     setsid nohup studies/quasi2d_dispersion/run.sh /work/main > results/q2d_runner.log 2>&1 &
+# Environment: STUDY=quasi2d_dispersion2 runs the second study instead (its plan from
+# `python -m analysis.quasi2d.study2 plan`, its files under results/STUDY and studies/STUDY);
+# LOCK=FILE takes `flock FILE` around each commit; STOP_AT=HH:MM (UTC) starts no cell after then.
 set -u
 PUBLISH=${1:-}
 PY=${PY:-/work/main/.venv/bin/python}
 SMK=${SMK:-$(dirname "$PY")/snakemake}
+STUDY=${STUDY:-quasi2d_dispersion}
+LOCK=${LOCK:-}
+STOP_AT=${STOP_AT:-}
 export PYTHONPATH=$(pwd)
-DEST=studies/quasi2d_dispersion/points
+DEST=studies/$STUDY/points
 mkdir -p results
-ids=$("$PY" -m analysis.quasi2d plan --config config.yaml) || exit 2
+if [ "$STUDY" = quasi2d_dispersion ]; then PLAN=analysis.quasi2d; else PLAN=analysis.quasi2d.study2; fi
+ids=$("$PY" -m $PLAN plan --config config.yaml) || exit 2
 
 publish() {  # $1 = point id
-    local id=$1 src=results/quasi2d_dispersion/points/$1
+    local id=$1 src=results/$STUDY/points/$1
     [ -n "$PUBLISH" ] && [ -e "$src/summary.json" ] || return 0
     mkdir -p "$PUBLISH/$DEST/$id"
     cp "$src/summary.json" "$PUBLISH/$DEST/$id/"
-    [ -e "$src/strobe.npz" ] && cp "$src/strobe.npz" "$PUBLISH/$DEST/$id/"
+    for f in strobe.npz heights.npz; do [ -e "$src/$f" ] && cp "$src/$f" "$PUBLISH/$DEST/$id/"; done
     for attempt in $(seq 1 60); do
-        if git -C "$PUBLISH" add "$DEST/$id" && \
-           git -C "$PUBLISH" commit -q -m "quasi2d dispersion: point $id" -- "$DEST/$id"; then
+        if ${LOCK:+flock "$LOCK"} git -C "$PUBLISH" add "$DEST/$id" && \
+           ${LOCK:+flock "$LOCK"} git -C "$PUBLISH" commit -q -m "${STUDY//_/ }: point $id" -- "$DEST/$id"; then
             echo "$(date -u +%FT%TZ) published $id"
             return 0
         fi
@@ -37,13 +44,17 @@ publish() {  # $1 = point id
 }
 
 for id in $ids; do
+    if [ -n "$STOP_AT" ] && [ "$(date -u +%H%M)" -ge "${STOP_AT/:/}" ]; then
+        echo "$(date -u +%FT%TZ) $STOP_AT UTC passed: no new cell started"
+        break
+    fi
     if [ -n "$PUBLISH" ] && [ -e "$PUBLISH/$DEST/$id/summary.json" ]; then
         echo "$(date -u +%FT%TZ) $id already published"
         continue
     fi
     echo "$(date -u +%FT%TZ) running $id"
     "$SMK" --profile workflow/profiles/local --cores 1 \
-        "results/quasi2d_dispersion/points/$id/summary.json" > "results/q2d_point_$id.log" 2>&1
+        "results/$STUDY/points/$id/summary.json" > "results/${STUDY}_point_$id.log" 2>&1
     echo "$(date -u +%FT%TZ) $id: snakemake exit $?"
     publish "$id"
 done

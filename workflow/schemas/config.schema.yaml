@@ -357,6 +357,45 @@ properties:
             mu: {type: number, minimum: 0}
             transient: {type: number, minimum: 0}
             measure: {type: number, exclusiveMinimum: 0}
+  quasi2d_dispersion2:
+    description: >
+      the second quasi-2D dispersion study (issue 24): the rows of quasi2d_dispersion plus a
+      per-row `wavelengths`; run point by point by studies/quasi2d_dispersion2/run.sh
+      (workflow/rules/quasi2d_dispersion2.smk, analysis/quasi2d/study2.py, detector.py)
+    type: object
+    additionalProperties: false
+    properties:
+      name: {$ref: "#/properties/quasi2d_dispersion/properties/name"}
+      committed: {$ref: "#/properties/quasi2d_dispersion/properties/committed"}
+      physics: {$ref: "#/properties/quasi2d_dispersion/properties/physics"}
+      prediction_windows: {$ref: "#/properties/quasi2d_dispersion/properties/prediction_windows"}
+      wavelengths: {$ref: "#/properties/quasi2d_dispersion/properties/wavelengths"}
+      width_step: {$ref: "#/properties/quasi2d_dispersion/properties/width_step"}
+      nprocs: {$ref: "#/properties/quasi2d_dispersion/properties/nprocs"}
+      runtime: {$ref: "#/properties/quasi2d_dispersion/properties/runtime"}
+      mem_mb: {$ref: "#/properties/quasi2d_dispersion/properties/mem_mb"}
+      seconds_per_bead_step: {type: number, exclusiveMinimum: 0, description: "cost per bead-step for the plan's estimate (default: the median over the first study's cells)"}
+      rows:
+        type: array
+        minItems: 1
+        items:
+          type: object
+          additionalProperties: false
+          required: [row, omega, gamma]
+          properties:
+            row: {type: string, pattern: "^[A-Za-z0-9_-]+$"}
+            omega: {$ref: "#/properties/quasi2d_dispersion/properties/rows/items/properties/omega"}
+            gamma: {$ref: "#/properties/quasi2d_dispersion/properties/rows/items/properties/gamma"}
+            N: {$ref: "#/properties/quasi2d_dispersion/properties/rows/items/properties/N"}
+            seeds: {type: array, minItems: 1, items: {type: integer, minimum: 0}}
+            width: {type: number, exclusiveMinimum: 0}
+            min_width: {type: number, exclusiveMinimum: 0}
+            wavelengths: {type: integer, minimum: 1, description: "this row's cells hold at least this many experimental wavelengths"}
+            kn: {type: number, exclusiveMinimum: 0}
+            dt_fraction: {type: number, minimum: 1}
+            mu: {type: number, minimum: 0}
+            transient: {type: number, minimum: 0}
+            measure: {type: number, exclusiveMinimum: 0}
   accuracy:
     description: >
       what accuracy costs in time (issue 5): scenes, ladders of methods and settings, and modes for

@@ -1,0 +1,308 @@
+r"""The second quasi-2D dispersion study (issue 24): its plan, its cost estimate, one cell's run
+and the data each cell stores.
+
+**Plan** (:func:`plan`): the config section ``quasi2d_dispersion2`` (same row syntax as the first
+study's, :func:`analysis.quasi2d.dispersion.plan`, plus a per-row ``wavelengths``: the cell
+holds at least that many experimental wavelengths, default the section's).  The points are run
+in the order of the rows (the rows are written in the order of value), seed by seed inside a row;
+a point already planned by an earlier row is not repeated.
+
+**Cost** (:func:`estimate_seconds`): nbeads x steps x (seconds per bead-step), the steps from the
+cell's own timing (:func:`analysis.quasi2d.cell.timing`), the seconds per bead-step the median
+measured over the committed cells of the first study (:func:`seconds_per_bead_step`), unless the
+section gives ``seconds_per_bead_step``.
+
+**Stored data** (:func:`heights_npz`): ``heights.npz`` beside each summary: the heights of the
+``STORE_RANKS`` = 6 highest beads of every 1-d slice, at ``STORE_PHASES`` = 4 plate phases per
+period (a quarter period apart, the first at phase index 0), in every frame of the measuring
+window, int16 in units of 0.05 d (missing = -32768).  From it a later detector rebuilds any of
+the surfaces of :mod:`analysis.quasi2d.detector` (topmost bead, k-th bead, half density) at any
+of the 4 phases, once per period and once per 2 periods: no rerun.  About 0.5-2 MB per cell.
+
+**One cell** (:func:`run_point`): the first study's run and summary
+(:func:`analysis.quasi2d.dispersion.run_point`: summary.json, strobe.npz), then heights.npz from
+the cell's dump, then the detector (:func:`analysis.quasi2d.detector.detect_phases` on the
+half-density surface of the 4 stored phases) added to summary.json under ``detector`` with the
+commit of the detector's code, then the dump is deleted.  A failed cell keeps its reason.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io as _io
+import json
+import math
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..io import write_bytes_atomic, write_json_atomic
+from . import detector as det
+from . import dispersion as disp
+from .experiment import MIN_WAVELENGTHS
+
+SECTION = "quasi2d_dispersion2"
+STORE_RANKS = 6
+STORE_PHASES = 4
+SCALE = 20.0
+MISSING = -32768
+DETECTOR = Path(det.__file__).resolve()
+
+
+# --------------------------------------------------------------------------- plan and cost
+
+
+def plan(section: dict) -> list[disp.Point]:
+    """The study's points in the order of value (module docstring); validated."""
+    if not isinstance(section, dict):
+        raise disp.StudyError(f"{SECTION} must be a mapping, got {section!r}")
+    base = {k: v for k, v in section.items() if k != "rows"}
+    default_wl = section.get("wavelengths", MIN_WAVELENGTHS)
+    out, seen = [], set()
+    for k, row in enumerate(section.get("rows") or []):
+        if not isinstance(row, dict):
+            raise disp.StudyError(f"{SECTION}: rows[{k}] must be a mapping, got {row!r}")
+        sub = dict(base, wavelengths=row.get("wavelengths", default_wl), rows=[row])
+        try:
+            pts = disp.plan(sub)
+        except disp.StudyError as exc:
+            raise disp.StudyError(f"{SECTION}: rows[{k}]: {exc}") from exc
+        for p in pts:
+            if p.id not in seen:
+                seen.add(p.id)
+                out.append(p)
+    return out
+
+
+def seconds_per_bead_step(committed: str | Path) -> float:
+    """The median seconds per bead-step over the committed cells that ran (NaN if none)."""
+    vals = []
+    for d in sorted(Path(committed).glob("*/summary.json")):
+        try:
+            c = json.loads(d.read_text()).get("cost") or {}
+        except ValueError:
+            continue
+        v = c.get("seconds_per_bead_step")
+        if isinstance(v, (int, float)) and v > 0:
+            vals.append(float(v))
+    return float(np.median(vals)) if vals else math.nan
+
+
+def estimate_seconds(p: disp.Point, spbs: float) -> float:
+    """Estimated CPU seconds of one cell: nbeads x plate steps x seconds per bead-step."""
+    from .cell import timing
+
+    tm = timing(p.scene())
+    return tm.nbeads * tm.steps * spbs
+
+
+def plan_rows(section: dict, committed: str | Path) -> list[dict]:
+    spbs = section.get("seconds_per_bead_step") or seconds_per_bead_step(committed)
+    rows, total = [], 0.0
+    for i, p in enumerate(plan(section), 1):
+        sec = estimate_seconds(p, spbs)
+        total += sec
+        rows.append({"order": i, "id": p.id, "row": p.row, "omega": p.omega, "gamma": p.gamma,
+                     "N": p.N, "width": p.width, "seed": p.seed, "kn": p.kn,
+                     "wavelengths": p.width / p.lambda_exp, "lambda_exp": p.lambda_exp,
+                     "mode_exp": p.width / p.lambda_exp, "cpu_minutes": sec / 60,
+                     "cumulative_hours": total / 3600, "seconds_per_bead_step": spbs})
+    return rows
+
+
+def plan_table(rows: list[dict]) -> str:
+    """The plan as a Markdown table."""
+    head = ["#", "point", "row", "ω", "Γ", "N", "W (d)", "W/λ_exp", "kn", "seed",
+            "est. CPU (min)", "cumulative (h)"]
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        out.append(f"| {r['order']} | `{r['id']}` | {r['row']} | {r['omega']:g} | {r['gamma']:g} | "
+                   f"{r['N']} | {r['width']:g} | {r['wavelengths']:.1f} | {r['kn']:g} | "
+                   f"{r['seed']} | {r['cpu_minutes']:.0f} | {r['cumulative_hours']:.1f} |")
+    return "\n".join(out) + "\n"
+
+
+# --------------------------------------------------------------------------- stored heights
+
+
+def top_heights(x: np.ndarray, z: np.ndarray, width: float, n: int, ranks: int = STORE_RANKS
+                ) -> np.ndarray:
+    """(n, ranks): the heights of the ``ranks`` highest beads of each slice, descending, NaN
+    where a slice holds fewer (one frame: x, z of every bead)."""
+    from ..surface import slice_index
+
+    j = slice_index(x, width, n)
+    order = np.lexsort((-z, j))
+    js, zs = j[order], z[order]
+    counts = np.bincount(js, minlength=n)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    out = np.full((n, ranks), np.nan)
+    for r in range(ranks):
+        ok = counts > r
+        out[ok, r] = zs[starts[ok] + r]
+    return out
+
+
+def heights_npz(frames, width: float, spp: int, t: np.ndarray, ranks: int = STORE_RANKS,
+                phases: int = STORE_PHASES) -> bytes:
+    """heights.npz bytes from ``frames``: a sequence of (x, z) per sample (spp per period)."""
+    from ..surface import n_slices
+
+    n = n_slices(width)
+    idx = [(spp * q) // phases for q in range(phases)]
+    K = len(t) // spp
+    arr = np.full((phases, K, n, ranks), MISSING, dtype=np.int16)
+    for f, (x, z) in enumerate(frames):
+        k, ph = divmod(f, spp)
+        if k >= K or ph not in idx:
+            continue
+        h = top_heights(np.asarray(x), np.asarray(z), width, n, ranks)
+        q = np.where(np.isfinite(h), np.clip(np.round(h * SCALE), -32767, 32767), MISSING)
+        arr[idx.index(ph), k] = q.astype(np.int16)
+    buf = _io.BytesIO()
+    np.savez_compressed(buf, z_centi_d=arr, scale=SCALE, missing=MISSING, phases=np.array(idx),
+                        spp=spp, width=float(width), t=np.asarray(t)[idx[0]::spp][:K])
+    return buf.getvalue()
+
+
+def load_heights(path: str | Path) -> dict:
+    """heights.npz -> {phase index: zs[k, j, r] in d (NaN where missing)}, width, spp."""
+    with np.load(path) as f:
+        z = f["z_centi_d"].astype(float)
+        z[f["z_centi_d"] == int(f["missing"])] = np.nan
+        z /= float(f["scale"])
+        return {"zs": {int(ph): z[i] for i, ph in enumerate(f["phases"])},
+                "width": float(f["width"]), "spp": int(f["spp"])}
+
+
+def dcd_frames(scene, dcd: str | Path):
+    """(x, z) of every frame of a quasi-2D run's DCD dump, z in scene units."""
+    from .cell import timing
+    from .layers import open_dcd
+
+    tm = timing(scene)
+    zoff = math.ceil(scene.a) + 1.0
+    u = open_dcd(dcd, tm.nbeads, scene.period / scene.samples_per_period)
+    for ts in u.trajectory:
+        pos = ts.positions.astype(float)
+        yield pos[:, 0], pos[:, 2] - zoff
+
+
+# --------------------------------------------------------------------------- one cell
+
+
+def detector_commit() -> str:
+    """The last commit that changed the detector's code."""
+    try:
+        out = subprocess.run(["git", "-C", str(DETECTOR.parent), "log", "-1", "--format=%H", "--",
+                              str(DETECTOR)], capture_output=True, text=True, timeout=20)
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def detect_heights(path: str | Path, params: det.Params | None = None) -> dict:
+    """The detector on the half-density surface of every stored phase of heights.npz."""
+    H = load_heights(path)
+    strobes = {}
+    for ph, zs in H["zs"].items():
+        h = det.half_density_surface(zs, H["width"])
+        if not np.all(np.isfinite(h)):
+            from ..surface import fill_empty
+
+            h, _ = fill_empty(h)
+        strobes[ph] = h
+    res = det.detect_phases(strobes, H["width"], params)
+    res.pop("spectra", None)
+    res["surface"] = "half_density"
+    return res
+
+
+def run_point(p: disp.Point, outdir: str | Path, cell_dir: str | Path,
+              predictions: dict | None = None, progress: bool = False) -> dict:
+    """One cell: the first study's run and summary, heights.npz, the detector (module
+    docstring); a failure at any stage is the summary's status and reason."""
+    outdir, cell_dir = Path(outdir), Path(cell_dir)
+    t0 = time.perf_counter()
+    summary = disp.run_point(p, outdir, cell_dir, predictions=predictions, progress=progress,
+                             keep_cell=True)
+    dcd = cell_dir / "quasi2d.dcd"
+    if summary["status"] == "ok":
+        try:
+            from .runner import load_surface
+
+            t = load_surface(cell_dir)["t"]
+            blob = heights_npz(dcd_frames(p.scene(), dcd), p.width, p.samples_per_period, t)
+            write_bytes_atomic(outdir / "heights.npz", blob)
+            summary["detector"] = detect_heights(outdir / "heights.npz")
+        except (OSError, ValueError, det.DetectorError) as exc:
+            summary["detector"] = {"status": "not analysable",
+                                   "reason": f"{type(exc).__name__}: {exc}"}
+        summary["detector_commit"] = detector_commit()
+        summary["stored"] = {"heights.npz": {"ranks": STORE_RANKS, "phases": STORE_PHASES,
+                                             "scale": SCALE}}
+        summary["total_wall_seconds"] = time.perf_counter() - t0
+        summary["command"] = rerun_command(p)
+        write_json_atomic(outdir / "summary.json", summary)
+        if dcd.exists():
+            dcd.unlink()
+    return summary
+
+
+# --------------------------------------------------------------------------- command line
+
+
+def _section(config: str) -> dict:
+    import yaml
+
+    return dict((yaml.safe_load(Path(config).read_text()) or {}).get(SECTION) or {})
+
+
+def rerun_command(p: disp.Point) -> str:
+    return (f"PYTHONPATH=. python -m analysis.quasi2d.study2 run {p.id} --config config.yaml "
+            f"--results results/{SECTION}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m analysis.quasi2d.study2",
+                                 description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    a = sub.add_parser("plan", help="print the point ids in the order of value")
+    a.add_argument("--config", default="config.yaml")
+    a = sub.add_parser("table", help="print the plan table with estimated CPU time")
+    a.add_argument("--config", default="config.yaml")
+    a = sub.add_parser("run", help="run one point and write its summary")
+    a.add_argument("id")
+    a.add_argument("--config", default="config.yaml")
+    a.add_argument("--results", default=f"results/{SECTION}")
+    args = ap.parse_args(argv)
+    section = _section(args.config)
+    if args.cmd == "plan":
+        print("\n".join(p.id for p in plan(section)))
+    elif args.cmd == "table":
+        print(plan_table(plan_rows(section, section.get("committed_first",
+                                                        "studies/quasi2d_dispersion/points"))))
+    else:
+        pts = {p.id: p for p in plan(section)}
+        if args.id not in pts:
+            ap.error(f"id: {args.id!r} is not a point of {SECTION}")
+        p = pts[args.id]
+        res = Path(args.results)
+        pred_path = res / "predictions" / f"{p.prediction_id}.json"
+        if pred_path.exists():
+            pred = json.loads(pred_path.read_text())
+        else:
+            pred = disp.predict(p)
+            write_json_atomic(pred_path, pred)
+        s = run_point(p, res / "points" / p.id, res / "cells" / p.id, predictions=pred,
+                      progress=True)
+        d = s.get("detector") or {}
+        print(f"point {p.id}: {s['status']} {s.get('reason') or ''} detector: "
+              f"{d.get('verdict')} λ = {d.get('lambda')} ± {d.get('lambda_err')}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

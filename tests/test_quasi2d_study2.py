@@ -1,0 +1,165 @@
+"""The second dispersion study's plan, cost estimate and stored data (analysis.quasi2d.study2),
+and the reclassification of the first study's cells (analysis.quasi2d.reclassify)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from analysis.quasi2d import detector as D
+from analysis.quasi2d import reclassify as RC
+from analysis.quasi2d import study2 as S2
+from analysis.quasi2d.dispersion import StudyError
+from analysis.quasi2d.experiment import experimental_lambda
+
+
+def test_top_heights_per_slice():
+    x = np.array([0.2, 0.7, 0.5, 1.5, 1.2, 2.9])
+    z = np.array([1.0, 3.0, 2.0, 5.0, 4.0, 7.0])
+    h = S2.top_heights(x, z, 3.0, 3, ranks=2)
+    assert h[0].tolist() == [3.0, 2.0]
+    assert h[1].tolist() == [5.0, 4.0]
+    assert h[2, 0] == 7.0 and math.isnan(h[2, 1])
+
+
+def _bed_frames(rng, W, n_per_slice, K, spp, mode, salt=2):
+    """(x, z) frames of a bed whose top is an f/2 wave of `mode`, with saltating beads."""
+    frames = []
+    xs = np.repeat(np.arange(int(W)) + 0.5, n_per_slice)
+    layer = np.tile(np.arange(n_per_slice), int(W))
+    for f in range(K * spp):
+        k = f // spp
+        top = 12.0 + 1.5 * np.cos(2 * np.pi * mode * xs / W) * (-1.0) ** k
+        z = top - 0.87 * layer + rng.normal(0, 0.1, xs.size)
+        j = rng.choice(xs.size, salt, replace=False)
+        z[j] = top[j] + rng.uniform(8, 25, salt)
+        frames.append((xs + rng.uniform(-0.4, 0.4, xs.size), z))
+    return frames
+
+
+def test_heights_round_trip_and_detector(tmp_path):
+    rng = np.random.default_rng(1)
+    W, spp, K = 60.0, 4, 32
+    frames = _bed_frames(rng, W, 9, K, spp, mode=5)
+    blob = S2.heights_npz(frames, W, spp, np.arange(K * spp) / spp, ranks=6, phases=4)
+    (tmp_path / "heights.npz").write_bytes(blob)
+    H = S2.load_heights(tmp_path / "heights.npz")
+    assert sorted(H["zs"]) == [0, 1, 2, 3] and H["width"] == W and H["spp"] == spp
+    zs = H["zs"][2]
+    assert zs.shape == (K, 60, 6)
+    x, z = frames[3 * spp + 2]  # period k = 3, phase index 2
+    ref = S2.top_heights(x, z, W, 60, 6)
+    assert np.allclose(zs[3], np.round(ref * S2.SCALE) / S2.SCALE)
+    res = S2.detect_heights(tmp_path / "heights.npz", D.with_params(window=8))
+    assert res["verdict"] == "f/2" and res["mode"] == 5 and res["surface"] == "half_density"
+    assert res["n_tests"] == 4
+
+
+def test_heights_missing_beads_are_nan():
+    x, z = np.array([0.5, 0.5]), np.array([1.0, 2.0])
+    blob = S2.heights_npz([(x, z)] * 2, 2.0, 1, np.arange(2), ranks=3, phases=1)
+    import io
+
+    with np.load(io.BytesIO(blob)) as f:
+        a = f["z_centi_d"]
+    assert a.shape == (1, 2, 2, 3)
+    assert a[0, 0, 0].tolist() == [2 * S2.SCALE, S2.SCALE, S2.MISSING]
+    assert (a[0, 0, 1] == S2.MISSING).all()
+
+
+SECTION = {"physics": {"N": 10}, "wavelengths": 10, "width_step": 10, "rows": [
+    {"row": "f", "omega": [1.0, 1.2], "gamma": 3.0, "seeds": [1]},
+    {"row": "N", "omega": 1.0, "gamma": 3.0, "N": 20, "wavelengths": 5, "seeds": [1, 2]},
+    {"row": "f", "omega": 1.0, "gamma": 3.0, "seeds": [1, 2]},
+]}
+
+
+def test_plan_per_row_wavelengths_order_and_dedup():
+    pts = S2.plan(SECTION)
+    ids = [p.id for p in pts]
+    assert len(ids) == len(set(ids))
+    assert ids[0].startswith("N10_w1_G3") and ids[1].startswith("N10_w1.2_G3")
+    assert ids[-1].endswith("_s2") and ids[-1].startswith("N10_w1_G3")  # seed 1 not repeated
+    for p in pts:
+        want = 5 if p.N == 20 else 10
+        assert p.width >= want * experimental_lambda(p.omega, p.N) - 1e-9
+        assert p.width < want * experimental_lambda(p.omega, p.N) + 10
+
+
+def test_plan_refuses_bad_rows_by_name():
+    with pytest.raises(StudyError, match=r"rows\[0\]"):
+        S2.plan({"rows": [{"row": "f", "omega": -1.0, "gamma": 3.0}]})
+    with pytest.raises(StudyError, match="rows"):
+        S2.plan({"rows": ["not a row"]})
+    with pytest.raises(StudyError, match="mapping"):
+        S2.plan(["x"])
+
+
+def test_cost_estimate_and_table(tmp_path):
+    for i, v in enumerate([1e-7, 3e-7, 2e-7]):
+        (tmp_path / f"c{i}").mkdir()
+        (tmp_path / f"c{i}" / "summary.json").write_text(json.dumps(
+            {"cost": {"seconds_per_bead_step": v}}))
+    (tmp_path / "failed").mkdir()
+    (tmp_path / "failed" / "summary.json").write_text(json.dumps({"cost": {}}))
+    assert S2.seconds_per_bead_step(tmp_path) == pytest.approx(2e-7)
+    p = S2.plan(SECTION)[0]
+    from analysis.quasi2d.cell import timing
+
+    tm = timing(p.scene())
+    assert S2.estimate_seconds(p, 2e-7) == pytest.approx(tm.nbeads * tm.steps * 2e-7)
+    rows = S2.plan_rows(SECTION, tmp_path)
+    assert rows[-1]["cumulative_hours"] == pytest.approx(sum(r["cpu_minutes"] for r in rows) / 60)
+    assert S2.plan_table(rows).count("\n") == len(rows) + 2
+
+
+def test_config_section_plans():
+    import yaml
+    from pathlib import Path
+
+    cfg = yaml.safe_load((Path(__file__).resolve().parents[1] / "config.yaml").read_text())
+    pts = S2.plan(cfg[S2.SECTION])
+    assert len(pts) >= 20
+    assert all(p.width >= 5 * p.lambda_exp - 1e-9 for p in pts)
+
+
+# --------------------------------------------------------------------------- reclassify
+
+
+def _cell(d, h, ripple, mode, status="ok"):
+    d.mkdir()
+    s = {"id": d.name, "row": "f", "status": status, "reason": None if status == "ok" else "boom",
+         "params": {"omega": 1.0, "gamma": 3.0, "N": 10, "width": 120.0, "seed": 1,
+                    "lambda_exp": 37.2, "changed": []},
+         "ripple": ripple, "lambda_measured": 20.0 if ripple else None,
+         "lambda_measured_err": 1.0 if ripple else None, "surface": {"mode": mode},
+         "pattern": "disordered", "pattern_robust": "disordered"}
+    (d / "summary.json").write_text(json.dumps(s))
+    if h is not None:
+        q = np.round(h * 100).astype(np.int16)
+        np.savez_compressed(d / "strobe.npz", h_centi_d=q, scale=100.0, phase=1, spp=20,
+                            t=np.arange(h.shape[0]), h_robust_centi_d=q, phase_robust=2)
+
+
+def test_reclassify_rows_and_changes(tmp_path):
+    rng = np.random.default_rng(4)
+    x = (np.arange(120) + 0.5)
+    k = np.arange(96)[:, None]
+    wave = np.cos(2 * np.pi * 6 * x / 120.0)[None, :] * (-1.0) ** k
+    _cell(tmp_path / "a_gains", 10 + wave + rng.normal(0, 0.7, (96, 120)), False, 1)
+    _cell(tmp_path / "b_loses", 10 + rng.normal(0, 0.7, (96, 120)), True, 6)
+    _cell(tmp_path / "c_missing", None, True, 6)
+    _cell(tmp_path / "d_failed", None, False, None, status="failed")
+    rows = {r["id"]: r for r in RC.reclassify(tmp_path)}
+    assert rows["a_gains"]["change"] == "gains a ripple" and rows["a_gains"]["top_mode"] == 6
+    assert rows["b_loses"]["change"] == "loses its ripple"
+    assert rows["c_missing"]["change"] == "not analysable"
+    assert "no strobe.npz" in rows["c_missing"]["top_reason"]
+    assert rows["d_failed"]["status"] == "failed" and rows["d_failed"]["reason"] == "boom"
+    lines = RC.summary_lines(list(rows.values()))
+    assert lines[0].startswith("2 cells reclassified, 2 not")
+    md = RC.table_md(list(rows.values()))
+    assert md.count("\n") == 4 + 2

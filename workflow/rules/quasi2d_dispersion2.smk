@@ -1,0 +1,55 @@
+# The second quasi-2D dispersion study (issue 24): the cells of config section quasi2d_dispersion2
+# in the order of value, each analysed by the detector fixed before the runs
+# (analysis/quasi2d/detector.py, docs/quasi2d/second_study.md) and storing heights.npz (the 6
+# highest beads per slice at 4 phases per period) so that a later detector needs no rerun.  Not
+# part of the default target; run point by point with
+#
+#   STUDY=quasi2d_dispersion2 studies/quasi2d_dispersion/run.sh [CHECKOUT]
+#
+# One job per (N, omega, Gamma, e, e', kn, dt_fraction) runs the 1D predictions; one job per point
+# runs its cell (a failed cell is a summary with its reason).  Code: analysis/quasi2d/study2.py.
+from analysis.quasi2d import study2 as STUDY2
+
+DISP2_CFG = config.get("quasi2d_dispersion2") or {}
+DISP2_DIR = f"{RESULTS}/{DISP2_CFG.get('name', 'quasi2d_dispersion2')}"
+DISP2_POINTS = {p.id: p for p in STUDY2.plan(DISP2_CFG)} if DISP2_CFG.get("rows") else {}
+DISP2_PRED = {}
+for _p in DISP2_POINTS.values():
+    DISP2_PRED.setdefault(_p.prediction_id, _p.id)
+
+
+rule quasi2d_dispersion2_prediction:
+    output:
+        f"{DISP2_DIR}/predictions/{{dpred}}.json",
+    log:
+        f"{DISP2_DIR}/logs/prediction_{{dpred}}.log",
+    params:
+        section=DISP2_CFG,
+        point=lambda w: DISP2_PRED[w.dpred],
+    conda:
+        "../envs/analysis.yaml"
+    script:
+        "../scripts/quasi2d_dispersion2.py"
+
+
+rule quasi2d_dispersion2_point:
+    input:
+        lambda w: f"{DISP2_DIR}/predictions/{DISP2_POINTS[w.dpoint].prediction_id}.json",
+    output:
+        f"{DISP2_DIR}/points/{{dpoint}}/summary.json",
+    log:
+        f"{DISP2_DIR}/logs/point_{{dpoint}}.log",
+    benchmark:
+        f"{DISP2_DIR}/benchmarks/point_{{dpoint}}.tsv"
+    params:
+        section=DISP2_CFG,
+        point=lambda w: w.dpoint,
+        cell=lambda w: f"{DISP2_DIR}/cells/{w.dpoint}",
+    threads: 1
+    resources:
+        mem_mb=DISP2_CFG.get("mem_mb", 4000),
+        runtime=DISP2_CFG.get("runtime", 480),
+    conda:
+        "../envs/analysis.yaml"
+    script:
+        "../scripts/quasi2d_dispersion2.py"

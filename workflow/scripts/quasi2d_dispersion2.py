@@ -1,0 +1,24 @@
+"""Snakemake script of workflow/rules/quasi2d_dispersion2.smk: dispatch on the rule name.
+
+All the work is in analysis.quasi2d.study2; this maps Snakemake's files onto it.
+"""
+import json
+from pathlib import Path
+
+from analysis.campaign import redirect_output
+from analysis.io import write_json_atomic
+from analysis.quasi2d import dispersion as DISP
+from analysis.quasi2d import study2 as STUDY2
+
+sm = snakemake  # noqa: F821 -- injected by Snakemake
+
+with redirect_output(sm.log[0]):
+    p = {q.id: q for q in STUDY2.plan(dict(sm.params.section))}[sm.params.point]
+    if sm.rule == "quasi2d_dispersion2_prediction":
+        write_json_atomic(sm.output[0], DISP.predict(p, progress=True))
+    else:
+        pred = json.loads(Path(sm.input[0]).read_text())
+        s = STUDY2.run_point(p, Path(sm.output[0]).parent, sm.params.cell, predictions=pred,
+                             progress=True)
+        d = s.get("detector") or {}
+        print(f"point {p.id}: {s['status']} {s.get('reason') or ''}; detector {d.get('verdict')}")
