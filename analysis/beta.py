@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -79,9 +80,46 @@ def fit_beta(zbar, sigma, first: int = 3, last_from_top: int = 2) -> BetaFit:
     return BetaFit(slope, err, intercept, n)
 
 
+# --------------------------------------------------------------------------- Student's t: what a published error means
+
+#: Blocks of the measured window (analysis.stats): a block error has N_BLOCKS - 1 degrees of freedom.
+N_BLOCKS = 10
+BLOCK_DOF = N_BLOCKS - 1
+#: The coverage of a Gaussian 1-sigma interval, 2 Phi(1) - 1 = 68.27 %.
+ONE_SIGMA = math.erf(1.0 / math.sqrt(2.0))
+
+
+@lru_cache(maxsize=None)
+def t_factor(dof: float, k: float = 1.0) -> float:
+    """The multiple of a standard error with ``dof`` degrees of freedom whose interval covers what a
+    Gaussian k-sigma interval covers: t_dof^-1(Phi(k)); k itself for dof = inf.
+
+    A standard error s/sqrt(n) estimated from n batch means is Student-t with n - 1 degrees of
+    freedom: its 1-sigma interval covers P(|t_9| < 1) = 65.7 % for 10 blocks, not 68.3 %.  Every
+    published error bar (``zbar_err``, ``sigma_err``, ``beta_stat_err``, ``beta_total_err``,
+    ``lambda_err``) is the standard error times t_factor(dof): its 1-sigma interval covers 68.27 %."""
+    if not dof > 0:
+        raise ValueError(f"degrees of freedom must be positive, got {dof}")
+    if math.isinf(dof):
+        return float(k)
+    from scipy import stats
+
+    return float(stats.t.ppf(0.5 * (1.0 + math.erf(k / math.sqrt(2.0))), dof))
+
+
+def k_sigma(k: float, dof: float = BLOCK_DOF) -> float:
+    """How many published errors (1-sigma intervals of 68.27 %, :func:`t_factor`) make a "within k
+    sigma" rule cover what a Gaussian k-sigma interval covers: t_factor(dof, k) / t_factor(dof, 1)
+    (2.191 for k = 2 and 9 degrees of freedom; k for dof = inf)."""
+    if k == 0 or math.isinf(dof):
+        return float(k)
+    return t_factor(dof, abs(k)) / t_factor(dof, 1.0) * math.copysign(1.0, k)
+
+
 # --------------------------------------------------------------------------- wavelength: when 2 pi d / beta is a number
 
-#: beta must exceed LAMBDA_N_SIGMA total errors for lambda = 2 pi d / beta to be written as a number.
+#: beta must exceed LAMBDA_N_SIGMA sigma (k_sigma(2) = 2.19 published total errors of 9 degrees of
+#: freedom) for lambda = 2 pi d / beta to be written as a number.
 LAMBDA_N_SIGMA = 2.0
 
 LAMBDA_OK = "ok"
@@ -94,22 +132,29 @@ LAMBDA_MAX = 1e6
 LAMBDA_HUGE = "2 pi d / beta > 1e6 d: sigma constant over the column (rigid motion), no wavelength"
 
 
-def wavelength(beta, err, n_sigma: float = LAMBDA_N_SIGMA) -> tuple[float, float, str]:
+def significant(beta, err, n_sigma: float = LAMBDA_N_SIGMA, dof: float = BLOCK_DOF):
+    """beta > n_sigma sigma: beta above k_sigma(n_sigma, dof) published errors (arrays allowed)."""
+    return np.asarray(beta, dtype=float) > k_sigma(n_sigma, dof) * np.asarray(err, dtype=float)
+
+
+def wavelength(beta, err, n_sigma: float = LAMBDA_N_SIGMA, dof: float = BLOCK_DOF) -> tuple[float, float, str]:
     """(lambda, lambda_err, status) of lambda = 2 pi d / beta, in units d.
 
-    lambda is a number only where beta is significantly positive, beta > n_sigma * err, and
+    lambda is a number only where beta is significantly positive, beta > n_sigma sigma, i.e. above
+    k = k_sigma(n_sigma, dof) published errors (a Gaussian n_sigma for dof = inf), and
     2 pi / beta <= LAMBDA_MAX; it is +inf where beta is consistent with 0 (the limit of 2 pi / beta
     as beta -> 0+, never a round-off number like 1e32) or so small that lambda would exceed
     LAMBDA_MAX, and NaN where beta is significantly negative or missing.
     lambda_err = 2 pi err / beta^2 (first order), NaN where lambda is not a number."""
     b = float(beta) if beta is not None else math.nan
     e = float(err) if err is not None and np.isfinite(err) else 0.0
+    k = k_sigma(n_sigma, dof)
     if not math.isfinite(b):
         return math.nan, math.nan, LAMBDA_NO_BETA
-    if b > n_sigma * e and b > 0:
+    if b > k * e and b > 0:
         if 2 * math.pi / b > LAMBDA_MAX:
             return math.inf, math.nan, LAMBDA_HUGE
         return 2 * math.pi / b, 2 * math.pi * e / b**2, LAMBDA_OK
-    if b < -n_sigma * e:
+    if b < -k * e:
         return math.nan, math.nan, LAMBDA_NEGATIVE
     return math.inf, math.nan, LAMBDA_ZERO

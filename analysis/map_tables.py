@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from . import maps as M
+from .beta import t_factor
 from .errors import FitError
 
 #: Columns of the map table in order (the CSV behind beta_map_<slice>.png).
@@ -111,8 +112,9 @@ def slice_table(scenes, slice_id: str, grids=None):
 
 #: How the runs (seeds) of one map cell become its beta; quoted in the verdict table's rules.
 SEED_RULE = ("β of a cell is the mean over its k runs (seeds, random initial gaps; the touching run "
-             "counts once), with error max(sample standard error of the mean, √(Σ Eᵢ²)/k), Eᵢ each "
-             "run's own total error; a cell of one run keeps that run's β and error")
+             "counts once), with error max(sample standard error of the mean × Student's t of k − 1 "
+             "degrees of freedom, √(Σ Eᵢ²)/k), Eᵢ each run's own total error; a cell of one run keeps "
+             "that run's β and error")
 
 def _distinct_runs(g):
     """The runs of one cell, with touching runs that differ only in their seed counted once
@@ -158,8 +160,8 @@ def combine_seeds(df):
 
     * ``beta`` = mean of beta_i;
     * ``beta_prop_err`` = sqrt(sum E_i^2) / k with E_i each run's beta_total_err, what the runs'
-      own errors give the mean;  ``beta_seed_sem`` = std(beta_i, ddof=1) / sqrt(k), the scatter
-      between the seeds (NaN for k = 1);
+      own errors give the mean;  ``beta_seed_sem`` = t_factor(k - 1) std(beta_i, ddof=1) / sqrt(k),
+      the scatter between the seeds as a published 68.27 % interval (NaN for k = 1);
     * ``beta_total_err`` = max of the two (the scatter of 2-8 seeds can be small by chance, the
       runs' errors miss what differs between initial states);  ``beta_err`` (fit error) = sqrt(sum
       beta_err_i^2) / k;
@@ -188,7 +190,7 @@ def combine_seeds(df):
             err = np.nan_to_num(ok["beta_total_err"].astype(float).to_numpy(), nan=0.0)
             fit = np.nan_to_num(ok["beta_err"].astype(float).to_numpy(), nan=0.0)
             prop = float(np.sqrt(np.sum(err**2)) / k)
-            sem = float(np.std(b, ddof=1) / math.sqrt(k)) if k > 1 else math.nan
+            sem = float(t_factor(k - 1) * np.std(b, ddof=1) / math.sqrt(k)) if k > 1 else math.nan
             rep["beta"], rep["beta_prop_err"], rep["beta_seed_sem"] = float(np.mean(b)), prop, sem
             rep["beta_total_err"] = max(prop, sem) if k > 1 else prop
             rep["beta_err"] = float(np.sqrt(np.sum(fit**2)) / k)
@@ -305,11 +307,13 @@ def maxima_table(tables):
 
 
 def significant_cells(cells):
-    """The map cells with beta > 2 total errors and a finite lambda (analysis.maps.wavelength)."""
+    """The map cells with beta > 2 sigma (analysis.beta.significant: k_sigma(2) = 2.19 published total
+    errors) and a finite lambda (analysis.maps.wavelength)."""
     if cells is None or not len(cells):
         return cells
-    b = cells["beta"].astype(float)
-    sig = (b > M.LAMBDA_N_SIGMA * cells["beta_total_err"].astype(float)) & (cells["status"] == "ok")
+    from .beta import significant
+
+    sig = significant(cells["beta"].astype(float), cells["beta_total_err"].astype(float)) & (cells["status"] == "ok")
     return cells[sig & np.isfinite(cells["lambda"].astype(float))]
 
 

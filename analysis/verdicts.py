@@ -19,6 +19,7 @@ import numpy as np
 
 from . import fmt as F
 from . import maps as M
+from .beta import k_sigma, t_factor
 from .map_tables import ALL_CELLS, SEED_RULE, significant_cells
 from .paper import PAPER_AOMEGA_C, PAPER_INTERCEPT, PAPER_SLOPE, paper_lambda
 
@@ -226,6 +227,21 @@ def _shift_claims(mx) -> list[dict]:
 # --------------------------------------------------------------------------- wavelength
 
 
+#: "Within 2σ" of a published error (a Student-t interval of 9 degrees of freedom, analysis.stats):
+#: within k_sigma(2) = 2.19 of them.
+K2 = k_sigma(2.0)
+K2_TEXT = f"{K2:.2f} published errors: Student's t of 9 degrees of freedom"
+
+
+def _k2_line(row) -> float:
+    """2σ in standard errors of a line fit's parameter: Student's t of n − 2 degrees of freedom where
+    the errors come from the residuals (unweighted, or weighted with χ²/dof > 1), else 2."""
+    n = int(row["n"])
+    chi = row.get("chi2_red")
+    from_residuals = not bool(row.get("weighted")) or (chi is not None and np.isfinite(chi) and float(chi) > 1)
+    return t_factor(n - 2, 2.0) if from_residuals and n > 2 else 2.0
+
+
 def lambda_point_claims(mx) -> list[dict]:
     """λ at each maximum against the paper's line at its aω."""
     if not len(mx):
@@ -239,8 +255,8 @@ def lambda_point_claims(mx) -> list[dict]:
                     f" against {F.num(p_, unit='d')} ({F.signed(zz, 1)} errors)"
                     for (_, r), p_, zz in zip(g.iterrows(), pred, z))
     return [claim("lambda_points", f"The wavelength at the maxima of β follows {LINE}",
-                  "λ on the paper's line (Fig. 12)", pts, "agrees" if np.all(np.abs(z) <= 2) else "differs",
-                  f"every maximum lies within 2 of its error bars of the paper's line at its aω; {SEED_RULE}",
+                  "λ on the paper's line (Fig. 12)", pts, "agrees" if np.all(np.abs(z) <= K2) else "differs",
+                  f"every maximum lies within 2σ of the paper's line at its aω ({K2_TEXT}); {SEED_RULE}",
                   "figures/beta_maxima.csv, figures/lambda_vs_aomega.png")]
 
 
@@ -302,15 +318,18 @@ def lambda_line_claims(fits) -> list[dict]:
     zb = abs(b - PAPER_INTERCEPT) / be if be > 0 else math.inf
     x0, x0e = float(pick["x_intercept"]), float(pick["x_intercept_err"])
     z0 = abs(x0 - PAPER_AOMEGA_C) / x0e if x0e > 0 else math.inf
+    k2 = _k2_line(pick)
+    k2_text = f"2σ: {F.num(k2, 3)} standard errors, Student's t of n − 2 = {int(pick['n']) - 2} degrees of freedom" \
+        if k2 != 2.0 else "2σ: 2 standard errors"
     return [claim("lambda_line", text_line, "slope 17.378, intercept −30.418 d",
                   f"{GROUP_WORDS.get(pick['group'], pick['group'])} ({int(pick['n'])} points): slope {F.pm(m, me)}, intercept {F.pm(b, be, 'd')} "
                   f"({F.num(zm, 2)} and {F.num(zb, 2)} errors from the paper's)",
-                  "agrees" if zm <= 2 and zb <= 2 else "differs",
-                  f"slope and intercept each within 2 of our standard errors of the paper's values; {SEED_RULE}",
+                  "agrees" if zm <= k2 and zb <= k2 else "differs",
+                  f"slope and intercept each within 2σ of the paper's values ({k2_text}); {SEED_RULE}",
                   "figures/lambda_fit.csv, figures/lambda_vs_aomega.png", int(pick["n"])),
             claim("aomega_c", text_c, "(aω)_c ≈ 1.75", f"(aω)_c = {F.pm(x0, x0e)} ({F.num(z0, 2)} errors from 1.75)",
-                  "agrees" if z0 <= 2 else "differs", "the x-intercept of our line lies within 2 standard "
-                  f"errors of 1.75; {SEED_RULE}", "figures/lambda_fit.csv", x0)]
+                  "agrees" if z0 <= k2 else "differs", "the x-intercept of our line lies within 2σ of 1.75 "
+                  f"({k2_text}); {SEED_RULE}", "figures/lambda_fit.csv", x0)]
 
 
 def lambda_scale_claims(cells) -> list[dict]:
@@ -418,8 +437,9 @@ def crosscheck_claims(cross) -> list[dict]:
                               "(not in the paper: a check of our two solvers)",
                               f"β = {F.pm(r['reference_beta'], r['reference_beta_err'])} / d (reference), "
                               f"{F.pm(r['lammps_beta'], r['lammps_beta_err'])} / d (LAMMPS, kn = {F.num(r['lammps_kn'])}); "
-                              f"z = {F.signed(z)}", "agrees" if abs(z) <= 2 else "differs",
-                              "|β_LAMMPS − β_ref| within 2 combined errors", "figures/crosscheck.csv", z))
+                              f"z = {F.signed(z)}", "agrees" if abs(z) <= K2 else "differs",
+                              f"|β_LAMMPS − β_ref| within 2σ of the combined errors ({K2_TEXT})",
+                              "figures/crosscheck.csv", z))
         p = float(r.get("profile_p", math.nan))
         if np.isfinite(p):
             rows.append(claim(f"crosscheck_profile_{pid}", f"LAMMPS gives the reference solver's σᵢ profile, "

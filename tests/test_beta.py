@@ -198,14 +198,20 @@ def test_wavelength_where_beta_is_significantly_positive():
     assert B.wavelength(np.float64(0.5), np.float64(0.1))[2] == B.LAMBDA_OK
 
 
+K2 = _st.t.ppf(_st.norm.cdf(2.0), 9) / _st.t.ppf(_st.norm.cdf(1.0), 9)  # 2.191: 2 sigma in published errors
+K5 = _st.t.ppf(_st.norm.cdf(5.0), 9) / _st.t.ppf(_st.norm.cdf(1.0), 9)
+K3 = _st.t.ppf(_st.norm.cdf(3.0), 9) / _st.t.ppf(_st.norm.cdf(1.0), 9)
+
+
 @pytest.mark.parametrize("beta,err,n_sigma,status", [
-    (0.02, 0.01, 2.0, B.LAMBDA_ZERO),        # exactly 2 sigma: not significant
-    (0.0201, 0.01, 2.0, B.LAMBDA_OK),
-    (0.02, 0.005, 5.0, B.LAMBDA_ZERO),       # n_sigma is a parameter
-    (0.02, 0.005, 3.0, B.LAMBDA_OK),
-    (0.0, 0.0, 2.0, B.LAMBDA_ZERO),          # exactly flat, no error
-    (-0.02, 0.01, 2.0, B.LAMBDA_ZERO),       # exactly -2 sigma: consistent with 0
-    (-0.0201, 0.01, 2.0, B.LAMBDA_NEGATIVE),
+    (0.01 * K2, 0.01, 2.0, B.LAMBDA_ZERO),     # exactly 2 sigma (k_sigma(2) published errors): not significant
+    (0.01 * K2 * (1 + 1e-9), 0.01, 2.0, B.LAMBDA_OK),
+    (0.0201, 0.01, 2.0, B.LAMBDA_ZERO),        # above 2 errors, but a Student-t error of 9 dof: 2 sigma is 2.19
+    (0.005 * K5, 0.005, 5.0, B.LAMBDA_ZERO),   # n_sigma is a parameter
+    (0.005 * K3 * 1.001, 0.005, 3.0, B.LAMBDA_OK),
+    (0.0, 0.0, 2.0, B.LAMBDA_ZERO),            # exactly flat, no error
+    (-0.01 * K2, 0.01, 2.0, B.LAMBDA_ZERO),    # exactly -2 sigma: consistent with 0
+    (-0.01 * K2 * (1 + 1e-9), 0.01, 2.0, B.LAMBDA_NEGATIVE),
     (-1e-9, 0.0, 2.0, B.LAMBDA_NEGATIVE),
     (None, 0.01, 2.0, B.LAMBDA_NO_BETA), (math.nan, 0.01, 2.0, B.LAMBDA_NO_BETA),
     (math.inf, 0.01, 2.0, B.LAMBDA_NO_BETA),
@@ -219,6 +225,31 @@ def test_wavelength_status(beta, err, n_sigma, status):
         assert lam == math.inf and math.isnan(lam_err)
     else:
         assert math.isnan(lam) and math.isnan(lam_err)
+
+
+def test_wavelength_of_gaussian_errors_is_the_plain_k_sigma_rule():
+    """dof = inf: the published error is a Gaussian standard error, 2 sigma is 2 errors exactly."""
+    assert B.wavelength(0.02, 0.01, 2.0, dof=math.inf)[2] == B.LAMBDA_ZERO
+    assert B.wavelength(0.0201, 0.01, 2.0, dof=math.inf)[2] == B.LAMBDA_OK
+    assert B.wavelength(-0.0201, 0.01, 2.0, dof=math.inf)[2] == B.LAMBDA_NEGATIVE
+
+
+@pytest.mark.parametrize("dof", [1, 4, 9, 30.5])
+@pytest.mark.parametrize("k", [1.0, 2.0, 3.0])
+def test_t_factor_and_k_sigma_are_student_t_quantiles(dof, k):
+    """t_factor(dof, k) is the t quantile whose interval covers what a Gaussian k-sigma covers."""
+    t = B.t_factor(dof, k)
+    assert 2 * _st.t.cdf(t, dof) - 1 == pytest.approx(math.erf(k / math.sqrt(2)), abs=1e-12)
+    assert B.k_sigma(k, dof) == pytest.approx(t / _st.t.ppf(_st.norm.cdf(1.0), dof), rel=1e-12)
+    assert B.t_factor(math.inf, k) == k and B.k_sigma(k, math.inf) == k
+    assert B.k_sigma(-k, dof) == -B.k_sigma(k, dof) and B.k_sigma(0.0, dof) == 0.0
+    assert B.t_factor(9) == pytest.approx(1.0587276657, rel=1e-9) and B.BLOCK_DOF == 9
+
+
+@pytest.mark.parametrize("dof", [0, -1, math.nan])
+def test_t_factor_refuses_no_degrees_of_freedom(dof):
+    with pytest.raises(ValueError, match="degrees of freedom must be positive"):
+        B.t_factor(dof)
 
 
 def test_wavelength_above_lambda_max_is_infinite_and_just_below_it_a_number():

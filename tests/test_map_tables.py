@@ -183,7 +183,8 @@ def test_combine_seeds_keeps_a_single_run_cell_and_combines_several():
     assert (one["n_runs"], one["n_seeds"], one["regime_share"], one["beta_prop_err"]) == (1, 1, 1.0, 0.003)
     assert math.isnan(one["beta_seed_sem"])
     b, E = np.array([0.030, 0.034, 0.025]), np.array([0.004, 0.002, 0.003])  # mean != median
-    prop, sem = np.sqrt(np.sum(E**2)) / 3, np.std(b, ddof=1) / np.sqrt(3)
+    # the seeds' scatter is published as a Student-t 68.27 % interval of k - 1 = 2 degrees of freedom
+    prop, sem = np.sqrt(np.sum(E**2)) / 3, stats.t.ppf(stats.norm.cdf(1), 2) * np.std(b, ddof=1) / np.sqrt(3)
     assert c["beta"] == pytest.approx(b.mean(), rel=1e-12)
     assert c["beta_prop_err"] == pytest.approx(prop, rel=1e-12)
     assert c["beta_seed_sem"] == pytest.approx(sem, rel=1e-12)
@@ -205,7 +206,7 @@ def test_combine_seeds_prop_error_wins_and_one_ok_run_among_failures():
     out = T.combine_seeds(pd.DataFrame(rows)).set_index("scene_id")
     p = out.loc["s1"]
     assert p["beta_total_err"] == pytest.approx(math.sqrt(2) * 0.004 / 2, rel=1e-12)  # > the tiny scatter
-    assert p["beta_seed_sem"] == pytest.approx(0.0001, rel=1e-9)
+    assert p["beta_seed_sem"] == pytest.approx(stats.t.ppf(stats.norm.cdf(1), 1) * 0.0001, rel=1e-9)
     x = out.loc["x1"]  # one ok run of two: its own numbers, no scatter
     assert (x["n_runs"], x["n_seeds"]) == (2, 1) and x["beta"] == 0.04
     assert x["beta_total_err"] == pytest.approx(0.005, rel=1e-12) and math.isnan(x["beta_seed_sem"])
@@ -495,7 +496,7 @@ def test_map_table_combines_seeds_and_keeps_the_representatives_fit():
     assert "s2" not in tab.index and (c["n_runs"], c["n_seeds"]) == (2, 2)
     b = np.array([0.036, 0.030])
     assert c["beta"] == pytest.approx(0.033, rel=1e-12)
-    prop, sem = math.sqrt(2) * 0.002 / 2, np.std(b, ddof=1) / math.sqrt(2)
+    prop, sem = math.sqrt(2) * 0.002 / 2, stats.t.ppf(stats.norm.cdf(1), 1) * np.std(b, ddof=1) / math.sqrt(2)
     assert c["beta_total_err"] == pytest.approx(max(prop, sem), rel=1e-12)
     assert c["beta_prop_err"] == pytest.approx(prop) and c["beta_seed_sem"] == pytest.approx(sem)
     assert c["beta_err"] == pytest.approx(math.sqrt(0.001**2 + 0.003**2) / 2)
@@ -530,13 +531,15 @@ def test_fit_quality_and_maxima_tables_over_slices():
     assert none.empty and list(none.columns) == T.MAP_COLUMNS
 
 
-def test_significant_cells_need_beta_above_two_errors_status_ok_and_a_finite_lambda():
+def test_significant_cells_need_beta_above_two_sigma_status_ok_and_a_finite_lambda():
+    """2 sigma of a published error (Student's t, 9 degrees of freedom) is 2.191 errors."""
+    k2 = stats.t.ppf(stats.norm.cdf(2), 9) / stats.t.ppf(stats.norm.cdf(1), 9)
     cells = pd.DataFrame(dict(
-        beta=[0.03, 0.002, 0.0021, 0.03, 0.03, 1e-8],
+        beta=[0.03, 0.001 * k2, 0.001 * k2 * 1.001, 0.03, 0.03, 1e-8],
         beta_total_err=[0.001, 0.001, 0.001, 0.001, 0.001, 1e-10],
         status=["ok", "ok", "ok", "failed", "ok", "ok"],
-        **{"lambda": [TWO_PI / 0.03, math.inf, TWO_PI / 0.0021, TWO_PI / 0.03, math.nan, math.inf]}))
-    assert T.significant_cells(cells).index.tolist() == [0, 2]  # 0.002 = 2 errors is not above
+        **{"lambda": [TWO_PI / 0.03, math.inf, TWO_PI / 0.0022, TWO_PI / 0.03, math.nan, math.inf]}))
+    assert T.significant_cells(cells).index.tolist() == [0, 2]  # exactly 2 sigma is not above
     cells.loc[1, "lambda"] = TWO_PI / 0.002  # even with a number in the lambda column
     assert T.significant_cells(cells).index.tolist() == [0, 2]
     assert T.significant_cells(None) is None

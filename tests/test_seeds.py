@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from scipy import stats as _st
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent / "configs"))
@@ -160,7 +161,8 @@ def test_seed_mean_and_the_stated_error():
     r = out.iloc[0]
     b = np.array([0.030, 0.034, 0.026])
     prop = math.sqrt(0.004**2 + 0.002**2 + 0.003**2) / 3
-    sem = np.std(b, ddof=1) / math.sqrt(3)
+    t2 = _st.t.ppf(_st.norm.cdf(1.0), 2)  # the scatter of 3 seeds: Student's t of 2 degrees of freedom
+    sem = t2 * np.std(b, ddof=1) / math.sqrt(3)
     assert r["beta"] == pytest.approx(b.mean(), rel=1e-12)
     assert r["beta_prop_err"] == pytest.approx(prop, rel=1e-12)
     assert r["beta_seed_sem"] == pytest.approx(sem, rel=1e-12)
@@ -171,7 +173,7 @@ def test_seed_mean_and_the_stated_error():
     # scatter larger than the runs' errors: the scatter wins
     rows = [_cell(1.0, 2.0, s, beta, 1e-4) for s, beta in ((1, 0.02), (2, 0.03), (3, 0.04))]
     r = T.combine_seeds(pd.DataFrame(rows)).iloc[0]
-    assert r["beta_total_err"] == pytest.approx(0.01 / math.sqrt(3), rel=1e-12)
+    assert r["beta_total_err"] == pytest.approx(t2 * 0.01 / math.sqrt(3), rel=1e-12)
 
 
 def test_failed_runs_are_left_out_and_copies_of_a_touching_run_count_once():

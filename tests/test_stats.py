@@ -90,6 +90,30 @@ def slope_and_stderr(zbar, sigma):
     return r.slope, r.stderr
 
 
+def T(dof):
+    """The published error's multiple of a standard error of dof degrees of freedom (scipy)."""
+    return _st.t.ppf(_st.norm.cdf(1.0), dof)
+
+
+def expected_total(z, stat_se, nb=10):
+    """beta_total_err by the rule of analysis.stats, computed here with numpy and scipy: the block
+    error plus the residuals the blocks' noise does not explain (F test at 1 %), Welch-Satterthwaite
+    degrees of freedom, Student's t."""
+    N = z.shape[1]
+    zb, sb = z.mean(axis=0)[2:N - 2], z.std(axis=0)[2:N - 2]
+    n = zb.size
+    r = _st.linregress(zb, np.log(sb))
+    rss = float(np.sum((np.log(sb) - r.intercept - r.slope * zb) ** 2))
+    blocks = blocks_of(z, nb).std(axis=1)[:, 2:N - 2]
+    res_b = [np.log(b) - np.polyval(np.polyfit(zb, np.log(b), 1), zb) for b in blocks]
+    rss_noise = float(np.sum(np.var(res_b, axis=0, ddof=1))) / nb
+    sxx = float(np.sum((zb - zb.mean()) ** 2))
+    mis = (rss - rss_noise) / (n - 2) / sxx if rss > _st.f.ppf(0.99, n - 2, (nb - 1) * (n - 2)) * rss_noise else 0.0
+    var = stat_se**2 + mis
+    dof = var**2 / (stat_se**4 / (nb - 1) + (mis**2 / (n - 2) if mis > 0 else 0.0))
+    return T(dof) * math.sqrt(var)
+
+
 @pytest.mark.parametrize("K,nb", [(2000, 10), (2017, 10), (40, 4), (4, 2)])
 def test_block_errors_are_the_batch_means_formulas(K, nb):
     _, _, z = synthetic_column(0.3, K=K, seed=K + nb)
@@ -99,8 +123,10 @@ def test_block_errors_are_the_batch_means_formulas(K, nb):
     assert prof["n_blocks"] == nb and prof["n_samples"] == K
     np.testing.assert_allclose(prof["block_zbar"], b.mean(axis=1), rtol=1e-13)
     np.testing.assert_allclose(prof["block_sigma"], b.std(axis=1), rtol=1e-9)
-    np.testing.assert_allclose(prof["zbar_err"], b.mean(axis=1).std(axis=0, ddof=1) / np.sqrt(nb), rtol=1e-12)
-    np.testing.assert_allclose(prof["sigma_err"], b.std(axis=1).std(axis=0, ddof=1) / np.sqrt(nb), rtol=1e-8)
+    np.testing.assert_allclose(prof["zbar_err"], T(nb - 1) * b.mean(axis=1).std(axis=0, ddof=1) / np.sqrt(nb),
+                               rtol=1e-12)
+    np.testing.assert_allclose(prof["sigma_err"], T(nb - 1) * b.std(axis=1).std(axis=0, ddof=1) / np.sqrt(nb),
+                               rtol=1e-8)
     # the profile itself: the whole window (the tail too), population standard deviation
     np.testing.assert_allclose(prof["zbar"], z.mean(axis=0), rtol=1e-14)
     np.testing.assert_allclose(prof["sigma"], np.sqrt(((z - z.mean(axis=0)) ** 2).mean(axis=0)), rtol=1e-12)
@@ -132,7 +158,7 @@ def test_blocks_need_two_samples_each_and_two_blocks(K, nb, expect):
         assert "block_zbar" not in prof and "block_sigma" not in prof
         res = summarize(z, 1, nb)
         assert res["n_blocks"] == expect and res["beta_stat_err"] is None
-        assert res["beta_total_err"] == res["beta_err"]  # the fit error alone
+        assert res["beta_err"] == 0 and res["beta_total_err"] == 0  # N = 6: two beads in the fit, no blocks
 
 
 @pytest.mark.parametrize("N,K,seed", [(10, 2000, 1), (14, 3001, 2), (6, 500, 3)])
@@ -145,15 +171,18 @@ def test_beta_and_its_three_errors_against_scipy(N, K, seed):
     assert res["beta"] == pytest.approx(slope, rel=1e-10)
     assert res["beta_err"] == pytest.approx(stderr, rel=1e-8, abs=1e-300)
     block_slopes = [slope_and_stderr(bz, bs)[0] for bz, bs in zip(b.mean(axis=1), b.std(axis=1))]
-    stat = np.std(block_slopes, ddof=1) / np.sqrt(nb)
-    assert res["beta_stat_err"] == pytest.approx(stat, rel=1e-8)
-    assert res["beta_total_err"] == pytest.approx(math.hypot(stderr, stat), rel=1e-8)
-    # exact relations between the published numbers
-    assert res["beta_total_err"] == math.hypot(res["beta_err"], res["beta_stat_err"])
+    stat_se = np.std(block_slopes, ddof=1) / np.sqrt(nb)
+    assert res["beta_stat_err"] == pytest.approx(T(nb - 1) * stat_se, rel=1e-8)
+    if N > 6:
+        assert res["beta_total_err"] == pytest.approx(expected_total(z, stat_se), rel=1e-8)
+    else:  # two beads in the fit: no residuals, the block error alone
+        assert res["beta_err"] == 0 and res["beta_total_err"] == pytest.approx(res["beta_stat_err"], rel=1e-12)
     assert res["lambda"] == pytest.approx(2 * math.pi / res["beta"], rel=1e-15)
     assert res["lambda_err"] == pytest.approx(2 * math.pi * res["beta_total_err"] / res["beta"] ** 2, rel=1e-15)
-    np.testing.assert_allclose(res["zbar_err"], b.mean(axis=1).std(axis=0, ddof=1) / np.sqrt(nb), rtol=1e-12)
-    np.testing.assert_allclose(res["sigma_err"], b.std(axis=1).std(axis=0, ddof=1) / np.sqrt(nb), rtol=1e-8)
+    np.testing.assert_allclose(res["zbar_err"], T(nb - 1) * b.mean(axis=1).std(axis=0, ddof=1) / np.sqrt(nb),
+                               rtol=1e-12)
+    np.testing.assert_allclose(res["sigma_err"], T(nb - 1) * b.std(axis=1).std(axis=0, ddof=1) / np.sqrt(nb),
+                               rtol=1e-8)
     assert res["n_samples"] == K and res["n_blocks"] == nb and res["fit_error"] is None
 
 
@@ -179,7 +208,7 @@ def test_a_block_without_a_fit_is_left_out_of_the_block_error():
     res = summarize(z, 50)
     b = blocks_of(z, 10)
     slopes = [slope_and_stderr(bz, bs)[0] for bz, bs in zip(b.mean(axis=1)[1:], b.std(axis=1)[1:])]
-    assert res["beta_stat_err"] == pytest.approx(np.std(slopes, ddof=1) / 3.0, rel=1e-8)  # sqrt(9)
+    assert res["beta_stat_err"] == pytest.approx(T(8) * np.std(slopes, ddof=1) / 3.0, rel=1e-8)  # 9 blocks
 
 
 @pytest.mark.parametrize("n_fit,stat_defined", [(1, False), (2, True)])
@@ -192,10 +221,14 @@ def test_two_block_fits_are_enough_for_a_block_error(n_fit, stat_defined):
     if stat_defined:
         b = blocks_of(z, 10)[:2]
         s = [slope_and_stderr(bz, bs)[0] for bz, bs in zip(b.mean(axis=1), b.std(axis=1))]
-        assert res["beta_stat_err"] == pytest.approx(np.std(s, ddof=1) / math.sqrt(2), rel=1e-8)
-        assert res["beta_total_err"] == math.hypot(res["beta_err"], res["beta_stat_err"])
-    else:
-        assert res["beta_stat_err"] is None and res["beta_total_err"] == res["beta_err"]
+        se = np.std(s, ddof=1) / math.sqrt(2)
+        assert res["beta_stat_err"] == pytest.approx(T(1) * se, rel=1e-8)
+        # the misfit cannot be told (a block sigma is 0): the two combined in quadrature, Welch-Satterthwaite
+        fe = res["beta_err"]
+        dof = (se**2 + fe**2) ** 2 / (se**4 / 1 + fe**4 / 4)  # 2 blocks, 6 beads in the fit
+        assert res["beta_total_err"] == pytest.approx(T(dof) * math.hypot(fe, se), rel=1e-8)
+    else:  # no block error: the fit error, Student-t with n - 2 = 4 degrees of freedom
+        assert res["beta_stat_err"] is None and res["beta_total_err"] == pytest.approx(T(4) * res["beta_err"], rel=1e-12)
 
 
 def test_flat_profile_has_no_wavelength():
@@ -260,16 +293,20 @@ def test_regime_needs_more_than_p_samples_in_the_tail():
 
 # ------------------------------------------------------------------ coverage of the 1-sigma intervals
 #
-# An ensemble of independent synthetic runs with a known truth; a stated 1-sigma error bar must
-# hold the truth in the fraction of runs the sampling theory gives.  Errors from nb = 10 batch
-# means are Student-t with nb - 1 = 9 degrees of freedom (exactly for zbar of Gaussian samples,
-# asymptotically for sigma and for beta), so the 1-sigma interval holds the truth in
-# P(|t_9| < 1) = 65.7 % of runs, not 68.3 %.  The tolerance (0.08, > 3 binomial standard
-# deviations of 400-run ensembles) is far below the change of an error bar off by 2 (coverage
-# 37 % or 92 %) or by sqrt(10) (24 % or 98 %).
+# Ensembles of independent synthetic runs with a known truth: a published 1-sigma error bar must
+# hold the truth in 68.27 % of the runs.  A batch-means standard error of 10 blocks is Student-t with
+# 9 degrees of freedom (its interval covers P(|t_9| < 1) = 65.7 %), so the published errors are
+# t-scaled (analysis.beta.t_factor).  The tolerance is the ensemble's own sampling error: 3 binomial
+# standard deviations of the number of hits (R_RUNS runs for beta, R_RUNS x N beads for zbar and
+# sigma, whose beads are independent here), so an error bar off by the t factor (65.7 %) is told
+# from the nominal one for zbar and sigma, and the old total of issue 25 (84 %) everywhere.
 
-R_RUNS = 400
-COVER_TOL = 0.08
+R_RUNS = 2000
+NOMINAL = math.erf(1 / math.sqrt(2))  # 68.27 %
+
+
+def tol(n_hits):
+    return 3 * math.sqrt(NOMINAL * (1 - NOMINAL) / n_hits)
 
 
 def t_coverage(dof):
@@ -280,9 +317,14 @@ def covered(estimate, err, truth):
     return np.abs(np.asarray(estimate, dtype=float) - truth) < np.asarray(err, dtype=float)
 
 
+T9 = _st.t.ppf(_st.norm.cdf(1.0), 9)  # 1.0587, computed here independently of analysis.beta
+
+
 @pytest.fixture(scope="module")
 def iid_ensemble():
-    """R_RUNS independent columns, N = 10, K = 2000 Gaussian samples, sigma_i = 0.05 exp(0.3 mu_i)."""
+    """R_RUNS independent columns, N = 10, K = 2000 independent Gaussian samples (blocks of 200: with blocks of
+    40 samples the batch means of the nonlinear beta overestimate its error by ~9 %),
+    sigma_i = 0.01 exp(0.3 mu_i): the sampling errors of ln sigma_i are independent between beads."""
     out = []
     for seed in range(R_RUNS):
         mu, sig, z = synthetic_column(0.3, K=2000, seed=1000 + seed)
@@ -291,35 +333,64 @@ def iid_ensemble():
 
 
 def test_zbar_err_covers_the_true_mean(iid_ensemble):
-    hits = [covered(r["zbar"], r["zbar_err"], mu) for mu, _, r in iid_ensemble]
-    assert np.mean(hits) == pytest.approx(t_coverage(9), abs=COVER_TOL)
+    hits = np.array([covered(r["zbar"], r["zbar_err"], mu) for mu, _, r in iid_ensemble])
+    assert hits.mean() == pytest.approx(NOMINAL, abs=tol(hits.size))
+    # the standard error alone (the published error / t factor) covers 65.7 %: told apart
+    raw = np.array([covered(r["zbar"], np.array(r["zbar_err"]) / T9, mu) for mu, _, r in iid_ensemble])
+    assert raw.mean() == pytest.approx(t_coverage(9), abs=tol(hits.size))
+    assert abs(raw.mean() - NOMINAL) > tol(hits.size)
 
 
-def test_zbar_err_is_sigma_over_sqrt_K_for_independent_samples(iid_ensemble):
-    """For independent samples the batch-means error estimates sigma/sqrt(K)."""
+def test_zbar_err_is_t_times_sigma_over_sqrt_K_for_independent_samples(iid_ensemble):
+    """For independent samples the batch-means error estimates sigma/sqrt(K), published times t_9."""
     ratio = np.array([np.array(r["zbar_err"]) / (sig / math.sqrt(2000)) for _, sig, r in iid_ensemble])
     # the mean of s/sigma over 9 degrees of freedom is c4(10) = 0.9727
-    assert ratio.mean() == pytest.approx(0.9727, abs=0.02)
+    assert ratio.mean() == pytest.approx(0.9727 * T9, abs=0.01)
 
 
 def test_sigma_err_covers_the_true_spread(iid_ensemble):
-    hits = [covered(r["sigma"], r["sigma_err"], sig) for _, sig, r in iid_ensemble]
-    assert np.mean(hits) == pytest.approx(t_coverage(9), abs=COVER_TOL)
+    hits = np.array([covered(r["sigma"], r["sigma_err"], sig) for _, sig, r in iid_ensemble])
+    assert hits.mean() == pytest.approx(NOMINAL, abs=tol(hits.size))
 
 
 def test_beta_stat_err_covers_the_true_beta(iid_ensemble):
     hits = [covered(r["beta"], r["beta_stat_err"], 0.3) for _, _, r in iid_ensemble]
-    assert np.mean(hits) == pytest.approx(t_coverage(9), abs=COVER_TOL)
+    assert np.mean(hits) == pytest.approx(NOMINAL, abs=tol(len(hits)))
 
 
-def test_total_error_double_counts_independent_sampling_noise(iid_ensemble):
-    """What the published total means on independent samples: there the fit residuals ARE the
-    sampling noise, so beta_err and beta_stat_err estimate the same error and the total is sqrt(2)
-    times too large (coverage P(|Z| < sqrt 2) = 84 %).  Documented, not hidden."""
+def test_total_error_counts_independent_sampling_noise_once(iid_ensemble):
+    """On independent samples the fit residuals ARE the sampling noise: beta_err and beta_stat_err
+    estimate the same error, and sqrt(beta_err^2 + beta_stat_err^2) (the rule before issue 25)
+    covered P(|Z| < sqrt 2) = 84 %.  The published total covers 68.27 %."""
     ratio = np.median([r["beta_err"] / r["beta_stat_err"] for _, _, r in iid_ensemble])
-    assert ratio == pytest.approx(1.0, abs=0.15)
+    assert ratio == pytest.approx(1.0 / T9, abs=0.15)
+    n = len(iid_ensemble)
     hits = [covered(r["beta"], r["beta_total_err"], 0.3) for _, _, r in iid_ensemble]
-    assert np.mean(hits) == pytest.approx(2 * _st.norm.cdf(math.sqrt(2)) - 1, abs=COVER_TOL)
+    assert np.mean(hits) == pytest.approx(NOMINAL, abs=tol(n))
+    old = [covered(r["beta"], math.hypot(r["beta_err"], r["beta_stat_err"] / T9), 0.3) for _, _, r in iid_ensemble]
+    assert np.mean(old) > NOMINAL + tol(n)
+    lam = [covered(r["lambda"], r["lambda_err"], 2 * math.pi / 0.3) for _, _, r in iid_ensemble]
+    assert np.mean(lam) == pytest.approx(NOMINAL, abs=tol(n))
+
+
+def correlated_ensemble():
+    """N = 10, K = 2000: every bead's noise correlated with its neighbour's (rho = 0.9 along the
+    column) and in time (AR(1), phi = 0.8).  The sampling errors of ln sigma_i are correlated
+    between beads, so the residuals of the fit see about half of them (beta_err ~ 0.45 beta_stat_err)."""
+    from scipy.signal import lfilter
+
+    out = []
+    for seed in range(R_RUNS):
+        rng = np.random.default_rng(7000 + seed)
+        mu = np.arange(10) + 0.5
+        x = rng.standard_normal((2000, 10))
+        e = np.empty_like(x)
+        e[:, 0] = x[:, 0]
+        for i in range(1, 10):  # along the column: unit variance, correlation 0.9 between neighbours
+            e[:, i] = 0.9 * e[:, i - 1] + math.sqrt(1 - 0.81) * x[:, i]
+        y, _ = lfilter([0.6], [1, -0.8], e, axis=0, zi=0.4 * e[:1])  # in time: stationary AR(1), unit variance
+        out.append(summarize(mu + 0.01 * np.exp(0.3 * mu) * y, 50))
+    return out
 
 
 def two_bead_fit_ensemble():
@@ -333,25 +404,41 @@ def two_bead_fit_ensemble():
 
 def scattered_profile_ensemble():
     """N = 14, ln sigma_i scattered by 0.05 around the exponential in every run (a profile that is
-    not an exact exponential), K = 4000 samples: the residual error dominates the total."""
+    not an exact exponential), K = 2000 samples: the residual error dominates the total."""
     out = []
     for seed in range(R_RUNS):
         rng = np.random.default_rng(3000 + seed)
         mu = np.arange(14) + 0.5
         sig = 0.05 * np.exp(0.3 * mu + 0.05 * rng.standard_normal(14))
-        out.append(summarize(mu + sig * rng.standard_normal((4000, 14)), 50))
+        out.append(summarize(mu + sig * rng.standard_normal((2000, 14)), 50))
     return out
 
 
-@pytest.mark.parametrize("ensemble,expected", [(two_bead_fit_ensemble, t_coverage(9)),
-                                               (scattered_profile_ensemble, t_coverage(8))],
-                         ids=["block-error-only", "residual-error-dominates"])
-def test_total_and_lambda_errors_cover_the_truth(ensemble, expected):
+@pytest.mark.parametrize("ensemble", [correlated_ensemble, two_bead_fit_ensemble, scattered_profile_ensemble],
+                         ids=["correlated", "block-error-only", "residual-error-dominates"])
+def test_total_and_lambda_errors_cover_the_truth(ensemble):
+    """The published total error of beta and lambda covers 68.27 % (and its 2-sigma rule, k_sigma(2)
+    published errors, 95.45 %) where the noise is correlated between beads and in time, where only
+    the blocks can tell the error, and where the profile is not an exponential."""
+    from analysis.beta import k_sigma
+
     runs = ensemble()
+    n = len(runs)
     assert np.mean([covered(r["beta"], r["beta_total_err"], 0.3) for r in runs]) == \
-        pytest.approx(expected, abs=COVER_TOL)
+        pytest.approx(NOMINAL, abs=tol(n))
     assert np.mean([covered(r["lambda"], r["lambda_err"], 2 * math.pi / 0.3) for r in runs]) == \
-        pytest.approx(expected, abs=COVER_TOL)
+        pytest.approx(NOMINAL, abs=tol(n))
+    two = math.erf(2 / math.sqrt(2))
+    assert np.mean([covered(r["beta"], k_sigma(2) * r["beta_total_err"], 0.3) for r in runs]) == \
+        pytest.approx(two, abs=3 * math.sqrt(two * (1 - two) / n))
+
+
+def test_correlated_noise_is_what_the_fit_residuals_miss():
+    """Why the total is not the fit error alone: with noise correlated between beads the residual
+    error is about half the block error, and alone it would cover far less than 68 %."""
+    runs = correlated_ensemble()[:400]
+    assert np.median([r["beta_err"] / r["beta_stat_err"] for r in runs]) < 0.6
+    assert np.mean([covered(r["beta"], r["beta_err"], 0.3) for r in runs]) < NOMINAL - tol(400)
 
 
 # ------------------------------------------------------------------ defaults and input types
@@ -369,7 +456,7 @@ def test_two_blocks_give_a_block_error_of_beta():
     b = blocks_of(z, 2)
     s = [slope_and_stderr(bz, bs)[0] for bz, bs in zip(b.mean(axis=1), b.std(axis=1))]
     assert res["n_blocks"] == 2
-    assert res["beta_stat_err"] == pytest.approx(abs(s[0] - s[1]) / 2, rel=1e-8)  # std(ddof=1)/sqrt 2
+    assert res["beta_stat_err"] == pytest.approx(T(1) * abs(s[0] - s[1]) / 2, rel=1e-8)  # std(ddof=1)/sqrt 2
 
 
 def test_integer_heights_are_promoted_before_squaring():
