@@ -163,3 +163,24 @@ def test_reclassify_rows_and_changes(tmp_path):
     assert lines[0].startswith("2 cells reclassified, 2 not")
     md = RC.table_md(list(rows.values()))
     assert md.count("\n") == 4 + 2
+
+
+def test_collect_rows_and_table(tmp_path):
+    ok, failed, bad = (tmp_path / n for n in ("ok", "failed", "bad"))
+    for d in (ok, failed, bad):
+        d.mkdir()
+    (ok / "summary.json").write_text(json.dumps({
+        "id": "ok", "status": "ok", "params": {"lambda_exp": 40.0},
+        "detector": {"verdict": "f/2", "mode": 6, "lambda": 30.0, "lambda_err": 0.6,
+                     "resolution": 0.02, "phase": 5},
+        "cost": {"wall_seconds": 600.0, "seconds_per_bead_step": 1e-7},
+        "total_wall_seconds": 660.0}))
+    (failed / "summary.json").write_text(json.dumps({"id": "failed", "status": "failed",
+                                                     "reason": "plate guard"}))
+    (bad / "summary.json").write_text("{not json")
+    rows = {r["id"]: r for r in S2.collect_rows(tmp_path)}
+    assert rows["ok"]["ratio"] == pytest.approx(0.75) and rows["ok"]["verdict"] == "f/2"
+    assert rows["failed"]["reason"] == "plate guard"
+    assert rows["bad"]["status"] == "not analysable"
+    md = S2.collect_table(list(rows.values()))
+    assert "30 ± 0.6" in md and "2.0 %" in md and "11.0 / –" in md and "plate guard" in md

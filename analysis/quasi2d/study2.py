@@ -251,6 +251,65 @@ def run_point(p: disp.Point, outdir: str | Path, cell_dir: str | Path,
     return summary
 
 
+# --------------------------------------------------------------------------- collected cells
+
+
+def collect_rows(points: str | Path, section: dict | None = None) -> list[dict]:
+    """One row per published cell: status, the detector's verdict, lambda +- error, resolution,
+    lambda / lambda_exp, measured and estimated cost (estimate from the plan, when planned)."""
+    planned = {p.id: p for p in plan(section)} if section and section.get("rows") else {}
+    spbs = (section or {}).get("seconds_per_bead_step") or seconds_per_bead_step(
+        "studies/quasi2d_dispersion/points")
+    out = []
+    for f in sorted(Path(points).glob("*/summary.json")):
+        try:
+            s = json.loads(f.read_text())
+        except ValueError as exc:
+            out.append({"id": f.parent.name, "status": "not analysable", "reason": str(exc)})
+            continue
+        d = s.get("detector") or {}
+        prm = s.get("params") or {}
+        lam = d.get("lambda")
+        cost = s.get("cost") or {}
+        p = planned.get(s.get("id"))
+        out.append({"id": s.get("id"), "status": s.get("status"), "reason": s.get("reason"),
+                    "verdict": d.get("verdict", d.get("status")), "mode": d.get("mode"),
+                    "lambda": lam, "lambda_err": d.get("lambda_err"),
+                    "resolution": d.get("resolution"), "lambda_exp": prm.get("lambda_exp"),
+                    "ratio": lam / prm["lambda_exp"] if lam and prm.get("lambda_exp") else None,
+                    "phase": d.get("phase"), "wall_seconds": cost.get("wall_seconds"),
+                    "total_wall_seconds": s.get("total_wall_seconds"),
+                    "estimated_seconds": estimate_seconds(p, spbs) if p else None,
+                    "seconds_per_bead_step": cost.get("seconds_per_bead_step"),
+                    "detector_commit": s.get("detector_commit")})
+    return out
+
+
+def _f(v, fmt: str) -> str:
+    return "–" if v is None else format(v, fmt)
+
+
+def collect_table(rows: list[dict]) -> str:
+    """The published cells as a Markdown table."""
+    head = ["cell", "status", "detector verdict (phase)", "λ (d)", "mode", "resolution",
+            "λ/λ_exp", "CPU (min), measured / estimated", "s per bead-step"]
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        st = r["status"] if r["status"] == "ok" else f"{r['status']}: {r.get('reason')}"
+        lam = (f"{r['lambda']:.3g} ± {r['lambda_err']:.2g}" if r.get("lambda") is not None
+               else "–")
+        res = None if r.get("resolution") is None else 100 * r["resolution"]
+        wall = r.get("total_wall_seconds") or r.get("wall_seconds")
+        est = r.get("estimated_seconds")
+        cells = [f"`{r['id']}`", st, f"{r.get('verdict')} ({r.get('phase')})", lam,
+                 _f(r.get("mode"), "d"), _f(res, ".1f") + (" %" if res is not None else ""),
+                 _f(r.get("ratio"), ".2f"),
+                 f"{_f(wall and wall / 60, '.1f')} / {_f(est and est / 60, '.1f')}",
+                 _f(r.get("seconds_per_bead_step"), ".3g")]
+        out.append("| " + " | ".join(cells) + " |")
+    return "\n".join(out) + "\n"
+
+
 # --------------------------------------------------------------------------- command line
 
 
@@ -273,6 +332,9 @@ def main(argv=None) -> int:
     a.add_argument("--config", default="config.yaml")
     a = sub.add_parser("table", help="print the plan table with estimated CPU time")
     a.add_argument("--config", default="config.yaml")
+    a = sub.add_parser("collect", help="print the table of the published cells")
+    a.add_argument("--config", default="config.yaml")
+    a.add_argument("--points", default=f"studies/{SECTION}/points")
     a = sub.add_parser("run", help="run one point and write its summary")
     a.add_argument("id")
     a.add_argument("--config", default="config.yaml")
@@ -281,6 +343,8 @@ def main(argv=None) -> int:
     section = _section(args.config)
     if args.cmd == "plan":
         print("\n".join(p.id for p in plan(section)))
+    elif args.cmd == "collect":
+        print(collect_table(collect_rows(args.points, section)))
     elif args.cmd == "table":
         print(plan_table(plan_rows(section, section.get("committed_first",
                                                         "studies/quasi2d_dispersion/points"))))
