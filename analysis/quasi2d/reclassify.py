@@ -18,7 +18,9 @@ import argparse
 import json
 from pathlib import Path
 
-from ..io import write_json_atomic, write_text_atomic
+import numpy as np
+
+from ..io import save_figure, write_json_atomic, write_text_atomic
 from . import detector as det
 
 SURFACES = ("top", "rank3")
@@ -151,11 +153,50 @@ def summary_lines(rows: list[dict]) -> list[str]:
             f"Ripples at mode ≥ 5: {len(rip5)}."]
 
 
+#: the cells of the surface figure: one that gains a ripple, one that keeps it, one undecided
+FIGURE_CELLS = ("N10_w1.2_G3_W160_s1", "N10_w1_G3_W190_s1", "N15_w1_G3_W240_s1")
+
+
+def surface_figure(root: str | Path, cells=FIGURE_CELLS):
+    """S(q) and the A2 spectrum of each stored surface with their fitted continua, per cell:
+    how the surface candidate changes S(q).  Returns the matplotlib figure."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(cells), figsize=(4.6 * len(cells), 4.0), squeeze=False)
+    for ax, cid in zip(axes[0], cells):
+        d = Path(root) / cid
+        s = json.loads((d / "summary.json").read_text())
+        W = float(s["params"]["width"])
+        for surface, color in (("top", "tab:blue"), ("rank3", "tab:orange")):
+            r = det.analyse_point(d, W, surface)
+            if r.get("status") != "ok":
+                continue
+            n = np.arange(1, r["n_hi"] + 1)
+            for comp, ls, lab in (("S", "-", "S(q)"), ("f2", ":", "A₂")):
+                sp = r["spectra"][comp]
+                ax.loglog(n, sp["P"], ls, color=color, lw=1.2,
+                          label=f"{lab}, {surface} ({r['verdict']})" if comp == "S" else
+                          f"{lab}, {surface}")
+                ax.loglog(n, sp["C"], "--", color=color, lw=0.8, alpha=0.7)
+        lam = s["params"]["lambda_exp"]
+        ax.axvline(W / lam, color="grey", lw=0.8)
+        ax.set_title(f"{cid}\n(grey: W/λ_exp; dashed: continua)", fontsize=8)
+        ax.set_xlabel("mode n (λ = W/n)")
+        ax.set_ylabel("power (d²)")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m analysis.quasi2d.reclassify",
                                  description=__doc__.splitlines()[0])
     ap.add_argument("root", help="folder of committed points (studies/quasi2d_dispersion/points)")
     ap.add_argument("--out", required=True, help="folder for reclassify.json and reclassify.md")
+    ap.add_argument("--figure", help="PNG of S(q) and A2 by stored surface for FIGURE_CELLS")
     a = ap.parse_args(argv)
     if not Path(a.root).is_dir():
         ap.error(f"root: no folder {a.root}")
@@ -163,6 +204,8 @@ def main(argv=None) -> int:
     out = Path(a.out)
     write_json_atomic(out / "reclassify.json", rows)
     write_text_atomic(out / "reclassify.md", "\n".join(summary_lines(rows)) + "\n\n" + table_md(rows))
+    if a.figure:
+        save_figure(a.figure, surface_figure(a.root))
     print("\n".join(summary_lines(rows)))
     return 0
 
