@@ -184,3 +184,16 @@ def test_collect_rows_and_table(tmp_path):
     assert rows["bad"]["status"] == "not analysable"
     md = S2.collect_table(list(rows.values()))
     assert "30 ± 0.6" in md and "2.0 %" in md and "11.0 / –" in md and "plate guard" in md
+
+
+def test_surface_figure_is_readable(tmp_path):
+    from figure_checks import assert_readable
+
+    rng = np.random.default_rng(8)
+    x = (np.arange(120) + 0.5)
+    k = np.arange(96)[:, None]
+    wave = np.cos(2 * np.pi * 6 * x / 120.0)[None, :] * (-1.0) ** k
+    _cell(tmp_path / "c1", 10 + wave + rng.normal(0, 0.7, (96, 120)), False, 1)
+    fig = RC.surface_figure(tmp_path, cells=("c1",))
+    assert len(fig.axes[0].lines) == 2 * 2 * 2 + 1  # 2 surfaces x (S, A2) x (data, continuum)
+    assert_readable(fig)
