@@ -197,3 +197,35 @@ def test_surface_figure_is_readable(tmp_path):
     fig = RC.surface_figure(tmp_path, cells=("c1",))
     assert len(fig.axes[0].lines) == 2 * 2 * 2 + 1  # 2 surfaces x (S, A2) x (data, continuum)
     assert_readable(fig)
+
+
+@pytest.mark.parametrize("status", ["ok", "failed"])
+def test_run_point_stores_heights_and_detector(tmp_path, monkeypatch, status):
+    """run_point without LAMMPS: the first study's run replaced by a stub, the dump by frames."""
+    from analysis.quasi2d import runner
+
+    rng = np.random.default_rng(2)
+    W, spp, K = 60.0, 4, 32
+    frames = _bed_frames(rng, W, 9, K, spp, mode=5)
+    sec = {"physics": {"N": 9, "transient": 2, "measure": K, "samples_per_period": spp},
+           "rows": [{"row": "t", "omega": 1.0, "gamma": 3.0, "width": W, "seeds": [1]}]}
+    p = S2.plan(sec)[0]
+    cell = tmp_path / "cell"
+    cell.mkdir()
+    (cell / "quasi2d.dcd").write_bytes(b"dump")
+
+    def fake_run_point(p_, outdir, cell_dir, **kw):
+        return {"id": p_.id, "status": status, "reason": None if status == "ok" else "boom"}
+
+    monkeypatch.setattr(S2.disp, "run_point", fake_run_point)
+    monkeypatch.setattr(runner, "load_surface", lambda d: {"t": np.arange(K * spp) / spp})
+    monkeypatch.setattr(S2, "dcd_frames", lambda scene, dcd: iter(frames))
+    s = S2.run_point(p, tmp_path / "out", cell)
+    saved = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert saved["command"].startswith("PYTHONPATH=. python -m analysis.quasi2d.study2 run ")
+    assert "detector_commit" in saved and not (cell / "quasi2d.dcd").exists()
+    if status == "ok":
+        assert (tmp_path / "out" / "heights.npz").exists()
+        assert s["detector"]["verdict"] == "f/2" and s["detector"]["mode"] == 5
+    else:
+        assert "detector" not in saved and saved["reason"] == "boom"

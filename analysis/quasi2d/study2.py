@@ -240,14 +240,14 @@ def run_point(p: disp.Point, outdir: str | Path, cell_dir: str | Path,
         except (OSError, ValueError, det.DetectorError) as exc:
             summary["detector"] = {"status": "not analysable",
                                    "reason": f"{type(exc).__name__}: {exc}"}
-        summary["detector_commit"] = detector_commit()
         summary["stored"] = {"heights.npz": {"ranks": STORE_RANKS, "phases": STORE_PHASES,
                                              "scale": SCALE}}
-        summary["total_wall_seconds"] = time.perf_counter() - t0
-        summary["command"] = rerun_command(p)
-        write_json_atomic(outdir / "summary.json", summary)
-        if dcd.exists():
-            dcd.unlink()
+    summary["detector_commit"] = detector_commit()
+    summary["total_wall_seconds"] = time.perf_counter() - t0
+    summary["command"] = rerun_command(p)
+    write_json_atomic(outdir / "summary.json", summary)
+    if dcd.exists():
+        dcd.unlink()
     return summary
 
 
