@@ -293,7 +293,11 @@ quasi2d_dispersion:
     e: 0.7                   # bead-bead restitution
     e_wall: 0.7              # bead-plate restitution
     mu: 0.5                  # friction (with rotation); 0 = no friction and no rotation
-    kn: 1.0e+4               # normal stiffness (today's cells)
+    # kn and dt_fraction: the FIRST study's settings, which its committed cells ran at (kept so
+    # that they stay committed, not rerun).  The quasi-2D default since issue 23 is dt_fraction 15
+    # (kn 1e4): analysis.quasi2d.cell.DEFAULT_CONTACT, docs/quasi2d/cost.md; a new study leaves
+    # these two keys out (or sets them) to run at the default.
+    kn: 1.0e+4               # normal stiffness
     dt_fraction: 50          # dt = t_c / dt_fraction
     transient: 50            # periods before the measuring window
     measure: 100             # periods measured

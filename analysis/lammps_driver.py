@@ -416,12 +416,23 @@ def simulate(scene: Scene, workdir=None, progress: bool = False) -> Trajectory:
     return traj
 
 
-def run(scene: Scene, workdir=None, progress: bool = False) -> dict:
+def check_threads(threads) -> None:
+    """Refuse an OpenMP thread count other than 1: the 1D column (a few tens of beads, one rank,
+    no OpenMP styles loaded) would not run faster, only occupy more cores."""
+    if threads != 1:
+        raise SceneError("threads", threads, "1 for the 1D LAMMPS column (OpenMP threads do "
+                         "nothing for a column of N beads; quasi-2D cells take "
+                         "performance.threads)")
+
+
+def run(scene: Scene, workdir=None, progress: bool = False, threads: int = 1) -> dict:
     """Run ``scene`` and return the common result dict (plus kn, dt, steps, lammps_version, ...).
 
     With a workdir, the result is also written there as ``result.json``
-    (:func:`analysis.io.write_json_atomic`: complete or absent).
+    (:func:`analysis.io.write_json_atomic`: complete or absent).  ``threads`` must be 1
+    (:func:`check_threads`).
     """
+    check_threads(threads)
     res = simulate(scene, workdir=workdir, progress=progress).result(scene)
     if workdir is not None:
         write_json_atomic(Path(workdir) / "result.json", res)

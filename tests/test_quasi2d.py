@@ -223,7 +223,9 @@ def test_a_resting_layer_follows_the_plate_law(tmp_path, law):
 
 
 def test_failed_run_raises_naming_scene_and_step_and_leaves_no_result(tmp_path):
-    sc = tiny(lammps={"kn": 1e4, "dt_fraction": 30, "max_overlap": 1e-6})
+    # max_overlap above the static overlap at the peak plate push (refused before LAMMPS,
+    # cell.check_stiffness) and far below the overlap of a collision at the plate speed
+    sc = tiny(lammps={"kn": 1e4, "dt_fraction": 30, "max_overlap": 0.01})
     with pytest.raises(SimulationError) as ei:
         q.run(sc, workdir=tmp_path)
     msg = str(ei.value)

@@ -60,6 +60,17 @@ def _log_ticks(ax, axis: str, lo: float, hi: float, zero: float | None = None) -
         lambda v, _pos: "0" if zero is not None and v == zero else f"$10^{{{round(math.log10(v))}}}$"))
 
 
+def log_axes(ax, xlim, lo: float, hi: float, zero: float) -> None:
+    """Log-log axes over whole decades: x over ``xlim``, y from the error-0 strip below ``lo``
+    (its tick ``0`` at ``zero``) to ``hi``."""
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlim(*xlim)
+    ax.set_ylim(lo / 12.0, hi)
+    _log_ticks(ax, "x", *xlim)
+    _log_ticks(ax, "y", lo, hi, zero=zero)
+
+
 def _label(ax, renderer, x, y, text, color, avoid, placed, fontsize=6.5):
     """Annotate (x, y) at the first offset where the label overlaps no box of ``avoid``/``placed``
     and stays inside the axes; else where it overlaps least.  Appends the label's box to ``placed``."""
@@ -146,12 +157,7 @@ def _panel(ax, d, y: str, ylab: str, resolved: bool, criteria: Mapping, xlim):
         ax.axhline(tol, color="tab:red", ls=":", lw=1.2)
         handles.append(Line2D([], [], color="tab:red", ls=":", lw=1.2, label=tol_label))
     handles.append(Line2D([], [], color="0.85", lw=6, label="error 0 (numerically, and the best answer)"))
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlim(*xlim)
-    ax.set_ylim(lo / 12.0, hi)
-    _log_ticks(ax, "x", *xlim)
-    _log_ticks(ax, "y", lo, hi, zero=zero_y)
+    log_axes(ax, xlim, lo, hi, zero_y)
     ax.set_xlabel("CPU seconds (ensemble, transient included)")
     ax.set_ylabel(ylab)
     ax.grid(True, which="major", alpha=0.25)

@@ -65,6 +65,13 @@ DEFAULT_EFFECTS = ("gravity", "plate", "normal", {"name": "friction", "mu": 0.5}
                    {"name": "side_walls", "gap": 1.1})
 
 
+#: the default contact of a quasi-2D cell (issue 23: dt = t_c/15, the cheapest setting of the cost
+#: ladder whose λ, S(q) peak power and pattern agree with the first study's cells at both ripple
+#: points; docs/quasi2d/cost.md).  The first study's cells ran at kn = 1e4, dt_fraction = 50 and
+#: keep those settings (config.yaml's quasi2d_dispersion section says so explicitly).
+DEFAULT_CONTACT = {"kn": 1.0e4, "dt_fraction": 15.0}
+
+
 def paper_lambda(a: float, omega: float) -> float:
     """lambda of the paper's f/2 line, -30.418 + 17.378 a omega (units d)."""
     return _paper.paper_lambda(a * omega)
@@ -74,7 +81,7 @@ def default_scene(**changes) -> Scene:
     """A quasi-2D LAMMPS scene with this project's defaults (override any field)."""
     data = dict(geometry="quasi2d", solver="lammps", N=10, width=100.0, omega=1.0, a=3.0,
                 e=0.95, e_wall=0.95, transient=50, measure=100, samples_per_period=20,
-                effects=list(DEFAULT_EFFECTS), lammps={"kn": 1e4, "dt_fraction": 50, "nprocs": 1})
+                effects=list(DEFAULT_EFFECTS), lammps={**DEFAULT_CONTACT, "nprocs": 1})
     for k, v in changes.items():
         if k == "lammps" and isinstance(v, dict):
             data["lammps"] = {**data["lammps"], **v}
@@ -108,6 +115,27 @@ def check_supported(scene: Scene) -> None:
     nb = round(scene.N * scene.width)
     if nb < 2:
         raise SceneError("N", scene.N, "N*width >= 2 beads")
+    check_stiffness(scene)
+
+
+def check_stiffness(scene: Scene) -> None:
+    """Refuse a kn so soft that the overlap guard would stop the cell at the plate's first push.
+
+    The bottom bead of a slice carries the N layers above it; at the plate's largest upward
+    acceleration g (1 + Gamma) its static plate overlap (lammps_timing.static_overlaps with that
+    effective gravity) must stay below lammps.max_overlap.  The message names the smallest kn."""
+    from ..lammps_timing import static_overlaps
+
+    ls = scene.lammps
+    g_eff = scene.g * (1.0 + scene.a * scene.omega ** 2)
+    ov = static_overlaps(scene, g_eff)["wall"]
+    if ov >= ls.max_overlap:
+        ratio = ov / ls.max_overlap
+        kn_min = ls.kn * (ratio if ls.normal == "hooke" else ratio ** 1.5)
+        raise SceneError("lammps.kn", ls.kn,
+                         f"kn > {kn_min:.3g}: the static plate overlap of {scene.N} layers at the "
+                         f"plate's peak acceleration g (1 + Γ) would be {ov:.3g} d, at or above "
+                         f"lammps.max_overlap = {canon(ls.max_overlap)} d")
 
 
 @dataclass(frozen=True)
@@ -176,18 +204,64 @@ _EFFECT = re.compile(r"#\s*@effect\s+(\w+)")
 _WITHOUT = re.compile(r'^if\s+".*"\s+then\s+"(.*)"\s*#\s*@without\s+(\w+)\s*$')
 
 
+#: the performance knobs of a cell (they change the cost, not the physics): name -> default.
+#: ``skin`` (d) and ``neigh_every`` (steps) of the neighbour list, ``sort_every`` (steps; 0: never)
+#: and ``sort_bin`` (d; 0: LAMMPS's half the neighbour cutoff) of the atom sorting,
+#: ``guard_per_tc`` evaluations of the overlap guards per contact time, ``thermo_per_period``
+#: thermo lines per period, ``threads`` OpenMP threads per MPI rank (``-sf omp -pk omp K``;
+#: 1: no OpenMP styles at all).
+#: Defaults (issue 23): as the first study's, but the guards once per contact time (they were
+#: five times: the trajectory is the same to the bit, docs/quasi2d/cost.md).
+PERFORMANCE = {"skin": 0.3, "neigh_every": 1, "sort_every": 1000, "sort_bin": 0.0,
+               "guard_per_tc": 1.0, "thermo_per_period": 4, "threads": 1}
+
+
+def performance_settings(performance: dict | None = None) -> dict:
+    """The full set of performance knobs: ``performance`` over :data:`PERFORMANCE`, checked.
+
+    Raises SceneError naming the knob for an unknown knob, a value out of range or an OpenMP
+    thread count above the machine's cores (``os.cpu_count()``)."""
+    given = dict(performance or {})
+    unknown = sorted(set(given) - set(PERFORMANCE))
+    if unknown:
+        raise SceneError("performance", unknown[0], f"one of {', '.join(PERFORMANCE)}")
+    out = {**PERFORMANCE, **given}
+    ints = {"neigh_every": 1, "sort_every": 0, "thermo_per_period": 1, "threads": 1}
+    for k, lo in ints.items():
+        v = out[k]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not float(v).is_integer() \
+                or v < lo:
+            raise SceneError(f"performance.{k}", v, f"an integer >= {lo}")
+        out[k] = int(v)
+    for k, lo in (("skin", 0.0), ("sort_bin", 0.0), ("guard_per_tc", 0.0)):
+        v = out[k]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= lo \
+                or v != v or v == float("inf") or (k != "sort_bin" and v == lo):
+            raise SceneError(f"performance.{k}", v, f"a finite number {'>=' if k == 'sort_bin' else '>'} {lo}")
+        out[k] = float(v)
+    cores = os.cpu_count() or 1
+    if out["threads"] > cores:
+        raise SceneError("performance.threads", out["threads"],
+                         f"at most the machine's {cores} cores (OpenMP threads per rank)")
+    return out
+
+
 def compose_input(scene: Scene, dumpfile: str = DUMP, settledfile: str = SETTLED,
-                  overrides: dict | None = None) -> str:
+                  overrides: dict | None = None, performance: dict | None = None) -> str:
     """The complete LAMMPS input of ``scene``: quasi2d.lmp with its values and only its effects.
 
     ``# @effect NAME`` lines become the fragment's text when the scene lists
     NAME and vanish otherwise; ``# @without NAME`` lines become their command
     when the scene does *not* list NAME; index defaults take the scene's values.
     The result runs by hand: ``lmp -in <file>`` (or under ``mpirun``).
-    ``overrides`` sets other index variables of quasi2d.lmp (e.g. ``ke_settle``).
+    ``overrides`` sets other index variables of quasi2d.lmp (e.g. ``ke_settle``);
+    ``performance`` the performance knobs (:data:`PERFORMANCE`; ``threads`` goes on the command
+    line, :func:`lmp_command`).
     """
     check_supported(scene)
     values = lammps_values(scene, dumpfile, settledfile)
+    perf = performance_settings(performance)
+    values.update({k: _value(v) for k, v in perf.items() if k != "threads"})
     values.update({k: _value(v) for k, v in (overrides or {}).items()})
     out = []
     for line in BASE.read_text().splitlines():
@@ -219,12 +293,15 @@ def compose_input(scene: Scene, dumpfile: str = DUMP, settledfile: str = SETTLED
 LAUNCHER_ENV = "ANALYSIS_MPI_LAUNCHER"
 
 
-def lmp_command(scene: Scene, infile: str | Path, logfile: str | Path) -> list[str]:
+def lmp_command(scene: Scene, infile: str | Path, logfile: str | Path,
+                threads: int = 1) -> list[str]:
     """The command line that runs ``infile`` with ``scene.lammps.nprocs`` MPI ranks.
 
     ``mpirun -np K lmp -in infile -log logfile -nocite`` with the ``mpirun`` and
     ``lmp`` of the installed wheels (:mod:`analysis.lammps_env`), unless the
     environment variable ``ANALYSIS_MPI_LAUNCHER`` names another launcher.
+    ``threads`` > 1 adds ``-sf omp -pk omp <threads>`` (the OPENMP package's styles where
+    they exist: nve/sphere/omp, gravity/omp; pair granular and wall/gran have none).
     """
     import shlex
 
@@ -233,14 +310,16 @@ def lmp_command(scene: Scene, infile: str | Path, logfile: str | Path) -> list[s
     n = scene.lammps.nprocs
     template = os.environ.get(LAUNCHER_ENV)
     launcher = shlex.split(template.format(n=n)) if template else [str(mpirun()), "-np", str(n)]
-    return launcher + [str(lmp_executable()), "-in", str(infile), "-log", str(logfile), "-nocite"]
+    omp = ["-sf", "omp", "-pk", "omp", str(int(threads))] if threads > 1 else []
+    return launcher + [str(lmp_executable()), "-in", str(infile), "-log", str(logfile),
+                       "-nocite"] + omp
 
 
-def child_env() -> dict:
+def child_env(threads: int = 1) -> dict:
     from ..lammps_env import mpi_env
 
     env = mpi_env()
-    env["OMP_NUM_THREADS"] = "1"  # one thread per MPI rank: never oversubscribe the cores
+    env["OMP_NUM_THREADS"] = str(int(threads))  # 1 per MPI rank unless asked: never oversubscribe
     return env
 
 

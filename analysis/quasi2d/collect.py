@@ -393,4 +393,18 @@ def table_markdown(groups: list[dict]) -> str:
         cells += [_fmt(g[f"lambda_{k}"], g[f"lambda_{k}_err"]) for k in PREDICTIONS]
         cells.append(" / ".join(g[f"verdict_{k}"] for k in PREDICTIONS))
         lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + settings_note(groups)) + "\n"
+
+
+def settings_note(groups: list[dict]) -> list[str]:
+    """A line under the table when its points (robustness knobs aside) ran at different settings."""
+    by = defaultdict(list)
+    for g in groups:
+        if not g["changed"]:
+            by[(g["kn"], g["dt_fraction"])].append(g)
+    if len(by) < 2:
+        return []
+    parts = [f"kn = {kn:g}, dt_fraction = {dtf:g}: {len(gs)} points" for (kn, dtf), gs in
+             sorted(by.items(), key=lambda kv: -len(kv[1]))]
+    return ["", "**This table mixes settings** (quasi-2D cost default, issue 23): " +
+            "; ".join(parts) + "."]

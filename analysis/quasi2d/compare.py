@@ -19,7 +19,7 @@ import numpy as np
 from ..io import write_json_atomic, write_text_atomic
 from ..scene import Scene, canon
 from .collect import _finite_beta
-from .cell import SURFACE_RANK, check_supported, default_scene, paper_lambda
+from .cell import DEFAULT_CONTACT, SURFACE_RANK, check_supported, default_scene, paper_lambda
 
 
 # =========================================================================== comparison
@@ -165,8 +165,8 @@ def _cached(path: Path, compute, scene: Scene, force: bool = False) -> dict:
 
 
 def compare(points, outdir: str | Path, N: int = 10, width: float = 160.0, transient: float = 50,
-            measure: float = 100, samples_per_period: int = 20, kn: float = 1e4,
-            dt_fraction: float = 50, nprocs: int = 1, one_d: bool = True, force: bool = False,
+            measure: float = 100, samples_per_period: int = 20, kn: float | None = None,
+            dt_fraction: float | None = None, nprocs: int = 1, one_d: bool = True, force: bool = False,
             progress: bool = False, **scene_changes) -> list[dict]:
     """Run the comparison at each (omega, a) of ``points`` and write its CSV and figures.
 
@@ -188,7 +188,9 @@ def compare(points, outdir: str | Path, N: int = 10, width: float = 160.0, trans
     for omega, a in points:
         sc = default_scene(N=N, width=width, omega=omega, a=a, transient=transient,
                            measure=measure, samples_per_period=samples_per_period,
-                           lammps={"kn": kn, "dt_fraction": dt_fraction, "nprocs": nprocs},
+                           lammps={"kn": DEFAULT_CONTACT["kn"] if kn is None else kn,
+                                   "dt_fraction": DEFAULT_CONTACT["dt_fraction"]
+                                   if dt_fraction is None else dt_fraction, "nprocs": nprocs},
                            **scene_changes)
         check_supported(sc)
         partners = (column_scene(sc, "reference"), column_scene(sc, "lammps")) if one_d else None

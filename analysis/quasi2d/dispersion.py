@@ -3,7 +3,8 @@ r"""The quasi-2D dispersion study (issue 14): its points, one point's run and it
 A **point** is one quasi-2D cell: (omega, Gamma, N, W, seed) plus, for the robustness rows, one
 changed knob (kn, dt_fraction or mu).  a = Gamma / omega^2.  The physics is fixed for the whole
 study by the ``physics`` block of the config section ``quasi2d_dispersion`` (N = 10, e = e' =
-0.7, mu = 0.5 with rotation, side walls, kn = 1e4, dt_fraction = 50); nothing here is adjusted
+0.7, mu = 0.5 with rotation, side walls; kn = 1e4, dt_fraction = 50 in the first study, the default
+contact of analysis.quasi2d.cell.DEFAULT_CONTACT otherwise, issue 23); nothing here is adjusted
 toward any wavelength.
 
 **Width.**  Unless a row gives ``width``, W = the smallest multiple of ``width_step`` (10 d) that
@@ -44,11 +45,11 @@ from .. import surface as surf
 from ..errors import SceneError, SimulationError
 from ..io import write_bytes_atomic, write_json_atomic
 from ..scene import Scene, canon
-from .cell import DEFAULT_EFFECTS, default_scene
+from .cell import DEFAULT_CONTACT, DEFAULT_EFFECTS, default_scene
 from .experiment import MIN_WAVELENGTHS, experimental_lambda, min_width, reduced_frequency
 
 #: physics of the whole study unless the config says otherwise (issue 14: fixed before the runs)
-PHYSICS = dict(N=10, e=0.7, e_wall=0.7, mu=0.5, kn=1.0e4, dt_fraction=50, transient=50,
+PHYSICS = dict(N=10, e=0.7, e_wall=0.7, mu=0.5, **DEFAULT_CONTACT, transient=50,
                measure=100, samples_per_period=20)
 #: the knobs a robustness point may change, with their physics name
 KNOBS = ("kn", "dt_fraction", "mu")
@@ -353,6 +354,11 @@ def summarize_point(p: Point, res: dict | None, surface: dict | None, prediction
     out = {"id": p.id, "row": p.row, "params": p.params(), "commit": commit(),
            "command": rerun_command(p), "predictions": predictions,
            "status": "failed" if error else "ok", "reason": error}
+    from .cell import PERFORMANCE
+
+    out["settings"] = {"normal": (res or {}).get("normal") or "hooke", "kn": p.kn,
+                       "dt_fraction": p.dt_fraction, "nprocs": p.nprocs,
+                       **((res or {}).get("performance") or PERFORMANCE)}
     if error or res is None:
         out["cost"] = {"wall_seconds": wall, "nprocs": p.nprocs, "bead_steps": None}
         return out, None

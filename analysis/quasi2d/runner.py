@@ -42,7 +42,7 @@ from ..scene import Scene, canon
 from ..stats import classify_regime
 from ..trajectory import Progress, Trajectory, make_result
 from .cell import (DUMP, SETTLED, SURFACE_RANK, Q2DTiming, check_supported, child_env,
-                   compose_input, lmp_command, paper_lambda, timing)
+                   compose_input, lmp_command, paper_lambda, performance_settings, timing)
 from .layers import analyse_dcd, packing_overlaps, read_text_dump, rest_surfaces
 
 
@@ -53,10 +53,21 @@ _ON_STEP = re.compile(r"(?:on|at) step (\d+)")
 _THERMO = re.compile(r"^\s*(\d+)\s+(-?[\d.eE+-]+)\s+([\d.eE+-]+|nan|inf|-nan)\s+(\d+)\s*$")
 
 
-def _run_lammps(scene: Scene, tm: Q2DTiming, wd: Path, infile: Path, progress: bool) -> dict:
-    """Run the composed input; return {seconds, settle_step, version}; raise SimulationError on failure."""
+def _children_cpu() -> float:
+    """CPU seconds (user + system) of the finished children of this process (mpirun and lmp)."""
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def _run_lammps(scene: Scene, tm: Q2DTiming, wd: Path, infile: Path, progress: bool,
+                threads: int = 1) -> dict:
+    """Run the composed input; return {seconds, cpu_seconds, settle_step, version}; raise
+    SimulationError on failure.  cpu_seconds: the CPU time of the finished child processes
+    (all ranks and threads), measured as the difference of this process's RUSAGE_CHILDREN."""
     log = wd / "log.lammps"
-    cmd = lmp_command(scene, infile.name, log.name)
+    cmd = lmp_command(scene, infile.name, log.name, threads=threads)
     prog = Progress(f"quasi2d {scene.label} W={canon(scene.width)} np={scene.lammps.nprocs}",
                     scene.transient + scene.measure, enabled=progress)
     tail: deque[str] = deque(maxlen=60)
@@ -65,8 +76,8 @@ def _run_lammps(scene: Scene, tm: Q2DTiming, wd: Path, infile: Path, progress: b
     settle_step = None
     version = None
     dangerous = 0
-    t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, cwd=wd, env=child_env(), stdout=subprocess.PIPE,
+    t0, cpu0 = time.perf_counter(), _children_cpu()
+    proc = subprocess.Popen(cmd, cwd=wd, env=child_env(threads), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, bufsize=1)
     assert proc.stdout is not None
     for line in proc.stdout:
@@ -86,7 +97,7 @@ def _run_lammps(scene: Scene, tm: Q2DTiming, wd: Path, infile: Path, progress: b
             if last_step >= tm.origin and settle_step is not None:
                 prog(max(0.0, (last_step - tm.M) / tm.M))
     rc = proc.wait()
-    seconds = time.perf_counter() - t0
+    seconds, cpu_seconds = time.perf_counter() - t0, _children_cpu() - cpu0
     if rc != 0 or errors:
         what = errors[-1] if errors else f"lmp exited with code {rc}"
         m = _ON_STEP.search(" ".join(errors))
@@ -100,7 +111,8 @@ def _run_lammps(scene: Scene, tm: Q2DTiming, wd: Path, infile: Path, progress: b
                               f"{dangerous} dangerous neighbour-list builds (a bead moved more than "
                               f"half the skin between checks: contacts may have been missed); "
                               f"lower neigh_every (log: {log})")
-    return {"seconds": seconds, "settle_step": settle_step, "version": version}
+    return {"seconds": seconds, "cpu_seconds": cpu_seconds, "settle_step": settle_step,
+            "version": version}
 
 
 @dataclass
@@ -119,11 +131,19 @@ class Quasi2DTrajectory(Trajectory):
         return quasi2d_result(scene, self)
 
 
-def simulate(scene: Scene, workdir=None, progress: bool = False) -> Quasi2DTrajectory:
-    """Run the quasi-2D ``scene`` with LAMMPS (under MPI) and analyse its dump."""
+def simulate(scene: Scene, workdir=None, progress: bool = False,
+             performance: dict | None = None, overrides: dict | None = None) -> Quasi2DTrajectory:
+    """Run the quasi-2D ``scene`` with LAMMPS (under MPI) and analyse its dump.
+
+    ``performance``: the performance knobs (:data:`~analysis.quasi2d.cell.PERFORMANCE`, e.g.
+    ``{"skin": 0.5, "threads": 2}``); the rest keep their defaults.  They change the cost of
+    the run, not its physics; the ones used are recorded in the result (``performance``).
+    ``overrides``: other index variables of quasi2d.lmp (:func:`~analysis.quasi2d.cell.compose_input`),
+    e.g. a looser ``ke_settle`` for short timing runs."""
     from ..lammps_driver import check_timestep
 
     check_supported(scene)
+    perf = performance_settings(performance)
     tm = timing(scene)
     two_body = check_timestep(scene, tm.base)
     own_tmp = workdir is None
@@ -133,11 +153,13 @@ def simulate(scene: Scene, workdir=None, progress: bool = False) -> Quasi2DTraje
     for p in (part, final, wd / "result.json", wd / "surface.npz"):
         if p.exists():
             p.unlink()
-    write_text_atomic(wd / "in.lmp", compose_input(scene))  # runnable by hand in wd
+    write_text_atomic(wd / "in.lmp", compose_input(scene, performance=perf,
+                                                   overrides=overrides))  # runnable by hand
     infile = wd / "in.run.lmp"
-    write_text_atomic(infile, compose_input(scene, dumpfile=part.name))
+    write_text_atomic(infile, compose_input(scene, dumpfile=part.name, performance=perf,
+                                            overrides=overrides))
     try:
-        info = _run_lammps(scene, tm, wd, infile, progress)
+        info = _run_lammps(scene, tm, wd, infile, progress, threads=perf["threads"])
         if not part.exists():
             raise SimulationError(scene.label, f"step {tm.last_sample}", "LAMMPS wrote no dump")
         t1 = time.perf_counter()
@@ -163,6 +185,7 @@ def simulate(scene: Scene, workdir=None, progress: bool = False) -> Quasi2DTraje
         "bead_steps": tm.nbeads * tm.steps,
         "seconds_per_period": info["seconds"] / (scene.transient + scene.measure),
         "seconds_per_bead_step": info["seconds"] / (tm.nbeads * tm.steps) if tm.steps else None,
+        "cpu_seconds": info["cpu_seconds"], "performance": perf,
         "analysis_seconds": analysis_seconds, "settle_step": info["settle_step"],
         "settled_overlap": settled, "two_body": two_body, "effects": list(scene.effect_names),
         "workdir": None if own_tmp else str(wd),
@@ -209,7 +232,7 @@ def reanalyse(scene: Scene, workdir: str | Path) -> dict:
     prof = analyse_dcd(scene, wd / DUMP, tm)
     keys = ("geometry", "kn", "dt", "steps", "steps_per_period", "t_c", "nprocs", "lammps_version",
             "normal", "nbeads", "width", "n_slices", "bead_steps", "seconds_per_period",
-            "seconds_per_bead_step", "analysis_seconds", "settle_step", "settled_overlap",
+            "seconds_per_bead_step", "cpu_seconds", "performance", "analysis_seconds", "settle_step", "settled_overlap",
             "two_body", "effects", "workdir")
     extra = {k: old.get(k) for k in keys}
     res = _trajectory(scene, tm, prof, wd, extra, old["wall_seconds"]).result(scene)
@@ -268,9 +291,10 @@ def quasi2d_result(scene: Scene, traj: Quasi2DTrajectory) -> dict:
     return res
 
 
-def run(scene: Scene, workdir=None, progress: bool = False) -> dict:
+def run(scene: Scene, workdir=None, progress: bool = False, performance: dict | None = None) -> dict:
     """Run ``scene`` and return its result dict; with a workdir also write result.json there."""
-    res = simulate(scene, workdir=workdir, progress=progress).result(scene)
+    res = simulate(scene, workdir=workdir, progress=progress,
+                   performance=performance).result(scene)
     if workdir is not None:
         write_json_atomic(Path(workdir) / "result.json", res)
     return res
