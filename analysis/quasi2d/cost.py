@@ -101,9 +101,11 @@ def run_rung(base: Point, physics: dict, outdir: str | Path, cell_dir: str | Pat
     from .dispersion import summarize_point
     from .runner import load_surface, run
 
+    from .runner import _children_cpu
+
     outdir, cell_dir = Path(outdir), Path(cell_dir)
     p = rung_point(base, physics)
-    load0, t0 = loadavg(), time.perf_counter()
+    load0, t0, cpu0 = loadavg(), time.perf_counter(), _children_cpu()
     res, blob = None, None
     try:
         perf = performance_settings(performance)
@@ -119,7 +121,8 @@ def run_rung(base: Point, physics: dict, outdir: str | Path, cell_dir: str | Pat
     summary["settings"] = settings_of(p, physics, performance)
     summary["command"] = rung_command(base.id, physics, performance)
     cost = summary.setdefault("cost", {})
-    cost["cpu_seconds"] = (res or {}).get("cpu_seconds")
+    # a failed cell's CPU too (this process's finished children: LAMMPS, up to the failure)
+    cost["cpu_seconds"] = (res or {}).get("cpu_seconds", _children_cpu() - cpu0)
     cost["load_before"], cost["load_after"] = load0, loadavg()
     if blob is not None:
         write_bytes_atomic(outdir / "strobe.npz", blob)

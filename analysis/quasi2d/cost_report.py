@@ -254,6 +254,19 @@ def profile_markdown(prof: dict) -> str:
                 lines.append(f"| … the other fixes (integration, gravity, plate, side walls) | "
                              f"{v - guards:.3g} | {100 * (v - guards) / tot:.1f} % |")
         lines.append(f"| total (loop) | {tot:.3g} | 100 % |")
+    fl = prof.get("fix_ladder")
+    if fl:
+        segs = fl["segments"]
+        lines += ["", f"Modify per fix (the fix ladder: after settling, the floor, then the fixes "
+                  f"added back one at a time, {fl['steps']} steps = one period each; load "
+                  f"{fl['load_before']}): CPU seconds of Modify that each fix adds, per period.", "",
+                  "| fix | Modify CPU s per period | CPU ns per bead-step |", "|---|---|---|"]
+        per = fl["steps"] * fl["nbeads"]
+        lines.append(f"| time integration (nve/sphere; the floor's Modify) | "
+                     f"{segs[0]['modify_cpu']:.3g} | {segs[0]['modify_cpu'] / per * 1e9:.1f} |")
+        for r in segs[1:]:
+            lines.append(f"| {r['segment'].lstrip('+ ')} | {r['added_modify_cpu']:.3g} | "
+                         f"{r['added_modify_cpu'] / per * 1e9:.1f} |")
     floor = runs.get("floor")
     if cell and floor:
         lines += ["", f"Floor (only the pair style and the time integration, same settled packing, "
