@@ -163,3 +163,69 @@ def test_reclassify_rows_and_changes(tmp_path):
     assert lines[0].startswith("2 cells reclassified, 2 not")
     md = RC.table_md(list(rows.values()))
     assert md.count("\n") == 4 + 2
+
+
+def test_collect_rows_and_table(tmp_path):
+    ok, failed, bad = (tmp_path / n for n in ("ok", "failed", "bad"))
+    for d in (ok, failed, bad):
+        d.mkdir()
+    (ok / "summary.json").write_text(json.dumps({
+        "id": "ok", "status": "ok", "params": {"lambda_exp": 40.0},
+        "detector": {"verdict": "f/2", "mode": 6, "lambda": 30.0, "lambda_err": 0.6,
+                     "resolution": 0.02, "phase": 5},
+        "cost": {"wall_seconds": 600.0, "seconds_per_bead_step": 1e-7},
+        "total_wall_seconds": 660.0}))
+    (failed / "summary.json").write_text(json.dumps({"id": "failed", "status": "failed",
+                                                     "reason": "plate guard"}))
+    (bad / "summary.json").write_text("{not json")
+    rows = {r["id"]: r for r in S2.collect_rows(tmp_path)}
+    assert rows["ok"]["ratio"] == pytest.approx(0.75) and rows["ok"]["verdict"] == "f/2"
+    assert rows["failed"]["reason"] == "plate guard"
+    assert rows["bad"]["status"] == "not analysable"
+    md = S2.collect_table(list(rows.values()))
+    assert "30 ± 0.6" in md and "2.0 %" in md and "11.0 / –" in md and "plate guard" in md
+
+
+def test_surface_figure_is_readable(tmp_path):
+    from figure_checks import assert_readable
+
+    rng = np.random.default_rng(8)
+    x = (np.arange(120) + 0.5)
+    k = np.arange(96)[:, None]
+    wave = np.cos(2 * np.pi * 6 * x / 120.0)[None, :] * (-1.0) ** k
+    _cell(tmp_path / "c1", 10 + wave + rng.normal(0, 0.7, (96, 120)), False, 1)
+    fig = RC.surface_figure(tmp_path, cells=("c1",))
+    assert len(fig.axes[0].lines) == 2 * 2 * 2 + 1  # 2 surfaces x (S, A2) x (data, continuum)
+    assert_readable(fig)
+
+
+@pytest.mark.parametrize("status", ["ok", "failed"])
+def test_run_point_stores_heights_and_detector(tmp_path, monkeypatch, status):
+    """run_point without LAMMPS: the first study's run replaced by a stub, the dump by frames."""
+    from analysis.quasi2d import runner
+
+    rng = np.random.default_rng(2)
+    W, spp, K = 60.0, 4, 32
+    frames = _bed_frames(rng, W, 9, K, spp, mode=5)
+    sec = {"physics": {"N": 9, "transient": 2, "measure": K, "samples_per_period": spp},
+           "rows": [{"row": "t", "omega": 1.0, "gamma": 3.0, "width": W, "seeds": [1]}]}
+    p = S2.plan(sec)[0]
+    cell = tmp_path / "cell"
+    cell.mkdir()
+    (cell / "quasi2d.dcd").write_bytes(b"dump")
+
+    def fake_run_point(p_, outdir, cell_dir, **kw):
+        return {"id": p_.id, "status": status, "reason": None if status == "ok" else "boom"}
+
+    monkeypatch.setattr(S2.disp, "run_point", fake_run_point)
+    monkeypatch.setattr(runner, "load_surface", lambda d: {"t": np.arange(K * spp) / spp})
+    monkeypatch.setattr(S2, "dcd_frames", lambda scene, dcd: iter(frames))
+    s = S2.run_point(p, tmp_path / "out", cell)
+    saved = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert saved["command"].startswith("PYTHONPATH=. python -m analysis.quasi2d.study2 run ")
+    assert "detector_commit" in saved and not (cell / "quasi2d.dcd").exists()
+    if status == "ok":
+        assert (tmp_path / "out" / "heights.npz").exists()
+        assert s["detector"]["verdict"] == "f/2" and s["detector"]["mode"] == 5
+    else:
+        assert "detector" not in saved and saved["reason"] == "boom"
