@@ -329,13 +329,13 @@ quasi2d_dispersion:
 quasi2d_dispersion2:
   name: quasi2d_dispersion2
   committed: studies/quasi2d_dispersion2/points
-  physics:                   # the first study's physics (the cost issue's default not on main yet)
+  physics:                   # the first study's physics at the cost issue's new default dt = t_c/15
     N: 10
     e: 0.7
     e_wall: 0.7
     mu: 0.5
     kn: 1.0e+4
-    dt_fraction: 50
+    dt_fraction: 15           # the cost issue's new default (issue 23, commit 07fa4b6)
     transient: 50
     measure: 100
     samples_per_period: 20
