@@ -261,7 +261,7 @@ def fig_saturation(h: np.ndarray, width: float, t0: float, title: str, block: in
     amp = np.array([surf.robust_amplitude(g[k]) for k in range(g.shape[0])])
     F = np.fft.rfft(g, axis=1) / g.shape[1]
     peak = np.abs(F[:, mode]) ** 2 if mode else np.abs(F[:, 1:]).max(axis=1) ** 2
-    fig, axes = plt.subplots(2, 1, figsize=(6.8, 5.4), sharex=True)
+    fig, axes = plt.subplots(2, 1, figsize=(6.8, 5.6))
     half = h.shape[0] // 2
     for ax, v, key, ylabel in ((axes[0], amp, "relief", "relief A (d), robust rms"),
                                (axes[1], peak, "peak", f"|ĝ(n* = {mode})|² (d²)" if mode else "max |ĝ(n)|² (d²)")):
@@ -279,9 +279,9 @@ def fig_saturation(h: np.ndarray, width: float, t0: float, title: str, block: in
                     ax.fill_between([t0 + lo_, t0 + hi_], mu - err, mu + err, color="C3", alpha=0.2, lw=0)
         ax.axvline(t0 + half, color="0.5", ls=":", lw=1)
         ax.set_ylabel(ylabel)
+        ax.set_xlabel("t (periods T after the transient)")
         ax.set_ylim(bottom=0)
     axes[0].legend(fontsize=6.5, loc="lower right", frameon=False)
-    axes[1].set_xlabel("t (periods T after the transient)")
     axes[0].set_title(title, fontsize=8)
     fig.tight_layout()
     return fig

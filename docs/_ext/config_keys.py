@@ -19,8 +19,10 @@ def _resolve(schema: dict, node: dict) -> dict:
     """``node`` with a local ``$ref`` followed (its own keys win over the referenced ones)."""
     seen = 0
     while isinstance(node, dict) and "$ref" in node and seen < 20:
-        ref = node["$ref"].split("/")[-1]
-        node = {**schema["$defs"][ref], **{k: v for k, v in node.items() if k != "$ref"}}
+        target = schema
+        for part in node["$ref"].lstrip("#").strip("/").split("/"):  # a JSON pointer from the root
+            target = target[part.replace("~1", "/").replace("~0", "~")]
+        node = {**target, **{k: v for k, v in node.items() if k != "$ref"}}
         seen += 1
     return node
 
