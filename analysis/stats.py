@@ -157,13 +157,15 @@ def combine_errors(stat_se: float, nb: int, misfit_var: float, n_fit: int, fit_s
     return t_factor(dof) * math.sqrt(var), float(dof)
 
 
-def summarize(z: np.ndarray, samples_per_period: int, n_blocks: int = N_BLOCKS) -> dict:
+def summarize(z: np.ndarray, samples_per_period: int, n_blocks: int = N_BLOCKS, first: int = 3,
+              last_from_top: int = 2) -> dict:
     """Everything the project reports about a sampled column, as plain JSON-able values.
 
     Keys: zbar, sigma, zbar_err, sigma_err (lists), beta, beta_err (the fit's standard error from
     its residuals, not an interval), beta_stat_err (block error), beta_total_err (module
     docstring), lambda, lambda_err, regime, n_samples, n_blocks, fit_error (message or None).
     The published errors are 1-sigma intervals of 68.27 % (Student's t, module docstring).
+    beta is fitted over beads first .. N - last_from_top (the paper's 3 .. N - 2 by default).
     """
     prof = profile(z, n_blocks)
     res = {
@@ -178,7 +180,7 @@ def summarize(z: np.ndarray, samples_per_period: int, n_blocks: int = N_BLOCKS) 
         "lambda": None, "lambda_err": None, "fit_error": None,
     }
     try:
-        fit = fit_beta(prof["zbar"], prof["sigma"])
+        fit = fit_beta(prof["zbar"], prof["sigma"], first, last_from_top)
     except FitError as exc:
         res["fit_error"] = str(exc)
         return res
@@ -187,13 +189,13 @@ def summarize(z: np.ndarray, samples_per_period: int, n_blocks: int = N_BLOCKS) 
         bb = []
         for zb, sb in zip(prof["block_zbar"], prof["block_sigma"]):
             try:
-                bb.append(fit_beta(zb, sb).beta)
+                bb.append(fit_beta(zb, sb, first, last_from_top).beta)
             except FitError:
                 pass
         if len(bb) >= 2:
             nbb = len(bb)
             stat_se = float(np.std(bb, ddof=1) / math.sqrt(nbb))
-            mis = misfit_variance(prof["zbar"], prof["sigma"], prof["block_sigma"])
+            mis = misfit_variance(prof["zbar"], prof["sigma"], prof["block_sigma"], first, last_from_top)
     stat = t_factor(nbb - 1) * stat_se if math.isfinite(stat_se) else math.nan
     total, _ = combine_errors(stat_se, nbb, mis, fit.n, fit.beta_err)
     # lambda is a number only where beta is significantly positive (analysis.beta.wavelength);

@@ -26,6 +26,7 @@ Parameter vector ``params`` (float64, :data:`NPARAMS`; built by
     params[DCV]    length (in phase) of the convex part of a period, pi - 2 psi1
     params[PER]    period 2 pi / w
     params[WCAP]   longest time window one root search covers before it re-schedules
+    params[EVERY]  stepped scheme: 1 collides every overlapping pair (approaching or not), 0 approaching only
 
 The root finder (:func:`plate_search`)
 --------------------------------------
@@ -124,9 +125,9 @@ The reading implemented here (each assumption is one the text leaves open):
 1. Time advances in fixed steps t_n = n dt.  In a step every bead first moves in
    exact free flight under gravity from t_n to t_{n+1} (the paper's "move freely").
 2. Collisions are then detected by overlap at t_{n+1}: the plate contact if
-   z_1 - z_p(t_{n+1}) <= 1/2, a pair if z_{i+1} - z_i <= 1.  A pair (or bead and
-   plate) that overlaps but already separates is left alone (otherwise an overlap
-   left by a previous step would collide twice).
+   z_1 - z_p(t_{n+1}) <= 1/2, a pair if z_{i+1} - z_i <= 1.  One that overlaps but separates is left
+   alone (else an overlap left by a step collides again); params[EVERY] = 1 collides it too, at
+   t_{n+1} (the reading "every pair with |z_{i+1} - z_i| <= d", issue 25).
 3. Contacts are processed once per step, in a single sweep from the plate upward
    (plate, then pairs (1,2), (2,3), ...), so a velocity passed upward in a chain
    is passed on within the same step; one passed downward waits for the next step.
@@ -155,8 +156,8 @@ from collections import namedtuple
 
 from numba import njit
 
-G, W, PA, PB, PC, AMP, E, EW, TC, VST, INFL, PSI1, DEL, DCV, PER, WCAP = range(16)
-NPARAMS = 16
+G, W, PA, PB, PC, AMP, E, EW, TC, VST, INFL, PSI1, DEL, DCV, PER, WCAP, EVERY = range(17)
+NPARAMS = 17
 
 TWO_PI = 2.0 * math.pi
 EPS = 2.220446049250313e-16
@@ -1146,10 +1147,11 @@ def run_stepped(params, dt, z, v, scratch, state, counts, t_samples, k_stop, z_s
         # plate
         zpb, vpb, _ = plate_state(tb, params)
         gb = z[0] - 0.5 - zpb
-        if gb <= 0.0 and v[0] < vpb:
+        every = params[EVERY] != 0.0
+        if gb <= 0.0 and (v[0] < vpb or every):
             zpa, _, _ = plate_state(ta, params)
             ga = zold[0] - 0.5 - zpa
-            s = ga / (ga - gb) if ga > 0.0 else 0.0
+            s = ga / (ga - gb) if ga > 0.0 else (0.0 if v[0] < vpb else 1.0)
             tc = ta + s * h
             t1 = tc - ta
             zc = zold[0] + t1 * (vold[0] - 0.5 * g * t1)
@@ -1170,8 +1172,8 @@ def run_stepped(params, dt, z, v, scratch, state, counts, t_samples, k_stop, z_s
                 counts[SC_STEPS] = n + 1
                 return SST_PASS
             w = v[i - 1] - v[i]
-            if gap <= 0.0 and w > 0.0:
-                back = -gap / w
+            if gap <= 0.0 and (w > 0.0 or every):
+                back = -gap / w if w > 0.0 else 0.0
                 tc = tb - back
                 lo = tcol[i - 1] if tcol[i - 1] > tcol[i] else tcol[i]
                 if tc < lo:

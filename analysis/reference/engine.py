@@ -273,14 +273,17 @@ def integrate_exact(col: Column, z0, v0, ts, *, t0: float = 0.0, progress=None,
 
 
 def integrate_stepped(col: Column, z0, v0, ts, dt: float, *, progress=None,
-                      chunk: int | None = None) -> RawRun:
-    """The paper's fixed-step scheme from (z0, v0) at t = 0 (see :mod:`analysis.reference._kernels`)."""
+                      chunk: int | None = None, every_pair: bool = False) -> RawRun:
+    """The paper's fixed-step scheme from (z0, v0) at t = 0 (see :mod:`analysis.reference._kernels`).
+    ``every_pair``: collide every overlapping pair (and bead 1 overlapping the plate), approaching or
+    not -- the other reading of the paper's "collisions, which occur for |z_{i+1} - z_i| <= d"."""
     N = int(col.N)
     z = np.array(z0, dtype=np.float64).copy()
     v = np.array(v0, dtype=np.float64).copy()
     ts = np.ascontiguousarray(ts, dtype=np.float64)
     K = ts.size
     params = col.params()
+    params[kern.EVERY] = 1.0 if every_pair else 0.0
     zs = np.zeros((K, N))
     en = np.zeros(K)
     cnt = np.zeros(kern.NSTEPPED_COUNT, dtype=np.int64)
