@@ -25,6 +25,7 @@ include: "workflow/rules/report.smk"  # tables -> verdicts (comparison.csv); + f
 include: "workflow/rules/accuracy.smk"  # the accuracy-cost study (not in the default target)
 include: "workflow/rules/quasi2d.smk"  # the quasi-2D cell (not in the default target)
 include: "workflow/rules/quasi2d_dispersion.smk"  # quasi-2D dispersion (not in the default target)
+include: "workflow/rules/paper_readings.smk"  # why our beta differs from the paper's: the readings study (not in the default target)
 
 
 rule all:

@@ -133,7 +133,23 @@ def half_ratio(rows, reading: str) -> float:
 
 
 SCORE_COLUMNS = ["reading", "score", "n_agrees", "n_differs", "n_inconclusive", "closeness", "median_ratio",
-                 "n_maxima", "half_ratio"] + [s for s, _ in STATEMENTS]
+                 "n_maxima", "half_ratio", "slope", "slope_err", "aomega_c_value", "aomega_c_err",
+                 "maxima_ratio"] + [s for s, _ in STATEMENTS]
+
+
+def _line_numbers(fits) -> dict:
+    """Slope and x-intercept (with errors) of the line the verdicts judge (NaN where there is none)."""
+    from .verdicts import _pick_line
+
+    nan = math.nan
+    out = dict(slope=nan, slope_err=nan, aomega_c_value=nan, aomega_c_err=nan)
+    if fits is None or not len(fits):
+        return out
+    _, pick = _pick_line(fits)
+    if pick is None:
+        return out
+    return dict(slope=float(pick["slope"]), slope_err=float(pick["slope_err"]),
+                aomega_c_value=float(pick["x_intercept"]), aomega_c_err=float(pick["x_intercept_err"]))
 
 
 def score_table(rows, profiles, readings):
@@ -150,7 +166,8 @@ def score_table(rows, profiles, readings):
         wide.append(dict(reading=r, score=n["agrees"], n_agrees=n["agrees"], n_differs=n["differs"],
                          n_inconclusive=n["inconclusive"], closeness=closeness(v["cells"]),
                          median_ratio=median_ratio(v["cells"]), n_maxima=len(v["maxima"]),
-                         half_ratio=half_ratio(rows, r), **verdicts))
+                         half_ratio=half_ratio(rows, r), **_line_numbers(v["fits"]),
+                         maxima_ratio=claims["lambda_scale"]["value"], **verdicts))
         for s, name in STATEMENTS:
             c = claims.get(s)
             long.append(dict(reading=r, id=s, statement=name, verdict=verdicts[s],

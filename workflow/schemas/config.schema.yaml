@@ -357,6 +357,64 @@ properties:
             mu: {type: number, minimum: 0}
             transient: {type: number, minimum: 0}
             measure: {type: number, exclusiveMinimum: 0}
+  paper_readings:
+    description: >
+      the readings study of issue 25 (`snakemake paper_readings`, analysis/readings.py): the paper's
+      statements under each reading of it, each changed alone from today's default
+    type: object
+    additionalProperties: false
+    required: [N, omega, a, points]
+    properties:
+      name: {type: string, pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$", default: paper_readings, description: "results folder under results/ (letters, digits, '_' and '-')"}
+      readings:
+        description: "the readings to run: a list of names of analysis.readings.READINGS (default is always added)"
+        type: array
+        minItems: 1
+        items: {type: string}
+      N:
+        description: "column sizes of the maps, a list of integers >= 6"
+        type: array
+        minItems: 1
+        items: {type: integer, minimum: 6}
+      omega: &pr_values
+        description: "a list of numbers > 0, or a range {start, stop, step}"
+        anyOf:
+          - {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}}
+          - type: object
+            additionalProperties: false
+            required: [start, stop, step]
+            properties:
+              start: {type: number, exclusiveMinimum: 0}
+              stop: {type: number, exclusiveMinimum: 0}
+              step: {type: number, exclusiveMinimum: 0}
+      a: *pr_values
+      transient: {type: number, minimum: 0, default: 100, description: "periods discarded before measuring, a number >= 0"}
+      measure: {type: number, exclusiveMinimum: 0, default: 150, description: "periods measured, a number > 0"}
+      samples_per_period: {type: integer, minimum: 2, default: 20, description: "samples per period, an integer >= 2"}
+      dt: {type: number, exclusiveMinimum: 0, maximum: 0.1, default: 1.0e-3, description: "time step of the stepped readings, a number in (0, 0.1]"}
+      phase: {type: number, default: 0.0, description: "plate phase (radians) of the reading phase_fixed, in [0, 2 pi) (checked by analysis.readings)"}
+      fit:
+        description: "today's fit range, beads first .. N - last_from_top (at least 3 beads, checked by analysis.readings)"
+        type: object
+        additionalProperties: false
+        default: {first: 3, last_from_top: 2}
+        properties:
+          first: {type: integer, default: 3}
+          last_from_top: {type: integer, default: 2}
+      points:
+        description: "the named points of the table: a list of {name, N, omega, a}"
+        type: array
+        minItems: 1
+        items:
+          type: object
+          additionalProperties: false
+          required: [name, N, omega, a]
+          properties:
+            name: {type: string}
+            N: {type: integer, minimum: 6}
+            omega: {type: number, exclusiveMinimum: 0}
+            a: {type: number, minimum: 0}
+      batches: {type: integer, minimum: 1, default: 16, description: "jobs of the study (many scenes per process), an integer >= 1"}
   accuracy:
     description: >
       what accuracy costs in time (issue 5): scenes, ladders of methods and settings, and modes for
