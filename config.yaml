@@ -337,4 +337,4 @@ paper_readings:
   points:                    # the two named points of the table (beta and lambda of every reading)
     - {name: "Fig. 3(b)", N: 10, omega: 0.925, a: 2.5}
     - {name: "Fig. 3(c)", N: 10, omega: 1.15, a: 2.0}
-  batches: 16                # jobs (one process each, many scenes per process)
+  batches: 8                 # jobs (one process each, ~300 scenes per process)

@@ -40,7 +40,7 @@ MAP_COLUMNS = [
     "is_max", "is_max_by_value", "on_edge", "counted", "neighbour_upper", "nearest_regular",
     "branch", "omega_step", "a_step",
     "fit_rel_err", "exp_intercept", "exp_chi2", "exp_dof", "exp_chi2_red", "exp_p", "exponential",
-    "beta_lower", "beta_upper",
+    "beta_lower", "beta_upper", "half_ratio", "exp_model", "exp_delta_chi2", "exp_curvature",
     "n_runs", "n_seeds", "beta_seed_sem", "beta_prop_err", "regime_share",
 ]
 
@@ -211,7 +211,8 @@ def _fit_quality(row, prof) -> dict:
     """The exponential-premise columns of one cell (NaN where there is no profile or no fit)."""
     nan = math.nan
     out = dict(fit_rel_err=nan, exp_intercept=nan, exp_chi2=nan, exp_dof=nan, exp_chi2_red=nan,
-               exp_p=nan, exponential=None, beta_lower=nan, beta_upper=nan)
+               exp_p=nan, exponential=None, beta_lower=nan, beta_upper=nan, half_ratio=nan,
+               exp_model=M.EXP_NONE, exp_delta_chi2=nan, exp_curvature=nan)
     b, be = row.get("beta"), row.get("beta_err")
     if b is not None and np.isfinite(b) and b != 0 and be is not None and np.isfinite(be):
         out["fit_rel_err"] = float(be) / abs(float(b))
@@ -222,10 +223,14 @@ def _fit_quality(row, prof) -> dict:
                       prof["sigma_err"].to_numpy(float))
     except FitError:
         return out
-    lower, upper = M.half_slopes(prof["zbar"].to_numpy(float), prof["sigma"].to_numpy(float))
+    zb, sg, se = (prof[c].to_numpy(float) for c in ("zbar", "sigma", "sigma_err"))
+    lower, upper = M.half_slopes(zb, sg)
+    mc = M.compare_models(zb, sg, se)
     out.update(exp_intercept=f.intercept, exp_chi2=f.chi2, exp_dof=f.dof, exp_chi2_red=f.chi2_red,
                exp_p=f.p, exponential=bool(f.p >= M.EXP_P_MIN) if np.isfinite(f.p) else None,
-               beta_lower=lower, beta_upper=upper)
+               beta_lower=lower, beta_upper=upper,
+               half_ratio=lower / upper if np.isfinite(lower) and np.isfinite(upper) and upper > 0 and lower > 0
+               else nan, exp_model=mc.status, exp_delta_chi2=mc.delta_chi2, exp_curvature=mc.curvature)
     return out
 
 
@@ -285,7 +290,7 @@ def map_table(scenes, profiles, slice_id: str, grids=None, size=3, n_sigma=1.0, 
 #: Columns of fit_quality.csv: the exponential premise, cell by cell over every map.
 FIT_QUALITY_COLUMNS = ["slice", "scene_id", "N", "e", "e_wall", "omega", "a", "status", "regime", "beta",
                        "beta_err", "fit_rel_err", "exp_chi2", "exp_dof", "exp_chi2_red", "exp_p", "exponential",
-                       "beta_lower", "beta_upper"]
+                       "beta_lower", "beta_upper", "half_ratio", "exp_model", "exp_delta_chi2", "exp_curvature"]
 
 
 def fit_quality_table(tables):

@@ -200,6 +200,70 @@ def exp_fit(zbar, sigma, sigma_err, first: int = 3, last_from_top: int = 2) -> E
     return ExpFit(fit.beta, fit.intercept, fit.n, chi2, dof, float(stats.chi2.sf(chi2, dof)))
 
 
+#: Model comparison of the exponential premise (issue 25), per profile over beads 3..N-2:
+EXP_PREFERRED = "exponential"   # ln sigma linear in z preferred by AIC (delta chi2 <= 2)
+EXP_CURVED = "curved"           # the quadratic preferred by AIC, not decisively (2 < delta chi2 <= 6.63)
+EXP_REJECTED = "rejected"       # the data reject the exponential: delta chi2 > chi2_1(99 %) = 6.63
+EXP_RIGID = "rigid"             # sigma_i equal to round-off (a rigid block): neither exponential nor rejected
+EXP_NONE = ""                   # no comparison (no fit, fewer than 4 beads, no sampling errors)
+EXP_MODELS = (EXP_PREFERRED, EXP_CURVED, EXP_REJECTED, EXP_RIGID, EXP_NONE)
+#: ln sigma_i spread below this over the fitted beads: a rigid block (beta ~ 1e-16, lambda none).
+RIGID_LN_SPREAD = 1e-9
+#: delta chi2 beyond which the data reject the exponential: the 99 % quantile of chi2 with 1 dof.
+REJECT_DCHI2 = 6.634896601021214
+
+
+@dataclass
+class ModelComparison:
+    """ln sigma_i = b0 + beta z_i (the exponential) against b0 + b1 z_i + b2 z_i^2 (a curved profile),
+    both weighted by the sampling errors s_i = sigma_err_i / sigma_i of ln sigma_i.  delta_chi2 =
+    chi2_lin - chi2_quad >= 0; delta AIC = delta_chi2 - 2 (one parameter more); curvature b2 < 0
+    where the growth of the spread slows with height."""
+
+    status: str
+    chi2_lin: float
+    chi2_quad: float
+    delta_chi2: float
+    curvature: float
+    n: int
+
+    @property
+    def delta_aic(self) -> float:
+        return self.delta_chi2 - 2.0
+
+
+def compare_models(zbar, sigma, sigma_err, first: int = 3, last_from_top: int = 2) -> ModelComparison:
+    """The model comparison of one profile (ModelComparison; status one of EXP_MODELS)."""
+    from .beta import fit_range
+
+    nan = math.nan
+    sl = fit_range(len(sigma), first, last_from_top)
+    z = np.asarray(zbar, dtype=float)[sl]
+    s = np.asarray(sigma, dtype=float)[sl]
+    se = np.asarray(sigma_err, dtype=float)[sl]
+    n = z.size
+    if n < 2 or not np.all(np.isfinite(s) & np.isfinite(z)) or np.any(s <= 0):
+        return ModelComparison(EXP_NONE, nan, nan, nan, nan, n)
+    y = np.log(s)
+    if np.ptp(y) <= RIGID_LN_SPREAD:
+        return ModelComparison(EXP_RIGID, nan, nan, nan, nan, n)
+    if n < 4 or not np.all(np.isfinite(se)) or np.any(se <= 0):
+        return ModelComparison(EXP_NONE, nan, nan, nan, nan, n)
+    w = (s / se) ** 2
+    x = z - z.mean()
+
+    def chi2(deg):
+        A = np.vander(x, deg + 1)
+        coef = np.linalg.lstsq(A * np.sqrt(w)[:, None], y * np.sqrt(w), rcond=None)[0]
+        return float(np.sum(w * (y - A @ coef) ** 2)), coef
+
+    c1, _ = chi2(1)
+    c2, coef = chi2(2)
+    d = max(c1 - c2, 0.0)
+    status = EXP_REJECTED if d > REJECT_DCHI2 else (EXP_CURVED if d > 2.0 else EXP_PREFERRED)
+    return ModelComparison(status, c1, c2, d, float(coef[0]), n)
+
+
 def half_slopes(zbar, sigma, first: int = 3, last_from_top: int = 2) -> tuple[float, float]:
     """(beta_lower, beta_upper): least-squares slopes of ln sigma_i against zbar_i over the lower and
     the upper half of beads first..N-last_from_top (the middle bead in both when their number is

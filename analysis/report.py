@@ -128,7 +128,8 @@ def _exp_line(df) -> list[str]:
     parts = []
     if r is not None:
         holds = "holds" if r["verdict"] == "agrees" else "is only approximate"
-        parts.append(f"σᵢ ∝ exp(βz) {holds}: median relative fit error of β {F.num(r['value'])} (rule: below 0.1)")
+        parts.append(f"σᵢ ∝ exp(βz) {holds}: preferred to a curved profile (AIC) in {F.num(100 * r['value'], 2)} % "
+                     "of the map cells that are not rigid blocks (rule: at least 90 %)")
     if c is not None:
         m = re.search(r"accepts the exponential in (\d+) of (\d+)", str(c["ours"]))
         if m:

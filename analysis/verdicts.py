@@ -382,26 +382,45 @@ def lambda_scatter_claims(fits) -> list[dict]:
 # --------------------------------------------------------------------------- the exponential premise
 
 
+def _where(c) -> str:
+    """Where a set of map cells lies: their count by regime and their median Γ."""
+    if not len(c):
+        return "none"
+    regs = ", ".join(f"{k} {int(v)}" for k, v in c["regime"].fillna("?").value_counts().items())
+    return f"{len(c)} ({regs}; median Γ = {F.num(float(np.median(c['Gamma'].astype(float))))})"
+
+
 def exponential_claims(ok, cells) -> list[dict]:
-    """σᵢ ∝ exp(βz) over beads 3..N−2: the relative fit error of β over the maps' irregular
-    scenes (one per map cell, its representative run: seeds would weight the ensemble strip), and
-    the χ² test of the fit against the sampling errors of σᵢ."""
+    """σᵢ ∝ exp(βz) over beads 3..N−2 as a model comparison, cell by cell (its representative run):
+    ln σᵢ linear in z against a quadratic, by Δχ² and AIC (analysis.maps.compare_models); rigid
+    blocks (σᵢ equal to round-off) are neither; the half-column β beside it; and the χ² test of the
+    fit against the sampling errors of σᵢ."""
     rows = []
-    fl = ok[(ok["grids"].fillna("").str.contains("maps")) & ok["beta"].notna()]
-    if cells is not None and len(cells):  # one run per map cell (its representative), not every seed
-        fl = fl[fl["scene_id"].isin(set(cells["scene_id"]))]
-    if len(fl):
-        rel = (fl["beta_err"].astype(float) / fl["beta"].astype(float).abs()).replace([np.inf], np.nan).dropna()
-        irr = fl[fl["regime"] == "irregular"]
-        rel_irr = (irr["beta_err"].astype(float) / irr["beta"].astype(float).abs()).dropna()
-        med = float(np.median(rel_irr)) if len(rel_irr) else float(np.median(rel))
-        rows.append(claim("exponential", "Near the surface the spread grows as exp(βz) (beads 3..N−2)",
-                          "well approximated by an exponential (Sec. 3)",
-                          f"median relative fit error of β {F.num(med)} over {len(rel_irr) or len(rel)} "
-                          f"{'irregular ' if len(rel_irr) else ''}map scenes",
-                          "agrees" if med < 0.1 else "differs",
-                          "the median of (standard error of the fitted slope) / |β| lies below 0.1",
-                          "campaign.csv, figures/fit_quality.png", med))
+    del ok  # the cells carry every run the comparison needs (one per map cell)
+    if cells is not None and len(cells) and "exp_model" in cells:
+        c = cells[cells["status"] == "ok"]
+        st = c["exp_model"].fillna("").astype(str)
+        pref, curved, rej = (c[st == k] for k in (M.EXP_PREFERRED, M.EXP_CURVED, M.EXP_REJECTED))
+        rigid = int((st == M.EXP_RIGID).sum())
+        n = len(pref) + len(curved) + len(rej)
+        if n:
+            frac = len(pref) / n
+            sig = significant_cells(c)
+            h = sig["half_ratio"].astype(float).dropna() if sig is not None and "half_ratio" in sig else sig
+            half = (f"; λ depends on which beads are fitted: over the {len(h)} cells with β > 2σ the lower half of "
+                    f"beads 3..N−2 gives a β {F.num(float(np.median(h)))} times the upper half's (median), so λ "
+                    "from the upper half is that factor larger" if h is not None and len(h) else "")
+            rows.append(claim("exponential", "Near the surface the spread grows as exp(βz) (beads 3..N−2)",
+                              "well approximated by an exponential (Sec. 3)",
+                              f"the exponential is preferred (AIC) in {len(pref)} of {n} map cells "
+                              f"({F.num(100 * frac, 2)} %): {_where(pref)}; a curved profile preferred in "
+                              f"{_where(curved)}; the data reject the exponential (Δχ² > {F.num(M.REJECT_DCHI2, 3)}) in "
+                              f"{_where(rej)}; {rigid} rigid-block cells (σᵢ equal to round-off) are neither" + half,
+                              "agrees" if frac >= 0.9 else "differs",
+                              "per map cell, ln σᵢ linear in z against a quadratic in z, weighted by the sampling errors: "
+                              "the exponential is preferred where Δχ² ≤ 2 (AIC), rejected where Δχ² > χ²₁(99 %); agrees "
+                              "when it is preferred in at least 90 % of the cells that are not rigid blocks",
+                              "figures/beta_map_*.csv, figures/fit_quality.csv", frac))
     if cells is not None and len(cells) and "exp_p" in cells:
         c = cells[(cells["status"] == "ok") & np.isfinite(cells["exp_p"].astype(float))]
         if len(c):

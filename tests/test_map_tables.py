@@ -289,14 +289,14 @@ def test_fit_quality_exponential_flag_follows_the_p_threshold():
 
 def test_fit_quality_without_profile_fit_or_ok_status_is_nan():
     keys = ["fit_rel_err", "exp_intercept", "exp_chi2", "exp_dof", "exp_chi2_red", "exp_p", "exponential",
-            "beta_lower", "beta_upper"]
+            "beta_lower", "beta_upper", "half_ratio", "exp_model", "exp_delta_chi2", "exp_curvature"]
     prof = pd.DataFrame(_profile("a", 8, 0.3))
     for row, p in ((_run("a", 1, 2, beta=0.03, beta_err=0.003), None),
                    (_run("a", 1, 2, beta=0.03, beta_err=0.003), prof.iloc[:0]),
                    (_run("a", 1, 2, status="failed"), prof)):
         out = T._fit_quality(pd.Series(row), p)
-        assert list(out) == keys and out["exponential"] is None
-        assert all(math.isnan(out[k]) for k in keys if k not in ("fit_rel_err", "exponential"))
+        assert list(out) == keys and out["exponential"] is None and out["exp_model"] == ""
+        assert all(math.isnan(out[k]) for k in keys if k not in ("fit_rel_err", "exponential", "exp_model"))
         if row["status"] == "ok":
             assert out["fit_rel_err"] == pytest.approx(0.1)
         else:

@@ -632,3 +632,63 @@ def test_profile_chi2_with_none_in_any_one_argument(where):
     args[where][1] = None
     c = M.profile_chi2(*args)
     assert math.isnan(c.chi2) and math.isnan(c.p) and (c.dof, c.worst_bead) == (3, 0)
+
+
+# --------------------------------------------------------------------------- the exponential premise as a model comparison
+
+
+def _profile_with(curv, N=10, rel_err=0.01, seed=0, noise=True):
+    """ln sigma_i = ln 0.05 + 0.3 z + curv (z - 5)^2, scattered by its sampling error rel_err."""
+    rng = np.random.default_rng(seed)
+    z = np.arange(N) + 0.5
+    y = np.log(0.05) + 0.3 * z + curv * (z - 5.0) ** 2 + (rel_err * rng.standard_normal(N) if noise else 0.0)
+    s = np.exp(y)
+    return z, s, rel_err * s
+
+
+def test_an_exponential_profile_is_preferred_and_a_curved_one_rejected():
+    z, s, se = _profile_with(0.0, noise=False)
+    mc = M.compare_models(z, s, se)
+    assert mc.status == M.EXP_PREFERRED and mc.delta_chi2 == pytest.approx(0.0, abs=1e-12) and mc.n == 6
+    z, s, se = _profile_with(-0.02, noise=False)  # growth slows with height, errors 1 %
+    mc = M.compare_models(z, s, se)
+    assert mc.status == M.EXP_REJECTED and mc.curvature == pytest.approx(-0.02, rel=1e-9)
+    # delta chi2 is chi2_lin - chi2_quad, computed here from numpy's weighted polyfit
+    x = z[2:8] - z[2:8].mean()
+    y, w = np.log(s[2:8]), 1 / 0.01
+    c1 = np.sum(((y - np.polyval(np.polyfit(x, y, 1), x)) * w) ** 2)
+    assert mc.delta_chi2 == pytest.approx(c1, rel=1e-9) and mc.delta_aic == pytest.approx(c1 - 2, rel=1e-9)
+
+
+def test_the_rule_between_preferred_curved_and_rejected():
+    """Delta chi2 <= 2: preferred (AIC); 2 < delta chi2 <= 6.63 (chi2_1 at 99 %): curved; above: rejected."""
+    assert M.REJECT_DCHI2 == pytest.approx(st.chi2.ppf(0.99, 1), rel=1e-12)
+    z, s0, _ = _profile_with(0.0, noise=False)
+    x = z - 5.0
+    # a pure quadratic bump of amplitude c in ln sigma gives delta chi2 = (c / err)^2 * sum of the
+    # squared residual of (x^2) about a line over beads 3..8: scale c to hit chosen values
+    xx = x[2:8]
+    r = xx**2 - np.polyval(np.polyfit(xx, xx**2, 1), xx)
+    unit = float(np.sum(r**2))
+    for target, status in ((1.5, M.EXP_PREFERRED), (4.0, M.EXP_CURVED), (7.0, M.EXP_REJECTED)):
+        c = math.sqrt(target / unit) * 0.01
+        s = s0 * np.exp(c * x**2)
+        mc = M.compare_models(z, s, 0.01 * s)
+        assert mc.delta_chi2 == pytest.approx(target, rel=1e-6) and mc.status == status
+
+
+def test_a_rigid_block_is_neither_exponential_nor_rejected():
+    z = np.arange(10) + 0.5
+    s = np.full(10, 0.3) * (1 + 1e-13 * np.random.default_rng(1).standard_normal(10))
+    mc = M.compare_models(z, s, np.full(10, 1e-15))
+    assert mc.status == M.EXP_RIGID and math.isnan(mc.delta_chi2)
+
+
+def test_no_comparison_without_errors_or_beads():
+    z, s, se = _profile_with(0.0)
+    assert M.compare_models(z, s, np.full(10, np.nan)).status == M.EXP_NONE
+    assert M.compare_models(z, s, np.zeros(10)).status == M.EXP_NONE
+    assert M.compare_models(z[:7], s[:7], se[:7]).status == M.EXP_NONE  # 3 beads: no quadratic with a dof
+    s2 = s.copy()
+    s2[4] = 0.0
+    assert M.compare_models(z, s2, se).status == M.EXP_NONE

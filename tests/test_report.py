@@ -177,3 +177,26 @@ def test_optional_studies_enter_the_report_only_when_they_were_run(tmp_path):
     assert R.existing_outputs(rules, ("accuracy_cost", "quasi2d", "no_such_rule")) == [str(done)]
     missing.write_text("y")
     assert R.existing_outputs(rules, ("accuracy_cost", "quasi2d")) == [str(done), str(missing)]
+
+
+def test_the_exponential_verdict_is_a_model_comparison_that_leaves_rigid_blocks_out():
+    """Hand-built cells: 9 preferred, 1 rejected, 5 rigid blocks: 90 % of the 10 compared cells, agrees;
+    the rigid cells are counted apart, the half-column factor is the median over cells with beta > 2 sigma."""
+    import pandas as pd
+
+    from analysis import maps as M
+    from analysis import verdicts as V
+
+    st = [M.EXP_PREFERRED] * 9 + [M.EXP_REJECTED] + [M.EXP_RIGID] * 5
+    cells = pd.DataFrame(dict(status="ok", exp_model=st, regime=["irregular"] * 10 + ["T"] * 5,
+                              Gamma=[2.0] * 10 + [1.0] * 5, beta=[0.05] * 10 + [1e-16] * 5,
+                              beta_total_err=[0.001] * 10 + [1e-15] * 5, half_ratio=[2.0] * 5 + [4.0] * 5 + [np.nan] * 5,
+                              **{"lambda": [2 * np.pi / 0.05] * 10 + [np.inf] * 5}))
+    r = {x["id"]: x for x in V.exponential_claims(None, cells)}["exponential"]
+    assert r["verdict"] == "agrees" and r["value"] == pytest.approx(0.9)
+    assert "in 9 of 10 map cells" in r["ours"] and "5 rigid-block cells" in r["ours"]
+    assert "reject the exponential (Δχ² > 6.63) in 1 (irregular 1" in r["ours"]
+    assert "gives a β 3 times the upper half's" in r["ours"]
+    cells.loc[8, "exp_model"] = M.EXP_CURVED
+    r = {x["id"]: x for x in V.exponential_claims(None, cells)}["exponential"]
+    assert r["verdict"] == "differs" and r["value"] == pytest.approx(0.8)

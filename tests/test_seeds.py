@@ -260,13 +260,13 @@ def test_fit_quality_and_the_exponential_verdict_take_one_run_per_cell():
                           for s, f in ((2, 0.9), (3, 1.1))])
     more = pd.concat([scenes, extra], ignore_index=True)
     tab = T.map_table(more, profiles, SLICE, grids=["maps"])
-    cols = ["fit_rel_err", "exp_chi2", "exp_p", "beta_lower", "beta_upper"]
+    cols = ["fit_rel_err", "exp_chi2", "exp_p", "beta_lower", "beta_upper", "exp_model", "exp_delta_chi2"]
     pd.testing.assert_frame_equal(tab[cols], base[cols])
     i = (tab["omega"] == 1.0) & (tab["a"] == 2.5)
     assert tab.loc[i, "n_seeds"].item() == 3 and tab.loc[i, "beta_err"].item() != base.loc[i, "beta_err"].item()
     rows = {r["id"]: r for r in V.exponential_claims(more[more["status"] == "ok"], tab)}
-    n_cells = int(((tab["status"] == "ok") & tab["regime"].eq("irregular")).sum())
-    assert f"over {n_cells} irregular map scenes" in rows["exponential"]["ours"]
+    compared = tab.loc[tab["status"] == "ok", "exp_model"].isin([M.EXP_PREFERRED, M.EXP_CURVED, M.EXP_REJECTED])
+    assert f"of {int(compared.sum())} map cells" in rows["exponential"]["ours"]
 
 
 # --------------------------------------------------------------------------- the verdict rules the ensembles feed

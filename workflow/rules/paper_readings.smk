@@ -41,6 +41,8 @@ rule paper_readings_batch:
         curves=f"{PR_DIR}/batches/{{pr_batch}}_curves.csv",
     log:
         f"{PR_DIR}/logs/batch_{{pr_batch}}.log",
+    benchmark:
+        f"{PR_DIR}/logs/batch_{{pr_batch}}.benchmark.tsv"
     params:
         tasks=_pr_tasks,
         study=PR_CFG,

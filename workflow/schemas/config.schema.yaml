@@ -414,7 +414,7 @@ properties:
             N: {type: integer, minimum: 6}
             omega: {type: number, exclusiveMinimum: 0}
             a: {type: number, minimum: 0}
-      batches: {type: integer, minimum: 1, default: 16, description: "jobs of the study (many scenes per process), an integer >= 1"}
+      batches: {type: integer, minimum: 1, default: 8, description: "jobs of the study (many scenes per process), an integer >= 1"}
   accuracy:
     description: >
       what accuracy costs in time (issue 5): scenes, ladders of methods and settings, and modes for
