@@ -519,7 +519,8 @@ def test_fit_quality_and_maxima_tables_over_slices():
     fq = T.fit_quality_table([t1, None, t2.iloc[:0], t2])
     assert list(fq.columns) == T.FIT_QUALITY_COLUMNS == [
         "slice", "scene_id", "N", "e", "e_wall", "omega", "a", "status", "regime", "beta", "beta_err",
-        "fit_rel_err", "exp_chi2", "exp_dof", "exp_chi2_red", "exp_p", "exponential", "beta_lower", "beta_upper"]
+        "fit_rel_err", "exp_chi2", "exp_dof", "exp_chi2_red", "exp_p", "exponential", "beta_lower", "beta_upper",
+        "half_ratio", "exp_model", "exp_delta_chi2", "exp_curvature"]
     assert len(fq) == len(t1) + len(t2) and fq.index.tolist() == list(range(len(fq)))
     assert fq["N"].tolist() == [8] * len(t1) + [10] * len(t2)
     none = T.fit_quality_table([None, t1.iloc[:0]])

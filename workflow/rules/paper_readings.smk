@@ -14,7 +14,10 @@
 from analysis import readings as PR
 
 PR_CFG = config.get("paper_readings")
-PR_ST = PR.settings(PR_CFG, config["base"]) if PR_CFG else None
+try:  # an unknown reading, a phase outside [0, 2 pi) or a fit range of < 3 beads stops here, named
+    PR_ST = PR.settings(PR_CFG, config["base"]) if PR_CFG else None
+except SceneError as _exc:
+    raise WorkflowError(str(_exc)) from None
 PR_BATCHES = PR.plan(PR_ST) if PR_ST else []
 PR_DIR = f"{RESULTS}/{PR_CFG['name']}" if PR_CFG else f"{RESULTS}/paper_readings"
 PR_IDS = [f"{i:03d}" for i in range(len(PR_BATCHES))]
