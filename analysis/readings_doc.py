@@ -46,8 +46,9 @@ def _point(rows, reading, N, w, a) -> str:
 def _phase_lines(curves, rows, st) -> list[str]:
     out = []
     for name, N, w, a in st.points:
-        c = curves[(curves["N"] == N) & (np.abs(curves["omega"] - w) < 1e-9) & (np.abs(curves["a"] - a) < 1e-9)]
-        if c.empty or not np.isfinite(c["beta"]).any():
+        cv = curves.astype({k: float for k in ("N", "omega", "a", "phase", "beta", "impact_phase")})
+        c = cv[(cv["N"] == N) & (np.abs(cv["omega"] - w) < 1e-9) & (np.abs(cv["a"] - a) < 1e-9)]
+        if c.empty or not np.isfinite(c["beta"].to_numpy(float)).any():
             continue
         k = int(np.nanargmax(c["beta"].to_numpy(float)))
         imp = float(c["impact_phase"].iloc[0])
