@@ -312,3 +312,28 @@ def test_fix_ladder_adds_the_fixes_back_one_per_segment():
     order = [c[1] for c in cmds if c[0] == "fix"]
     assert order == ["side_walls", "plate", "gravity", "plate_guard", "pair_guard"]
     assert {c[1] for c in cmds if c[0] == "unfix"} == {"gravity", "pair_guard", "side_walls"}
+
+
+def test_every_summary_records_its_settings_and_a_mixed_table_says_so():
+    from analysis.quasi2d import collect
+    from analysis.quasi2d.dispersion import summarize_point
+
+    p = tiny_point(dt_fraction=15.0)
+    s, _ = summarize_point(p, None, None, None, error="SimulationError: boom", wall=1.0)
+    assert s["settings"]["dt_fraction"] == 15.0 and s["settings"]["kn"] == 1e4
+    assert s["settings"]["guard_per_tc"] == cell.PERFORMANCE["guard_per_tc"]
+    g = {"changed": "", "kn": 1e4, "dt_fraction": 50.0}
+    assert collect.settings_note([g, dict(g)]) == []
+    note = collect.settings_note([g, dict(g), {**g, "dt_fraction": 15.0},
+                                  {**g, "changed": "kn", "kn": 1e5}])
+    assert "mixes settings" in note[-1] and "dt_fraction = 50: 2 points" in note[-1]
+    assert "dt_fraction = 15: 1 points" in note[-1] and "1e+05" not in note[-1]
+
+
+def test_the_rung_command_refuses_a_bad_knob_in_one_line(monkeypatch, capsys, tmp_path):
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)
+    rc = cost.main(["rung", "--point", cost.RIPPLE_POINTS[1], "--perf", "threads=8",
+                    "--out", str(tmp_path), "--config", str(REPO / "config.yaml")])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and "performance.threads" in err and "2 cores" in err and "\n" not in err
+    assert not any(tmp_path.iterdir())

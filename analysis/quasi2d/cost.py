@@ -242,6 +242,12 @@ def main(argv=None) -> int:
             k, _, v = kv.partition("=")
             perf[k] = float(v)
         base = study_points(args.config)[args.point]
+        from .cell import performance_settings
+
+        performance_settings(perf)  # a bad knob is bad input, not a failed rung
+    except SceneError as exc:
+        print(f"{ap.prog}: {exc}", file=sys.stderr)
+        return 2
     except KeyError:
         print(f"{ap.prog}: point: {args.point!r} is not a point of {args.config}", file=sys.stderr)
         return 2
