@@ -132,8 +132,9 @@ def _exp_line(df) -> list[str]:
     parts = []
     if r is not None:
         holds = "grows as exp(βz)" if r["verdict"] == "agrees" else "grows only roughly as exp(βz)"
-        parts.append(f"The spread σᵢ of the beads' heights {holds}: median relative fit error of β "
-                     f"{F.num(r['value'])} (rule: below 0.1)")
+        parts.append(f"The spread σᵢ of the beads' heights {holds}: a straight ln σᵢ is preferred to a curved one "
+                     f"(AIC) in {F.num(100 * r['value'], 2)} % of the map cells that are not rigid blocks "
+                     "(rule: at least 90 %)")
     if c is not None:
         m = re.search(r"accepts the exponential in (\d+) of (\d+)", str(c["ours"]))
         if m:

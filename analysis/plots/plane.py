@@ -57,7 +57,7 @@ RIGID_HATCH = "...."
 
 
 def _rigid_cells(ax, tab):
-    """Dot the rigid-block cells (analysis.maps.is_rigid: the same σᵢ for every bead), where the
+    """Dot the rigid-block cells (exp_model rigid, analysis.maps.compare_models: the same σᵢ for every bead), where the
     exponential is not tested; they are neither accepted nor rejected."""
     from matplotlib.patches import Rectangle
 
