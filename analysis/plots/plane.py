@@ -85,7 +85,7 @@ def _markers(ax, tab):
     mx = tab[tab["counted"].astype(bool)]
     if len(mx):
         ax.errorbar(mx["omega"], mx["a"], xerr=mx["omega_step"] / 2, yerr=mx["a_step"] / 2, fmt="*",
-                    color="red", ms=11, mec="k", capsize=2, label="local maximum of β (above its errors)",
+                    color="red", ms=11, mec="k", capsize=2, label="local maximum of β (counted: above its errors, with λ)",
                     zorder=5, clip_on=False)
 
 
@@ -177,7 +177,7 @@ def maxima(tables, counted, out_png):
     n_sig = int(len(counted)) if counted is not None else 0
     ax.set_xlabel(OMEGA)
     ax.set_ylabel(AMP)
-    ax.set_title(f"Local maxima of β that stand above the error bars (cf. Sano 2014, Fig. 9)\n"
+    ax.set_title(f"Maxima of β above the error bars (cf. Sano 2014, Fig. 9)\n"
                  f"{n_sig} counted; bars: half the grid step", fontsize=9)
     axb.set_xlabel(AOMEGA)
     axb.set_ylabel(BETA)
@@ -262,7 +262,7 @@ def lambda_fits(maxima_df, fits, cells, out_png_a, out_png_aw):
     bg = significant_cells(cells)
     n_bg = 0 if bg is None else len(bg)
     for xcol, out_png, xlabel, fig_no in (("a", out_png_a, AMP, 11), ("a_omega", out_png_aw, AOMEGA, 12)):
-        fig, ax = plt.subplots(figsize=(7, 5.4), layout="constrained")
+        fig, ax = plt.subplots(figsize=(7.4, 7.4), layout="constrained")
         _lambda_panel(ax, xcol, pts, bg, fits)
         if xcol == "a_omega":
             xs_all = pd.concat([pts[xcol]] + ([bg[xcol]] if n_bg else [])).astype(float)
@@ -281,7 +281,7 @@ def lambda_fits(maxima_df, fits, cells, out_png_a, out_png_aw):
             log_ticks(ax.yaxis, *ax.get_ylim())
         ax.set_title(f"λ against {xlabel.split('  (')[0]} (cf. Sano 2014, Fig. {fig_no})\n{what}", fontsize=9)
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, frameon=False)
+            ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=1, frameon=False)
         save_png(fig, out_png)
 
 
