@@ -4,7 +4,9 @@
     .venv/bin/python benchmarks/quasi2d_cost.py [--point N10_w1_G3_W190_s1] [--periods 10]
 
 Both run the same short cell (the point's N, W, ω, Γ; ``--periods`` periods after settling, half
-transient, half samples with the dump and the surface analysis):
+transient, half samples with the dump and the surface analysis; settled to a kinetic energy per
+bead of 1e-4 as the profiles, the study's cells to 1e-6: either way a fixed part of a few % of a
+full-length cell):
 
 * **today**: kn = 1e4, dt = t_c/50, the performance knobs of the first study
   (:data:`analysis.quasi2d.cost.TODAY_PERFORMANCE`), one cell at a time on one MPI rank (how

@@ -121,7 +121,7 @@ def table_markdown(rows: list[dict]) -> str:
                       head, "|" + "---|" * 10]
             continue
         if r["status"] != "ok":
-            acc = f"**failed**: {r['reason']}"
+            acc = "**failed**: " + r["reason"].split(" (log:")[0].replace("|", "/")
         elif r["is_reference"]:
             acc = "reference"
         else:
@@ -303,7 +303,8 @@ def perf_markdown(perf: dict) -> str:
     b = base["cpu_seconds"]
     for name, r in runs.items():
         if r.get("status") == "failed":
-            lines.append(f"| {name} | – | – | – | **failed**: {r['reason']} | – |")
+            why = (r.get("note") or r["reason"]).replace("|", "/")
+            lines.append(f"| {name} | – | – | – | **failed**: {why} | – |")
             continue
         if name == "2 cells side by side":
             per = r["cpu_seconds"] / r["cells"]
