@@ -164,7 +164,9 @@ def build_pareto(rows: list[dict]):
 
     fig, axes = plt.subplots(1, len(RIPPLE_POINTS), figsize=(11, 4.6))
     ok = [r for r in rows if r["status"] == "ok" and r["cpu_seconds"] and r["base"] in RIPPLE_POINTS]
-    costs = [r["cpu_seconds"] for r in ok]
+    failed = [r for r in rows if r["status"] != "ok" and r["cpu_seconds"]
+              and r["base"] in RIPPLE_POINTS]
+    costs = [r["cpu_seconds"] for r in ok + failed]
     xlim = _decades(min(costs) / 1.5, max(costs) * 1.5) if costs else (10.0, 1e4)
     for ax, base in zip(np.atleast_1d(axes), RIPPLE_POINTS):
         sel = [r for r in ok if r["base"] == base]
@@ -193,6 +195,11 @@ def build_pareto(rows: list[dict]):
         if tols:
             ax.axhline(float(np.median(tols)), color="tab:red", ls=":", lw=1.2)
         log_axes(ax, xlim, lo, hi, zero)
+        for r in [r for r in failed if r["base"] == base]:  # a failed cell: a cross at the top
+            ax.scatter(r["cpu_seconds"], hi / 1.6, marker="x", s=50, color="tab:red", zorder=3)
+            x.append(r["cpu_seconds"])
+            y.append(hi / 1.6)
+            sel.append({**r, "setting": r["setting"] + " (failed)"})
         ax.set_xlabel("CPU seconds per cell (squares: wall s, CPU not recorded)")
         ax.set_ylabel("|λ − λ_ref| / λ_ref")
         ax.set_title(base.replace("_", " "), fontsize=9)
@@ -205,7 +212,7 @@ def build_pareto(rows: list[dict]):
             px, py = ax.transData.transform((xi, yi))
             avoid.append((px - 5, py - 5, px + 5, py + 5))
         for r, xi, yi in zip(sel, x, y):
-            txt = "reference" if r["is_reference"] else r["setting"]
+            txt = "reference (wall s)" if r["is_reference"] else r["setting"]
             _label(ax, r_, xi, yi, txt, "k", avoid, placed)
     from matplotlib.lines import Line2D
 
@@ -214,10 +221,11 @@ def build_pareto(rows: list[dict]):
                Line2D([], [], marker="o", ls="", color="tab:green", label="accurate (2σ rule, pattern)"),
                Line2D([], [], marker="o", ls="", markerfacecolor="none", color="tab:red",
                       label="not accurate"),
+               Line2D([], [], marker="x", ls="", color="tab:red", label="failed (at the top)"),
                Line2D([], [], color="k", lw=0.8, alpha=0.6, label="Pareto front"),
                Line2D([], [], color="tab:red", ls=":", lw=1.2, label="2σ tolerance (median)"),
                Line2D([], [], color="0.85", lw=6, label="error 0")]
-    fig.legend(handles=handles, loc="lower center", ncol=6, fontsize=7.5, frameon=False)
+    fig.legend(handles=handles, loc="lower center", ncol=7, fontsize=7, frameon=False)
     fig.suptitle("Quasi-2D cell: λ error against CPU time per cell (one knob at a time)",
                  fontsize=10)
     fig.tight_layout(rect=(0, 0.07, 1, 0.95))
