@@ -337,3 +337,21 @@ def test_the_rung_command_refuses_a_bad_knob_in_one_line(monkeypatch, capsys, tm
     err = capsys.readouterr().err.strip()
     assert rc == 2 and "performance.threads" in err and "2 cores" in err and "\n" not in err
     assert not any(tmp_path.iterdir())
+
+
+def test_seed_pooled_means_carry_the_seed_scatter():
+    from analysis.quasi2d import cost_report as CR
+
+    def row(base, setting, lam, power, ref=False):
+        return {"base": base, "setting": setting, "status": "ok", "is_reference": ref,
+                "lambda": lam, "peak_power": power}
+
+    rows = [row("N10_w1_G3_W190_s1", "x", 30.0, 4.0, True), row("N10_w1_G3_W190_s2", "x", 32.0, 5.0, True),
+            row("N10_w1_G3_W190_s1", "dt_fraction 15", 31.0, 4.5),
+            row("N10_w1_G3_W190_s2", "dt_fraction 15", 33.0, 9.0)]
+    (p,) = CR.seed_pooled(rows, "dt_fraction 15")
+    assert p["point"] == "N10_w1_G3_W190" and p["seeds"] == 2
+    assert p["lambda"] == [(31.0, 1.0), (32.0, 1.0)] and p["lambda_verdict"] == "agrees"
+    assert p["peak_power"][1] == (6.75, 2.25) and p["peak_power_verdict"] == "agrees"
+    rows[2]["peak_power"], rows[3]["peak_power"] = 9.0, 9.1
+    assert CR.seed_pooled(rows, "dt_fraction 15")[0]["peak_power_verdict"].startswith("differs")

@@ -101,6 +101,45 @@ def settings_verdicts(rows: list[dict]) -> dict[str, dict]:
     return out
 
 
+def _point_of(base: str) -> str:
+    """The point without its seed: N10_w1_G3_W190_s2 -> N10_w1_G3_W190."""
+    return base.rsplit("_s", 1)[0]
+
+
+def seed_pooled(rows: list[dict], setting: str) -> list[dict]:
+    """Per point with two or more seeds at ``setting`` and at the first study's settings: the
+    mean over seeds of λ and of the S(q) peak power, with the standard error of the mean over
+    seeds (the cell-to-cell scatter, which a single cell's block error does not contain), and
+    the study's 2σ verdict between the two means."""
+    import numpy as np
+
+    from .collect import verdict
+
+    groups: dict = {}
+    for r in rows:
+        if r["status"] != "ok":
+            continue
+        key = "reference" if r["is_reference"] else r["setting"]
+        if key in ("reference", setting):
+            groups.setdefault(_point_of(r["base"]), {}).setdefault(key, []).append(r)
+    out = []
+    for point, g in sorted(groups.items()):
+        if len(g.get("reference", [])) < 2 or len(g.get(setting, [])) < 2:
+            continue
+        row = {"point": point, "seeds": len(g[setting])}
+        for q in ("lambda", "peak_power"):
+            ms = []
+            for key in ("reference", setting):
+                v = np.array([r[q] for r in g[key] if r[q] is not None], dtype=float)
+                ms.append((float(v.mean()), float(v.std(ddof=1) / np.sqrt(v.size)))
+                          if v.size > 1 else (None, None))
+            row[q] = ms
+            row[f"{q}_verdict"] = (verdict(ms[0][0], ms[0][1], ms[1][0], ms[1][1])
+                                   if ms[0][0] is not None and ms[1][0] is not None else "–")
+        out.append(row)
+    return out
+
+
 def _fmt(v, e=None, digits=3) -> str:
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "–"
@@ -132,6 +171,18 @@ def table_markdown(rows: list[dict]) -> str:
             f"{r['mode'] or '–'} | {_fmt(r['peak_power'], r['peak_power_err'])} | "
             f"{r['pattern'] or '–'} / {r['pattern_band'] or '–'} | {cpu} | "
             f"{_fmt(r['wall_seconds'], digits=4)} | {r['load'] or '–'} | {acc} |")
+    pooled = [(name, seed_pooled(rows, name)) for name in
+              sorted({r["setting"] for r in rows if r["base"] in CHECK_POINTS})]
+    for name, pr in pooled:
+        if not pr:
+            continue
+        lines += ["", f"Seeds pooled (mean over seeds ± its standard error, the seed-to-seed "
+                  f"scatter included), first study against {name}:", "",
+                  "| point | seeds | λ (d) | S(q) peak power (d²) |", "|---|---|---|---|"]
+        for x in pr:
+            cells = [f"{_fmt(*x[q][0])} vs {_fmt(*x[q][1])}: {x[q + '_verdict']}"
+                     for q in ("lambda", "peak_power")]
+            lines.append(f"| {x['point']} | {x['seeds']} | {cells[0]} | {cells[1]} |")
     lines += ["", "| setting | accurate at both ripple points | CPU s per cell (ω = 0.8 / ω = 1) |",
               "|---|---|---|"]
     for name, v in settings_verdicts(rows).items():
