@@ -174,7 +174,7 @@ def test_collect_rows_and_table(tmp_path):
         "detector": {"verdict": "f/2", "mode": 6, "lambda": 30.0, "lambda_err": 0.6,
                      "resolution": 0.02, "phase": 5},
         "cost": {"wall_seconds": 600.0, "seconds_per_bead_step": 1e-7},
-        "total_wall_seconds": 660.0}))
+        "total_wall_seconds": 660.0, "cpu_seconds": 240.0}))
     (failed / "summary.json").write_text(json.dumps({"id": "failed", "status": "failed",
                                                      "reason": "plate guard"}))
     (bad / "summary.json").write_text("{not json")
@@ -183,7 +183,7 @@ def test_collect_rows_and_table(tmp_path):
     assert rows["failed"]["reason"] == "plate guard"
     assert rows["bad"]["status"] == "not analysable"
     md = S2.collect_table(list(rows.values()))
-    assert "30 ± 0.6" in md and "2.0 %" in md and "11.0 / –" in md and "plate guard" in md
+    assert "30 ± 0.6" in md and "2.0 %" in md and "| 11.0 | 4.0 / – |" in md and "plate guard" in md
 
 
 def test_surface_figure_is_readable(tmp_path):
@@ -224,6 +224,7 @@ def test_run_point_stores_heights_and_detector(tmp_path, monkeypatch, status):
     saved = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert saved["command"].startswith("PYTHONPATH=. python -m analysis.quasi2d.study2 run ")
     assert "detector_commit" in saved and not (cell / "quasi2d.dcd").exists()
+    assert saved["cpu_seconds"] >= 0
     if status == "ok":
         assert (tmp_path / "out" / "heights.npz").exists()
         assert s["detector"]["verdict"] == "f/2" and s["detector"]["mode"] == 5

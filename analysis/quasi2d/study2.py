@@ -220,12 +220,21 @@ def detect_heights(path: str | Path, params: det.Params | None = None) -> dict:
     return res
 
 
+def _cpu_seconds() -> float:
+    """User + system CPU seconds of this process and of its finished children (LAMMPS)."""
+    import resource
+
+    a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
+
+
 def run_point(p: disp.Point, outdir: str | Path, cell_dir: str | Path,
               predictions: dict | None = None, progress: bool = False) -> dict:
     """One cell: the first study's run and summary, heights.npz, the detector (module
     docstring); a failure at any stage is the summary's status and reason."""
     outdir, cell_dir = Path(outdir), Path(cell_dir)
     t0 = time.perf_counter()
+    cpu0 = _cpu_seconds()
     summary = disp.run_point(p, outdir, cell_dir, predictions=predictions, progress=progress,
                              keep_cell=True)
     dcd = cell_dir / "quasi2d.dcd"
@@ -244,6 +253,7 @@ def run_point(p: disp.Point, outdir: str | Path, cell_dir: str | Path,
                                              "scale": SCALE}}
     summary["detector_commit"] = detector_commit()
     summary["total_wall_seconds"] = time.perf_counter() - t0
+    summary["cpu_seconds"] = _cpu_seconds() - cpu0  # this process and LAMMPS (its children)
     summary["command"] = rerun_command(p)
     write_json_atomic(outdir / "summary.json", summary)
     if dcd.exists():
@@ -279,6 +289,7 @@ def collect_rows(points: str | Path, section: dict | None = None) -> list[dict]:
                     "ratio": lam / prm["lambda_exp"] if lam and prm.get("lambda_exp") else None,
                     "phase": d.get("phase"), "wall_seconds": cost.get("wall_seconds"),
                     "total_wall_seconds": s.get("total_wall_seconds"),
+                    "cpu_seconds": s.get("cpu_seconds"),
                     "estimated_seconds": estimate_seconds(p, spbs) if p else None,
                     "seconds_per_bead_step": cost.get("seconds_per_bead_step"),
                     "detector_commit": s.get("detector_commit")})
@@ -292,7 +303,7 @@ def _f(v, fmt: str) -> str:
 def collect_table(rows: list[dict]) -> str:
     """The published cells as a Markdown table."""
     head = ["cell", "status", "detector verdict (phase)", "λ (d)", "mode", "resolution",
-            "λ/λ_exp", "CPU (min), measured / estimated", "s per bead-step"]
+            "λ/λ_exp", "wall (min)", "CPU (min), measured / estimated"]
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         st = r["status"] if r["status"] == "ok" else f"{r['status']}: {r.get('reason')}"
@@ -301,11 +312,11 @@ def collect_table(rows: list[dict]) -> str:
         res = None if r.get("resolution") is None else 100 * r["resolution"]
         wall = r.get("total_wall_seconds") or r.get("wall_seconds")
         est = r.get("estimated_seconds")
+        cpu = r.get("cpu_seconds")
         cells = [f"`{r['id']}`", st, f"{r.get('verdict')} ({r.get('phase')})", lam,
                  _f(r.get("mode"), "d"), _f(res, ".1f") + (" %" if res is not None else ""),
-                 _f(r.get("ratio"), ".2f"),
-                 f"{_f(wall and wall / 60, '.1f')} / {_f(est and est / 60, '.1f')}",
-                 _f(r.get("seconds_per_bead_step"), ".3g")]
+                 _f(r.get("ratio"), ".2f"), _f(wall and wall / 60, ".1f"),
+                 f"{_f(cpu and cpu / 60, '.1f')} / {_f(est and est / 60, '.1f')}"]
         out.append("| " + " | ".join(cells) + " |")
     return "\n".join(out) + "\n"
 
