@@ -191,6 +191,16 @@ def maxima_claims(mx, Ns=()) -> list[dict]:
     return rows
 
 
+def _ws_k2(st, Ns) -> float:
+    """2σ in standard errors of a sum of the means of ``Ns`` (rows of ``st``: sem, count): Student's t of
+    the Welch–Satterthwaite degrees of freedom (a mean of one maximum has no error and adds none)."""
+    terms = [(float(st.loc[n, "sem"]) ** 2, int(st.loc[n, "count"]) - 1) for n in Ns
+             if np.isfinite(st.loc[n, "sem"]) and int(st.loc[n, "count"]) > 1]
+    var = sum(v for v, _ in terms)
+    den = sum(v * v / d for v, d in terms)
+    return t_factor(var * var / den, 2.0) if den > 0 and var > 0 else 2.0
+
+
 def _shift_claims(mx) -> list[dict]:
     rows = []
     st = mx.groupby("N")["a_omega"].agg(["mean", "std", "count"]).sort_index()
@@ -199,27 +209,31 @@ def _shift_claims(mx) -> list[dict]:
     desc = ", ".join(f"N = {n}: {F.pm(st.loc[n, 'mean'], st.loc[n, 'sem'])} ({int(st.loc[n, 'count'])} maxima)"
                      for n in Ns)
     sem = lambda n: st.loc[n, "sem"] if np.isfinite(st.loc[n, "sem"]) else 0  # noqa: E731
-    diffs = [(st.loc[b, "mean"] - st.loc[a, "mean"], math.hypot(sem(a), sem(b))) for a, b in zip(Ns, Ns[1:])]
-    if all(d > 2 * s and s > 0 for d, s in diffs):
+    diffs = [(st.loc[b, "mean"] - st.loc[a, "mean"], math.hypot(sem(a), sem(b)), _ws_k2(st, [a, b]))
+             for a, b in zip(Ns, Ns[1:])]
+    if all(d > k * s and s > 0 for d, s, k in diffs):
         verdict = "agrees"
-    elif any(d < -2 * s and s > 0 for d, s in diffs):
+    elif any(d < -k * s and s > 0 for d, s, k in diffs):
         verdict = "differs"
     else:
         verdict = "inconclusive"
     rows.append(claim("maxima_shift", "The maxima shift to larger a and ω (larger aω) as N grows",
                       "shift to larger aω with N (Sec. 2, Fig. 9)", f"mean aω of the maxima: {desc}", verdict,
-                      "each step in N raises the mean aω by more than 2 standard errors: agrees; "
-                      f"a drop by more than 2 errors: differs; else inconclusive; {SEED_RULE}",
+                      "each step in N raises the mean aω by more than 2σ (Student's t of the Welch–Satterthwaite "
+                      f"degrees of freedom of the two means' standard errors): agrees; a drop by more than 2σ: "
+                      f"differs; else inconclusive; {SEED_RULE}",
                       "figures/beta_maxima.csv"))
     if len(diffs) >= 2:
-        (d1, s1), (d2, s2) = diffs[0], diffs[1]
+        (d1, s1, _), (d2, s2, _) = diffs[0], diffs[1]
         s = math.hypot(s1, s2)
-        verdict = "agrees" if d1 - d2 > 2 * s > 0 else ("differs" if d2 - d1 > 2 * s > 0 else "inconclusive")
+        k = _ws_k2(st, Ns[:3])
+        verdict = "agrees" if d1 - d2 > k * s > 0 else ("differs" if d2 - d1 > k * s > 0 else "inconclusive")
         rows.append(claim("maxima_shift_saturates",
                           f"The shift between N = {Ns[1]} and {Ns[2]} is smaller than between {Ns[0]} and {Ns[1]}",
                           "smaller shift for the thicker columns (saturation, Fig. 10)",
                           f"shifts of the mean aω: {F.pm(d1, s1)} then {F.pm(d2, s2)}", verdict,
-                          "the two shifts differ by more than 2 combined standard errors",
+                          "the two shifts differ by more than 2σ of the combined standard errors (Student's t, "
+                          "Welch–Satterthwaite degrees of freedom)",
                           "figures/beta_maxima.csv"))
     return rows
 
@@ -242,6 +256,14 @@ def _k2_line(row) -> float:
     return t_factor(n - 2, 2.0) if from_residuals and n > 2 else 2.0
 
 
+def _halves(r) -> str:
+    """The half-column β beside a λ: lower and upper half of beads 3..N−2 (λ depends on the beads fitted)."""
+    lo, up = r.get("beta_lower"), r.get("beta_upper")
+    if lo is None or up is None or not (np.isfinite(float(lo)) and np.isfinite(float(up))):
+        return ""
+    return f", β of the lower / upper half of beads 3..N−2 {F.num(float(lo))} / {F.num(float(up))}"
+
+
 def lambda_point_claims(mx) -> list[dict]:
     """λ at each maximum against the paper's line at its aω."""
     if not len(mx):
@@ -252,7 +274,7 @@ def lambda_point_claims(mx) -> list[dict]:
     pred = paper_lambda(g["a_omega"].astype(float))
     z = (g["lambda"].astype(float) - pred) / g["lambda_err"].astype(float)
     pts = "; ".join(f"{F.scene_name(int(r['N']), omega=r['omega'], a=r['a'])}: λ = {F.pm(r['lambda'], r['lambda_err'], 'd')}"
-                    f" against {F.num(p_, unit='d')} ({F.signed(zz, 1)} errors)"
+                    f" against {F.num(p_, unit='d')} ({F.signed(zz, 1)} errors){_halves(r)}"
                     for (_, r), p_, zz in zip(g.iterrows(), pred, z))
     return [claim("lambda_points", f"The wavelength at the maxima of β follows {LINE}",
                   "λ on the paper's line (Fig. 12)", pts, "agrees" if np.all(np.abs(z) <= K2) else "differs",

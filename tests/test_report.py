@@ -200,3 +200,39 @@ def test_the_exponential_verdict_is_a_model_comparison_that_leaves_rigid_blocks_
     cells.loc[8, "exp_model"] = M.EXP_CURVED
     r = {x["id"]: x for x in V.exponential_claims(None, cells)}["exponential"]
     assert r["verdict"] == "differs" and r["value"] == pytest.approx(0.8)
+
+
+def test_the_half_column_beta_stands_beside_every_lambda_of_the_maxima():
+    import pandas as pd
+
+    from analysis import verdicts as V
+
+    mx = pd.DataFrame(dict(N=[10, 12], omega=[1.0, 1.1], a=[3.0, 3.2], a_omega=[3.0, 3.52],
+                           **{"lambda": [20.0, 30.0], "lambda_err": [2.0, 3.0]},
+                           beta_lower=[0.5, np.nan], beta_upper=[0.25, 0.2]))
+    ours = V.lambda_point_claims(mx)[0]["ours"]
+    first, second = ours.split("; ")
+    assert first.endswith("β of the lower / upper half of beads 3..N−2 0.5 / 0.25")
+    assert "half" not in second  # no lower-half beta: nothing invented
+
+
+def test_the_shift_of_the_maxima_is_judged_by_students_t():
+    """Three maxima per N: the means' standard errors have 2 degrees of freedom each, 4 together
+    (Welch–Satterthwaite), so 2σ is t_4(97.7 %) = 2.87 standard errors, not 2."""
+    import math
+
+    import pandas as pd
+    from scipy import stats
+
+    from analysis import verdicts as V
+
+    def shift(upper):
+        mx = pd.DataFrame(dict(N=[10] * 3 + [12] * 3, a_omega=[2.0, 2.2, 2.4] + upper))
+        return {r["id"]: r for r in V.maxima_claims(mx.assign(omega=1.0, a=mx["a_omega"]))}["maxima_shift"]["verdict"]
+
+    k = stats.t.ppf(stats.norm.cdf(2), 4)
+    se = math.hypot(0.2 / math.sqrt(3), 0.2 / math.sqrt(3))
+    assert shift([2.35, 2.55, 2.75]) == "inconclusive"  # 2.14 standard errors: more than 2, less than 2.87
+    d = (k + 0.05) * se
+    assert shift([2.0 + d, 2.2 + d, 2.4 + d]) == "agrees"
+    assert shift([2.0 - d, 2.2 - d, 2.4 - d]) == "differs"
