@@ -276,6 +276,7 @@ def test_ladder_table_marks_a_copy_of_the_reference_accurate_and_a_shifted_one_n
     assert not v["kn 3000"]["accurate"] and v["kn 3000"]["missing"] == [cost.RIPPLE_POINTS[1]]
     table = CR.table_markdown(rows)
     assert "**failed**: SimulationError: Fix halt" in table and "reference" in table
+    assert "| kn 3000 | no |" in table
     assert "| dt_fraction 15 | yes |" in table
     nor = by[(cost.CHECK_POINTS[2], "dt_fraction 15")]
     assert nor["lambda"] is None and nor["accurate"] and nor["lambda_verdict"] == "agrees"

@@ -96,6 +96,7 @@ def settings_verdicts(rows: list[dict]) -> dict[str, dict]:
         v["accurate"] = v["accurate"] and bool(r["accurate"])
     for v in out.values():
         v["missing"] = sorted(set(RIPPLE_POINTS) - v["points"])
+        v["failed_somewhere"] = not v["accurate"]
         v["accurate"] = v["accurate"] and not v["missing"]
         v["points"] = sorted(v["points"])
     return out
@@ -160,7 +161,8 @@ def table_markdown(rows: list[dict]) -> str:
                       head, "|" + "---|" * 10]
             continue
         if r["status"] != "ok":
-            acc = "**failed**: " + r["reason"].split(" (log:")[0].replace("|", "/")
+            why = r["reason"].split(" (log:")[0].split("LAMMPS failed: ")[-1]
+            acc = "**failed**: " + why.replace("|", "/")
         elif r["is_reference"]:
             acc = "reference"
         else:
@@ -186,8 +188,8 @@ def table_markdown(rows: list[dict]) -> str:
     lines += ["", "| setting | accurate at both ripple points | CPU s per cell (ω = 0.8 / ω = 1) |",
               "|---|---|---|"]
     for name, v in settings_verdicts(rows).items():
-        acc = "yes" if v["accurate"] else ("not run at " + ", ".join(v["missing"])
-                                           if v["missing"] else "no")
+        acc = "yes" if v["accurate"] else "no" if v["failed_somewhere"] else (
+            "accurate where run; not run at " + ", ".join(v["missing"]))
         cpu = " / ".join(_fmt(v["cpu"].get(b), digits=4) for b in RIPPLE_POINTS)
         lines.append(f"| {name} | {acc} | {cpu} |")
     return "\n".join(lines) + "\n"
@@ -424,8 +426,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     out = write_report(args.doc, rungs=args.rungs)
     for name, v in settings_verdicts(out["rows"]).items():
-        print(f"{name}: {'accurate' if v['accurate'] else 'not accurate'}"
-              + (f" (not run at {', '.join(v['missing'])})" if v["missing"] else ""))
+        word = "accurate" if v["accurate"] else "not accurate" if v["failed_somewhere"] else \
+            "accurate where run"
+        print(f"{name}: {word}" + (f" (not run at {', '.join(v['missing'])})" if v["missing"] else ""))
     print(f"wrote {out['figure']} and the generated blocks of {args.doc}")
     return 0
 
