@@ -42,6 +42,7 @@ def _once(action_class):
 
 class _Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)  # `--dt 60` is --dt, never --dt-fraction
         super().__init__(*args, **kwargs)
         self.register("action", None, _once(argparse._StoreAction))
         self.register("action", "store", _once(argparse._StoreAction))
@@ -132,10 +133,15 @@ def read_scene_file(name: str) -> dict:
 
 
 def check_workdir(name: str) -> Path:
-    """``--workdir``: an existing writable folder, or one that can be created; SceneError otherwise."""
+    """``--workdir``: an existing writable folder, or one that can be created; SceneError otherwise.
+    LAMMPS reads its input and writes its log as bytes it decodes as UTF-8 piecewise, so a path with
+    a non-ASCII character is refused here rather than failing in LAMMPS."""
     path = Path(name)
     if "'" in name or '"' in name:
         raise SceneError("--workdir", name, "a path without quote characters (' or \") for LAMMPS")
+    if not name.isascii():
+        raise SceneError("--workdir", name, "a path of ASCII characters only (LAMMPS cannot read or "
+                         "write files at a path with other characters)")
     if path.exists() and not path.is_dir():
         raise SceneError("--workdir", name, "a folder (this is a file)")
     try:
@@ -156,13 +162,39 @@ def scene_from_args(args) -> Scene:
     if args.effects is not None:
         data["effects"] = [s.strip() for s in args.effects.split(",") if s.strip()]
     data["solver"] = args.command
-    settings = dict(data.get(args.command) or {})
+    given = data.get(args.command)
+    if given is not None and not isinstance(given, dict):
+        raise SceneError(f"--scene {args.command}", given, f"a mapping of {args.command} settings")
+    settings = dict(given or {})
     for k in SOLVER_KEYS[args.command]:
         v = getattr(args, k, None)
         if v is not None:
             settings[k] = v
     data[args.command] = settings
-    return Scene.from_dict(data)
+    scene = Scene.from_dict(data)
+    _refuse_ignored(args, scene)
+    return scene
+
+
+#: Flags that do something only for some scenes: flag -> (dest, does it act on this scene?, when).
+IGNORED_UNLESS = {
+    "--regularization": ("regularization", lambda s: s.reference.method == "exact",
+                         "--method exact (the stepped method has none)"),
+    "--tc": ("tc", lambda s: s.reference.method == "exact" and s.reference.regularization == "tc",
+             "--method exact --regularization tc"),
+    "--v-stick": ("v_stick", lambda s: s.reference.method == "exact" and s.reference.regularization == "cluster",
+                  "--method exact --regularization cluster"),
+    "--dt": ("dt", lambda s: s.reference.method == "stepped", "--method stepped"),
+    "--width": ("width", lambda s: s.geometry == "quasi2d", "--geometry quasi2d"),
+}
+
+
+def _refuse_ignored(args, scene: Scene) -> None:
+    """A flag given that this scene would ignore is refused (``reference --regularization cluster
+    --tc 0.5`` would run without a TC time)."""
+    for flag, (dest, acts, when) in IGNORED_UNLESS.items():
+        if getattr(args, dest, None) is not None and not acts(scene):
+            raise SceneError(flag, getattr(args, dest), f"only with {when} (this scene would ignore it)")
 
 
 def _fmt(x, nd=4):

@@ -31,10 +31,64 @@ import functools
 import json
 import os
 import secrets
+import stat
 from pathlib import Path
 
-__all__ = ["write_bytes_atomic", "write_text_atomic", "write_json_atomic", "write_csv_atomic",
+__all__ = ["read_bytes_bounded", "UnsafeFile", "write_bytes_atomic", "write_text_atomic", "write_json_atomic", "write_csv_atomic",
            "save_figure", "json_default", "dumps_json", "sync_to_disk"]
+
+
+class UnsafeFile(OSError):
+    """A file that is not read: not a regular file (a FIFO, a device, a folder), or over the size
+    limit (``too_big``).  The message says which, in words."""
+
+    def __init__(self, message: str, path, too_big: bool = False):
+        super().__init__(message)
+        self.filename, self.too_big = str(path), too_big
+
+    def __str__(self):
+        return self.args[0]
+
+
+_KINDS = ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISCHR, "a character device"),
+          (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
+
+
+def _size_text(n: int) -> str:
+    for unit, scale in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n >= scale:
+            return f"{n / scale:.3g} {unit}"
+    return f"{n} bytes"
+
+
+def read_bytes_bounded(path: str | Path, limit: int) -> bytes:
+    """The bytes of the regular file ``path``, at most ``limit`` of them.
+
+    Never blocks and never reads without bound: the file is opened non-blocking (a FIFO opens at
+    once), and anything but a regular file (a FIFO, ``/dev/zero`` or a symlink to it, a folder) or
+    a file over ``limit`` bytes (a sparse 3 GB file) raises :class:`UnsafeFile` before a byte is
+    read.  A file that grows while it is read is cut at ``limit + 1`` bytes and refused too.
+    Other errors (missing, no permission) are the usual OSError."""
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0))
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            kind = next((k for test, k in _KINDS if test(st.st_mode)), "a special file")
+            raise UnsafeFile(f"{kind}, not a regular file", path)
+        if st.st_size > limit:
+            raise UnsafeFile(f"{_size_text(st.st_size)}, over the limit of {_size_text(limit)}", path, True)
+        chunks, total = [], 0
+        while total <= limit:
+            chunk = os.read(fd, min(1 << 20, limit + 1 - total))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            total += len(chunk)
+        if total > limit:
+            raise UnsafeFile(f"over the limit of {_size_text(limit)} (it grew while read)", path, True)
+        return b"".join(chunks)
+    finally:
+        os.close(fd)
 
 
 def _temporary_name(path: Path) -> Path:

@@ -34,6 +34,10 @@ from .effects import EFFECTS, Effect, make_effects
 from .errors import SceneError
 
 GEOMETRIES = ("column1d", "quasi2d")
+#: Longest plate period 2π/ω a scene may have (ω ≥ 6.3e-9), and longest simulated time
+#: (transient + measure) × period: every time, step and sample count derived from them is finite.
+MAX_PERIOD = 1e9
+MAX_SIMULATED_TIME = 1e15
 PLATE_LAWS = ("sin", "one_minus_cos")
 INITIALS = ("touching", "random")
 SOLVERS = ("reference", "lammps")
@@ -72,6 +76,8 @@ def _num(where, value, kind=float, lo=None, hi=None, lo_open=False, hi_open=Fals
                 raise SceneError(where, value, allowed) from None
         else:
             raise SceneError(where, value, allowed)
+    if isinstance(value, int) and abs(value) > 10**18:  # math.isfinite would raise OverflowError
+        raise SceneError(where, f"an integer of {len(str(abs(value)))} digits", allowed)
     if not math.isfinite(value):
         raise SceneError(where, value, allowed)
     if kind is int:
@@ -304,6 +310,16 @@ class Scene:
             else LammpsSettings.from_dict(data.get("lammps")),
             effects=effects,
         )
+        # derived quantities: finite and bounded (omega = 1e-310 passes omega > 0, but its period
+        # 2 pi / omega is infinite, and such a run would never end)
+        period = 2.0 * math.pi / kw["omega"]
+        if not (math.isfinite(period) and period <= MAX_PERIOD):
+            raise SceneError("omega", kw["omega"], f"a number whose period 2π/ω is finite and at most "
+                             f"{MAX_PERIOD:g} (ω ≥ {2 * math.pi / MAX_PERIOD:.3g})")
+        total = (kw["transient"] + kw["measure"]) * period
+        if not (math.isfinite(total) and total <= MAX_SIMULATED_TIME):
+            raise SceneError("measure", kw["measure"], f"(transient + measure) × 2π/ω at most "
+                             f"{MAX_SIMULATED_TIME:g} (units √(d/g)); it is {total:.3g}")
         n_samples = kw["measure"] * kw["samples_per_period"]
         if n_samples < 2:
             raise SceneError("measure", kw["measure"],
@@ -333,16 +349,17 @@ class Scene:
 
     @classmethod
     def from_yaml(cls, path_or_text) -> "Scene":
-        """A scene from a YAML file (a path that exists) or from YAML text."""
-        import yaml
+        """A scene from a YAML file (a path that exists) or from YAML text (read strictly:
+        :mod:`analysis.yamlio`)."""
+        from .yamlio import YamlError, load_yaml
 
         p = Path(str(path_or_text))
         if "\n" not in str(path_or_text) and p.exists():
             return cls.from_dict(read_yaml_mapping(p, "yaml"))
         try:
-            data = yaml.safe_load(str(path_or_text))
-        except yaml.YAMLError as exc:
-            raise SceneError("yaml", str(path_or_text)[:60], f"valid YAML ({_yaml_problem(exc)})") from None
+            data = load_yaml(str(path_or_text))
+        except YamlError as exc:
+            raise SceneError("yaml", str(path_or_text)[:60], f"valid YAML ({exc.problem_at})") from None
         return cls.from_dict(data)
 
     def to_yaml(self) -> str:
@@ -351,34 +368,29 @@ class Scene:
         return yaml.safe_dump(self.to_dict(), sort_keys=False)
 
 
-def _yaml_problem(exc) -> str:
-    """One line for a YAML error: what and where."""
-    mark = getattr(exc, "problem_mark", None)
-    at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-    return f"syntax error{at}: {getattr(exc, 'problem', None) or type(exc).__name__}"
+#: What a refused scene file is said to need, by the kind of refusal (analysis.yamlio.YamlError).
+_YAML_WANTED = {"missing": "an existing YAML file", "not_file": "a YAML file (this is a folder or a special file)",
+                "unreadable": "a readable YAML file ({})", "not_utf8": "a YAML text file (this one is binary or not UTF-8)"}
 
 
 def read_yaml_mapping(path, field: str) -> dict:
-    """The mapping in the YAML file ``path``; a one-line SceneError about ``field`` for anything
-    else (missing, a folder, binary, unreadable, invalid YAML, not a mapping).  Empty: {}."""
-    import yaml
+    """The mapping in the YAML file ``path`` (read strictly: :mod:`analysis.yamlio`); a one-line
+    SceneError about ``field`` for anything else (missing, a folder or a FIFO, too big, binary,
+    unreadable, invalid or ambiguous YAML, not a mapping).  Empty: {}."""
+    from .yamlio import YamlError, read_yaml
 
-    path = Path(path)
     name = str(path)
-    if not path.exists():
-        raise SceneError(field, name, "an existing YAML file")
-    if not path.is_file():
-        raise SceneError(field, name, "a YAML file (this is a folder or a special file)")
     try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise SceneError(field, name, "a YAML text file (this one is binary or not UTF-8)") from None
-    except OSError as exc:
-        raise SceneError(field, name, f"a readable YAML file ({exc.strerror})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise SceneError(field, name, f"valid YAML ({_yaml_problem(exc)})") from None
+        data = read_yaml(path)
+    except YamlError as exc:
+        if exc.kind == "too_big":
+            from .yamlio import MAX_BYTES
+
+            raise SceneError(field, name, f"a YAML file of at most {MAX_BYTES // 2**20} MB ({exc.problem})") from None
+        wanted = _YAML_WANTED.get(exc.kind)
+        if wanted is None:
+            raise SceneError(field, name, f"valid YAML ({exc.problem_at})") from None
+        raise SceneError(field, name, wanted.format(exc.problem_at)) from None
     if data is None:
         return {}
     if not isinstance(data, Mapping):

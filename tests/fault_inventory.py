@@ -8,10 +8,18 @@ Two kinds, recognised by the words in a test's name:
 * bad input tried and refused: a test case that hands the code an invalid scene, config, flag,
   file or path and checks that it is refused with a message (``bad``, ``invalid``, ``malformed``,
   ``refused``, ``rejected``, ``unknown``, ``too_few``, ``repeated``, ``impossible``,
-  ``unsupported``, ...);
+  ``unsupported``, ...); since issue 26 also YAML read strictly (duplicate keys, YAML 1.1 octal
+  and base-60 numbers, alias bombs, FIFOs, /dev/zero, huge and non-UTF-8 files, 400-digit
+  integers), names with a trailing newline, periods that are not finite, options a solver would
+  ignore, abbreviated options, non-ASCII LAMMPS folders and the quasi-2D command line's arguments
+  (tests/test_bad_input.py);
 * fault injected and survived: a test case that breaks the machinery (a failing write, fsync or
   rename, a kill, a broken library, a read-only file system, a closed pipe, Ctrl-C, a blow-up, an
-  exhausted budget, a damaged record) and checks that nothing is lost or half-written.
+  exhausted budget, a damaged record) and checks that nothing is lost or half-written; since
+  issue 26 also records that are FIFOs, symlinks to /dev/zero or sparse 3 GB files, records
+  edited with their checksum recomputed, scene folders and quarantines that are files
+  (tests/test_faults.py), and Snakemake commands that run no job on a campaign with damaged
+  records (tests/test_workflow_recovery.py).
 
 Every collected case (one per parameter set) counts once; a property-based (hypothesis) test also
 adds its ``max_examples`` generated inputs, read from its ``@settings``.  Slow tests are included.

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -204,3 +205,221 @@ def test_malformed_configs_are_rejected_naming_the_key(case):
     assert camp.rows  # valid: every row is a validated Scene
     for r in camp.rows:
         assert isinstance(r.scene, Scene) and Scene.from_dict(r.scene.to_dict()) == r.scene
+
+
+# --------------------------------------------------------------------------- issue 26: strict YAML,
+# names and numbers, ignored options, the quasi-2D command line (each refused in one line, in process)
+
+from analysis.campaign import cli as campaign_cli  # noqa: E402
+
+FAIL_YAML = (CONFIGS / "fail.yaml").read_text()
+
+
+def _bomb(indent: str) -> str:
+    """9 levels of 9 aliases (9**9 leaves once expanded)."""
+    lines = [f"{indent}l0: &a0 [1, 1, 1, 1, 1, 1, 1, 1, 1]"]
+    lines += [f"{indent}l{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]" for i in range(1, 10)]
+    return "\n".join(lines) + "\n"
+
+
+#: (case, the config file's bytes, what the one line must say)
+BAD_CONFIG_FILES = [
+    ("campaign given twice", FAIL_YAML.replace("campaign: fail", "campaign: p3\ncampaign: fail").encode(),
+     "duplicate key 'campaign'"),
+    ("measure given twice", FAIL_YAML.replace("  measure: 10", "  measure: 10\n  measure: 20").encode(),
+     "duplicate key 'measure'"),
+    ("N: 010 (YAML 1.1 octal)", FAIL_YAML.replace("  N: 8", "  N: 010").encode(), "octal"),
+    ("seed: 010 (YAML 1.1 octal)", FAIL_YAML.replace("  N: 8", "  N: 8\n  seed: 010").encode(), "octal"),
+    ("omega: 1:30 (sexagesimal)", FAIL_YAML.replace("omega: 1.1", "omega: 1:30").encode(), "sexagesimal"),
+    ("alias bomb under an unknown key", (FAIL_YAML + "junk:\n" + _bomb("  ")).encode(), "alias bomb"),
+    ("alias bomb in a grid column", (FAIL_YAML + "  - name: boom\n    a: 2.0\n    omega:\n" + _bomb("      ")).encode(),
+     "alias bomb"),
+    ("UTF-16", FAIL_YAML.encode("utf-16"), "not UTF-8"),
+    ("a non-UTF-8 byte in description", FAIL_YAML.encode().replace(b"campaign: fail", b"campaign: fail\ndescription: caf\xe9"),
+     "not UTF-8"),
+    ("an integer of 400 digits", FAIL_YAML.replace("  N: 8", "  N: 1" + "0" * 399).encode(), "400 digits"),
+    ("campaign name with a trailing newline", FAIL_YAML.replace("campaign: fail", 'campaign: "p3\\n"').encode(),
+     "campaign"),
+    ("omega of 1e-310 in the base", FAIL_YAML.replace("  N: 8", "  N: 8\n  omega: 1.0e-310").encode(), "period"),
+    ("omega of 1e-310 in a grid", FAIL_YAML.replace("omega: 1.1", "omega: 1.0e-310").encode(), "period"),
+]
+
+
+def _campaign_cli(capsys, *argv):
+    return _in_process(campaign_cli.main, capsys, *argv)
+
+
+@pytest.mark.parametrize("what, content, says", BAD_CONFIG_FILES, ids=[c[0] for c in BAD_CONFIG_FILES])
+def test_bad_config_file_is_refused_in_one_line_naming_the_place(tmp_path, capsys, what, content, says):
+    path = tmp_path / "c.yaml"
+    path.write_bytes(content)
+    code, out, err = _campaign_cli(capsys, path)
+    assert code == 2 and out == "" and "\n" not in err, err
+    assert says in err and str(path) in err, err
+    if "period" not in says and "campaign" != says:  # a YAML refusal says where in the file
+        assert " at line " in err and ", column " in err, err
+
+
+def test_special_config_files_are_refused_without_reading_them(tmp_path, capsys):
+    """/dev/zero (would be a MemoryError), a FIFO (would hang), a sparse 3 GB file: refused from
+    their fstat, before a byte is read."""
+    fifo = tmp_path / "fifo.yaml"
+    os.mkfifo(fifo)
+    sparse = tmp_path / "sparse.yaml"
+    with open(sparse, "wb") as fh:
+        fh.truncate(3 * 10**9)
+    for path, says in (("/dev/zero", "a character device"), (fifo, "FIFO"), (sparse, "3 GB, over the limit")):
+        code, _, err = _campaign_cli(capsys, path)
+        assert code == 2 and "\n" not in err and says in err and str(path) in err, err
+
+
+def test_bad_schema_file_is_refused(tmp_path, capsys):
+    listed = tmp_path / "list.yaml"
+    listed.write_text("- 1\n- 2\n")
+    for schema, says in ((listed, "a list, not a mapping"), ("/dev/null", "not a regular file")):
+        code, _, err = _campaign_cli(capsys, REPO / "config.yaml", "--schema", schema)
+        assert code == 2 and "\n" not in err and says in err, err
+    code, _, err = _campaign_cli(capsys, REPO / "config.yaml", "--sch", "/dev/null")  # no abbreviations
+    assert code == 2 and "unrecognized arguments: --sch" in err.splitlines()[-1]
+
+
+def test_duplicate_key_in_a_configfile_is_refused_by_the_workflow(tmp_path):
+    """Snakemake reads --configfile leniently itself; the workflow reads it again strictly."""
+    path = tmp_path / "dup.yaml"
+    path.write_text(FAIL_YAML.replace("campaign: fail", "campaign: p3\ncampaign: fail"))
+    proc = run_snakemake(tmp_path, path, "--cores", "1", "-n", timeout=300)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode != 0 and "duplicate key 'campaign'" in out and "line 4, column 1" in out, out[-2000:]
+    assert not (tmp_path / "results").exists()
+
+
+def test_strict_loader_reads_what_it_accepts_as_yaml_does():
+    from analysis.yamlio import load_yaml
+
+    text = "a: 10\nb: 0x1f\nc: 1.5e-3\nd: [&x {k: 1}, *x]\ne: '010'\nf: 0\ng: -0.0\n"
+    assert load_yaml(text) == yaml.safe_load(text)
+    schema_text = (REPO / "workflow" / "schemas" / "config.schema.yaml").read_text()
+    assert load_yaml(schema_text) == yaml.safe_load(schema_text)  # its 4 aliases are within the budget
+
+
+@pytest.mark.parametrize("text, says", [
+    ("a: &x [*x]\n", "recursive alias"), ("a: 0b101\n", "binary"), ("a: -012\n", "octal"),
+    ("a: 1:30.5\n", "sexagesimal"), ("{[1]: 2}\n", "not a scalar"), ("a: [1, 2\n", "syntax error at line"),
+], ids=["recursive", "binary", "negative octal", "sexagesimal float", "list key", "syntax"])
+def test_strict_loader_refuses_bad_yaml_text(text, says):
+    from analysis.yamlio import YamlError, load_yaml
+
+    with pytest.raises(YamlError) as exc:
+        load_yaml(text, "t.yaml")
+    assert says in str(exc.value) and str(exc.value).startswith("t.yaml: ") and "\n" not in str(exc.value)
+
+
+def _in_process(main, capsys, *argv):
+    """(exit code, stdout, stderr) of a command line's ``main(argv)`` called in this process."""
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:  # argparse
+        code = exc.code
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err
+    return code, out, err.strip()
+
+
+def _analysis_cli(capsys, *argv):
+    from analysis import cli
+
+    return _in_process(cli.main, capsys, *argv)
+
+
+BAD_SCENE_TEXT = [("omega given twice", "omega: 0.9\nomega: 1.0\n", "duplicate key 'omega'"),
+                  ("omega: 1:30", "omega: 1:30\n", "sexagesimal"),
+                  ("reference: [1, 2]", "reference: [1, 2]\n", "a mapping of reference settings"),
+                  ("omega: 1.0e-310", "omega: 1.0e-310\n", "period")]
+
+
+@pytest.mark.parametrize("what, text, says", BAD_SCENE_TEXT, ids=[c[0] for c in BAD_SCENE_TEXT])
+def test_bad_scene_file_content_is_refused(tmp_path, capsys, what, text, says):
+    (tmp_path / "s.yaml").write_text(text)
+    code, out, err = _analysis_cli(capsys, "reference", "--scene", tmp_path / "s.yaml")
+    assert code == 2 and out == "" and "\n" not in err and says in err, err
+
+
+IGNORED = [(["reference", "--regularization", "cluster", "--tc", "0.5"], "--tc"),
+           (["reference", "--regularization", "tc", "--v-stick", "1e-3"], "--v-stick"),
+           (["reference", "--dt", "1e-3"], "--dt"),
+           (["reference", "--method", "stepped", "--regularization", "tc"], "--regularization"),
+           (["reference", "--width", "50"], "--width"), (["lammps", "--width", "50"], "--width"),
+           (["lammps", "--dt", "60"], "unrecognized arguments: --dt"),
+           (["reference", "--meas", "5"], "unrecognized arguments: --meas")]
+
+
+@pytest.mark.parametrize("args, says", IGNORED, ids=[" ".join(a) for a, _ in IGNORED])
+def test_ignored_or_abbreviated_option_is_refused(tmp_path, capsys, args, says):
+    code, out, err = _analysis_cli(capsys, *args, "--N", "8", "--measure", "1", "--transient", "0")
+    assert code == 2 and out == "" and "\n" not in err and says in err, err
+    assert os.listdir(tmp_path) == []
+
+
+def test_non_ascii_lammps_workdir_is_refused_up_front(tmp_path, capsys):
+    wd = tmp_path / "caf\u00e9 \u00a9"
+    code, _, err = _analysis_cli(capsys, "lammps", "--N", "8", "--measure", "1", "--transient", "0",
+                                 "--workdir", wd)
+    assert code == 2 and "\n" not in err and "ASCII" in err and not wd.exists(), err
+
+
+def _q2d(capsys, *argv):
+    from analysis.quasi2d.cli import main
+
+    return _in_process(main, capsys, *argv)
+
+
+def test_quasi2d_compare_out_that_is_no_folder_is_refused(tmp_path, capsys):
+    fifo, plain = tmp_path / "fifo", tmp_path / "plain"
+    os.mkfifo(fifo)
+    plain.write_text("x")
+    for out in ("/dev/full", fifo, plain, plain / "below"):
+        code, _, err = _q2d(capsys, "compare", "--points", "1.0:3.0", "--out", out, "--no-1d")
+        assert code == 2 and "\n" not in err and "--out" in err, err
+    assert sorted(os.listdir(tmp_path)) == ["fifo", "plain"] and plain.read_text() == "x"
+
+
+def test_quasi2d_bad_config_is_refused(tmp_path, capsys):
+    listed, dup = tmp_path / "list.yaml", tmp_path / "dup.yaml"
+    listed.write_text("- 1\n")
+    dup.write_text("quasi2d_dispersion: {}\nquasi2d_dispersion: {}\n")
+    for cfg, says in ((listed, "a list"), (dup, "duplicate key"), (tmp_path / "none.yaml", "No such file")):
+        code, _, err = _q2d(capsys, "plan", "--config", cfg)
+        assert code == 2 and "\n" not in err and says in err, err
+        code, _, err = _q2d(capsys, "dispersion-report", "--config", cfg, "--out", tmp_path / "rep",
+                            "--readme", REPO / "README.md", "--points", tmp_path)
+        assert code == 2 and "\n" not in err and says in err, err
+    assert not (tmp_path / "rep").exists()
+
+
+def test_quasi2d_dispersion_report_with_a_bad_readme_is_refused_before_writing(tmp_path, capsys):
+    (tmp_path / "no_marker.md").write_text("# a README without the marker\n")
+    for readme, says in (("nope.md", "No such file"), (tmp_path / "no_marker.md", "marker"), ("/dev/zero", "device")):
+        code, _, err = _q2d(capsys, "dispersion-report", "--config", REPO / "config.yaml", "--readme", readme,
+                            "--out", tmp_path / "rep", "--points", REPO / "studies" / "quasi2d_dispersion" / "points")
+        assert code == 2 and "\n" not in err and says in err and "--readme" in err, err
+        assert not (tmp_path / "rep").exists()  # no dispersion.csv, no figures
+
+
+def test_quasi2d_resummarize_with_a_missing_cell_or_a_garbled_summary_is_refused(tmp_path, capsys):
+    from analysis.quasi2d.cli import _section
+    from analysis.quasi2d.dispersion import plan
+
+    point = plan(_section(str(REPO / "config.yaml")))[0].id
+    out = tmp_path / "out"
+    args = ["resummarize", "--point", point, "--config", REPO / "config.yaml", "--out", out]
+    code, _, err = _q2d(capsys, *args, "--cell", tmp_path / "no_cell")
+    assert code == 2 and "\n" not in err and "--cell" in err and "result.json" in err, err
+    cell = tmp_path / "cell"
+    cell.mkdir()
+    (cell / "result.json").write_text("{}")
+    (cell / "surface.npz").write_bytes(b"")
+    out.mkdir()
+    (out / "summary.json").write_text('{"commit": "abc", "predic')
+    code, _, err = _q2d(capsys, *args, "--cell", cell)
+    assert code == 2 and "\n" not in err and "summary.json" in err, err
+    assert (out / "summary.json").read_text() == '{"commit": "abc", "predic'  # left as it was

@@ -2,6 +2,8 @@
 numerics (analysis.maps).  Pure Python: no Snakemake, no solver runs."""
 from __future__ import annotations
 
+import hashlib
+
 import json
 import math
 import os
@@ -287,29 +289,47 @@ def test_batch_token_changes_only_after_a_failure_or_a_damaged_record(tmp_path):
     assert C.failure_history(q) == ["0001", "0002"]
 
 
-def test_check_campaign_moves_damaged_records_and_reports_them(tmp_path):
+def test_check_campaign_reads_only_and_gives_the_token_the_batch_job_leaves(tmp_path):
+    """check_campaign (every Snakemake parse) moves nothing; the token it gives a batch with damaged
+    records is the one the batch has after its first step has moved them aside, so the batch runs
+    once."""
     c = cfg(grids=[{"name": "g", "N": 8, "omega": [1.0, 1.1, 1.2], "a": 2.0}])
     camp = C.load_campaign(c, SCHEMA)
     ids = [r.scene_id for r in camp.rows]
     scenes = {r.scene_id: r.scene for r in camp.rows}
     cdir = tmp_path / "t"
+    key = "reference-000000000000"
     for r in camp.rows:
         C.write_json_atomic(cdir / r.scene_id / "result.json", _record(r.scene, "ok", r.scene_id))
-    batches = [("reference-000000000000", ids)]
-    C.write_json_atomic(cdir / "batches" / "reference-000000000000" / "manifest.json", {"scenes": []})
+    listing = {sid: {"file_sha256": hashlib.sha256((cdir / sid / "result.json").read_bytes()).hexdigest()}
+               for sid in ids}
+    C.records.write_listing(cdir / "batches" / key, listing)
+    batches = [(key, ids)]
     tokens, damaged = C.check_campaign(batches, scenes, cdir)
-    assert damaged == [] and tokens == {"reference-000000000000": "new"}
+    assert damaged == [] and tokens == {key: "new"}
     (cdir / ids[0] / "result.json").write_text("{")  # truncated
     (cdir / ids[1] / "result.json").unlink()  # deleted
-    dry, dmg = C.check_campaign(batches, scenes, cdir, move=False)
-    assert {(d[0], d[1]) for d in dmg} == {(ids[0], "garbled"), (ids[1], "missing")}
-    assert (cdir / ids[0] / "result.json").exists()  # a dry run moves nothing
-    real, dmg2 = C.check_campaign(batches, scenes, cdir)
-    assert len(dmg2) == 2 and not (cdir / ids[0] / "result.json").exists()
-    assert real["reference-000000000000"] != "new"
+    edited = json.loads((cdir / ids[2] / "result.json").read_text())
+    edited["result"]["beta"] = 0.123  # an edit with its checksum recomputed: valid, but not what the batch wrote
+    edited["physics_sha256"] = C.physics_checksum(edited)
+    C.write_json_atomic(cdir / ids[2] / "result.json", edited)
+    before = sorted(p for p in tmp_path.rglob("*"))
+    pending, dmg = C.check_campaign(batches, scenes, cdir)
+    assert {(d[0], d[1]) for d in dmg} == {(ids[0], "garbled"), (ids[1], "missing"), (ids[2], "changed")}
+    assert sorted(p for p in tmp_path.rglob("*")) == before  # nothing moved or written
+    assert pending[key] != "new" and C.check_campaign(batches, scenes, cdir)[0] == pending
+    for sid, problem, detail in dmg:  # what the batch job does first
+        C.quarantine(cdir / sid / "result.json", problem, detail)
+    assert [d[1] for d in C.check_campaign(batches, scenes, cdir)[1]] == ["missing"] * 3  # listed, not there
     assert list((cdir / ids[0] / "quarantine").glob("*-result.json"))  # kept, not deleted
-    # without a manifest a missing record is just not computed yet
-    (cdir / "batches" / "reference-000000000000" / "manifest.json").unlink()
+    for r in camp.rows:  # ... then it recomputes them and lists what it wrote
+        C.write_json_atomic(cdir / r.scene_id / "result.json", _record(r.scene, "ok", r.scene_id))
+    C.records.write_listing(cdir / "batches" / key, {
+        sid: {"file_sha256": hashlib.sha256((cdir / sid / "result.json").read_bytes()).hexdigest()} for sid in ids})
+    after, dmg2 = C.check_campaign(batches, scenes, cdir)
+    assert dmg2 == [] and after == pending  # the token the batch ran with: it is not rerun again
+    # a batch that never finished (no listing): a missing record is just not computed yet
+    (cdir / "batches" / key / "checksums.json").unlink()
     assert C.check_campaign(batches, scenes, cdir)[1] == []
 
 

@@ -4,6 +4,8 @@ progress lines and counts, resume (only missing / invalid / failed records are c
 scene that cannot even be read not losing its batch-mates, trajectories, output redirection."""
 from __future__ import annotations
 
+import hashlib
+
 import contextlib
 import json
 import os
@@ -274,9 +276,11 @@ def test_resume_computes_only_missing_and_invalid_records(tmp_path, stub, capfd)
     err = capfd.readouterr().err
     assert "  reference/w1.1: record moved aside (garbled: not JSON" in err
     assert "  reference/w1.3: record moved aside (tampered: " in err
-    assert "w1.2: record moved aside" not in err  # a missing record has nothing to move
+    assert "w1.2: record moved aside" not in err  # a missing record has nothing to move ...
+    assert "  reference/w1.2: record missing (missing: no file " in err  # ... but its batch had listed it
     assert len(R.quarantine_history(tmp_path / "reference/w1.1" / "result.json")) == 1
-    assert R.quarantine_history(tmp_path / "reference/w1.2" / "result.json") == []
+    assert len(R.quarantine_history(tmp_path / "reference/w1.2" / "result.json")) == 1  # the reason only
+    assert not list((tmp_path / "reference/w1.2" / "quarantine").glob("*-result.json"))
     for it in items:
         assert R.read_result(tmp_path / it["scene_id"] / "result.json", Scene.from_dict(it["scene"]))
 
@@ -290,18 +294,22 @@ def test_a_stale_record_is_moved_aside_and_recomputed(tmp_path, stub):
     assert R.read_result(tmp_path / "reference/w1.0" / "result.json")["scene"]["seed"] == 2
 
 
-def test_needs_run(tmp_path, stub, monkeypatch):
+def test_classify_against_the_batch_listing(tmp_path, stub, monkeypatch):
+    """The one rule of the parse-time check and of a batch's first step (records.classify)."""
     s = Scene.from_dict(scene_dict())
     p = tmp_path / "r.json"
-    assert E.needs_run(p, s, "x", True) == (True, "missing", f"no file {p}")
-    E.execute_scene(s.to_dict(), p, scene_id="x", progress=False, repo=tmp_path)
-    assert E.needs_run(p, s, "x", True) == (False, None, "")
-    assert E.needs_run(p, s, "y", True)[:2] == (True, "stale")
-    monkey = Stub(fail={s.omega})
-    monkeypatch.setitem(RUN.SOLVERS, "reference", monkey)
-    E.execute_scene(s.to_dict(), p, scene_id="x", progress=False, repo=tmp_path)
-    assert E.needs_run(p, s, "x", True) == (True, None, "retry of a failed scene")
-    assert E.needs_run(p, s, "x", False) == (False, None, "")
+    assert R.classify(p, s, "x", {}) == (None, None, "", None)  # not computed yet
+    assert R.classify(p, s, "x", {"x": {}})[:3] == (None, "missing", f"no file {p}")  # its batch had written it
+    rec = E.execute_scene(s.to_dict(), p, scene_id="x", progress=False, repo=tmp_path)
+    digest = hashlib.sha256(p.read_bytes()).hexdigest()
+    assert R.classify(p, s, "x", {}) == (rec, None, "", digest)
+    assert R.classify(p, s, "x", {"x": {"file_sha256": digest}}) == (rec, None, "", digest)
+    assert R.classify(p, s, "y", {})[1] == "stale"
+    other = {"x": {"file_sha256": "0" * 64}}
+    assert R.classify(p, s, "x", other)[:2] == (None, "changed")
+    old_manifest = {"x": {"physics_sha256": "0" * 64}}  # a listing from an older batch manifest
+    assert R.classify(p, s, "x", old_manifest)[:2] == (None, "changed")
+    assert R.classify(p, s, "x", {"x": {"physics_sha256": rec["physics_sha256"]}})[1] is None
 
 
 def test_a_scene_that_cannot_be_read_does_not_lose_its_batch_mates(tmp_path, stub, capfd):

@@ -143,7 +143,7 @@ def test_missing_and_unreadable(tmp_path):
     d = tmp_path / "dir" / "result.json"
     d.mkdir(parents=True)  # a directory where the file should be: an OSError other than "not found"
     rec, problem, detail = R.inspect_record(d)
-    assert (rec, problem) == (None, "unreadable") and detail.startswith("IsADirectoryError: ")
+    assert (rec, problem, detail) == (None, "unreadable", "a folder, not a regular file")
 
 
 @pytest.mark.parametrize("raw, kind", [(b"\xff\xfe\x00", "UnicodeDecodeError"), (b'{"a": ', "JSONDecodeError")])
@@ -223,7 +223,7 @@ def test_quarantine_moves_the_record_and_writes_why(tmp_path):
     p = written(tmp_path, ok_record())
     before = p.read_bytes()
     reason = R.quarantine(p, "garbled", "not JSON")
-    m = re.fullmatch(f"({STAMP})-reason.json", reason.name)
+    m = re.fullmatch(f"({STAMP})-garbled-reason.json", reason.name)
     assert m and reason.parent == p.parent / "quarantine"
     moved = p.parent / "quarantine" / f"{m.group(1)}-result.json"
     assert not p.exists() and moved.read_bytes() == before
@@ -278,16 +278,19 @@ def test_batch_token_is_new_until_something_is_rerun_and_then_a_hash_of_the_hist
     parts = [f"{q}|0001|"]
     assert tok == "rerun-" + hashlib.sha1("\n".join(parts).encode()).hexdigest()[:16]
     assert R.batch_token([q, p]) == tok  # the order of the scenes does not matter
-    reason = R.quarantine(p, "garbled", "x")
-    stamp = reason.name[: -len("-reason.json")]
-    both = sorted([f"{q}|0001|", f"{p}||{stamp}"])
+    R.quarantine(p, "garbled", "x")  # a reason counts by its problem, so a pending one counts the same
+    both = sorted([f"{q}|0001|", f"{p}||garbled"])
     assert R.batch_token([q, p]) == "rerun-" + hashlib.sha1("\n".join(both).encode()).hexdigest()[:16]
     assert R.batch_token([p, q], pending={str(q): "stale"}) == "rerun-" + hashlib.sha1(
-        "\n".join(sorted([f"{q}|0001|pending-stale", f"{p}||{stamp}"])).encode()).hexdigest()[:16]
+        "\n".join(sorted([f"{q}|0001|stale", f"{p}||garbled"])).encode()).hexdigest()[:16]
     assert R.batch_token([p], pending={str(q): "stale"}) == "rerun-" + hashlib.sha1(
-        f"{p}||{stamp}".encode()).hexdigest()[:16]  # pending of a path not in the batch: ignored
-    again = R.quarantine(p, "missing", "y").name[: -len("-reason.json")]
-    assert R.batch_token([p]) == "rerun-" + hashlib.sha1(f"{p}||{stamp},{again}".encode()).hexdigest()[:16]
+        f"{p}||garbled".encode()).hexdigest()[:16]  # pending of a path not in the batch: ignored
+    ahead = R.batch_token([p], pending={str(p): "missing"})
+    R.quarantine(p, "missing", "y")
+    assert R.batch_token([p]) == ahead == "rerun-" + hashlib.sha1(f"{p}||garbled,missing".encode()).hexdigest()[:16]
+    (p.parent / "quarantine" / "20200101T000000-000000001-1-reason.json").write_text("{}")  # of an older version
+    assert R.batch_token([p]) == "rerun-" + hashlib.sha1(
+        f"{p}||20200101T000000-000000001-1,garbled,missing".encode()).hexdigest()[:16]  # by its stamp, oldest first
 
 
 def test_without_retries_the_latest_failure_does_not_count(tmp_path):
@@ -315,7 +318,7 @@ def test_attempt_token_of_a_trajectory(tmp_path):
 # --------------------------------------------------------------------------- check_campaign
 
 
-def test_check_campaign_inspects_moves_and_tokens(tmp_path):
+def test_check_campaign_inspects_reads_only_and_tokens(tmp_path):
     s1, s2, s3 = scene(), scene(omega=1.0), scene(omega=1.1)
     scenes = {"r/1": s1, "r/2": s2, "r/3": s3, "r/4": s1.replace(seed=4)}
     cdir = tmp_path / "c"
@@ -324,28 +327,24 @@ def test_check_campaign_inspects_moves_and_tokens(tmp_path):
     (cdir / "r/3").mkdir(parents=True)
     (cdir / "r/3" / "result.json").write_text("{")  # garbled
     batches = [("reference-a", ["r/1", "r/2"]), ("reference-b", ["r/3", "r/4"])]
-    dry_tokens, dry = R.check_campaign(batches, scenes, cdir, move=False)
-    assert [(d[0], d[1]) for d in dry] == [("r/2", "stale"), ("r/3", "garbled")]
-    assert (cdir / "r/2" / "result.json").exists() and not (cdir / "r/2" / "quarantine").exists()
-    assert dry_tokens["reference-a"] == "rerun-" + hashlib.sha1(
-        f"{cdir / 'r/2' / 'result.json'}||pending-stale".encode()).hexdigest()[:16]
     tokens, damaged = R.check_campaign(batches, scenes, cdir)
-    assert damaged == dry
-    reasons = [json.loads(x.read_text()) for x in sorted((cdir / "r/2" / "quarantine").glob("*-reason.json"))]
-    assert [(x["problem"], x["detail"]) for x in reasons] == [("stale", dry[0][2])]
-    assert not (cdir / "r/2" / "result.json").exists() and not (cdir / "r/3" / "result.json").exists()
+    assert [(d[0], d[1]) for d in damaged] == [("r/2", "stale"), ("r/3", "garbled")]
+    assert (cdir / "r/2" / "result.json").exists() and not (cdir / "r/2" / "quarantine").exists()
+    assert tokens["reference-a"] == "rerun-" + hashlib.sha1(
+        f"{cdir / 'r/2' / 'result.json'}||stale".encode()).hexdigest()[:16]
     assert set(tokens) == {"reference-a", "reference-b"} and all(t.startswith("rerun-") for t in tokens.values())
     # a record of the right scene under another scene's identifier is stale too
     write_json_atomic(cdir / "r/5" / "result.json", ok_record(s1, "r/1"))
     scenes["r/5"] = s1
-    _, d5 = R.check_campaign([("reference-d", ["r/5"])], scenes, cdir, move=False)
+    _, d5 = R.check_campaign([("reference-d", ["r/5"])], scenes, cdir)
     assert [(x[0], x[1]) for x in d5] == [("r/5", "stale")]
-    # r/4 has no record and its batch no manifest: not computed yet, nothing to report
+    # r/4 has no record and its batch no listing: not computed yet, nothing to report
     assert R.check_campaign([("reference-c", ["r/4"])], scenes, cdir) == ({"reference-c": "new"}, [])
-    write_json_atomic(cdir / "batches" / "reference-c" / "manifest.json", {})
+    write_json_atomic(cdir / "batches" / "reference-c" / "manifest.json",  # a manifest of an older version
+                      {"scenes": [{"scene_id": "r/4", "status": "ok", "physics_sha256": "0" * 64}]})
     t, d = R.check_campaign([("reference-c", ["r/4"])], scenes, cdir)
     assert [(x[0], x[1]) for x in d] == [("r/4", "missing")]
-    assert R.quarantine_history(cdir / "r/4" / "result.json") and t["reference-c"].startswith("rerun-")
+    assert not R.quarantine_history(cdir / "r/4" / "result.json") and t["reference-c"].startswith("rerun-")
 
 
 def test_attempt_token_names_the_latest_of_many_failures(tmp_path):
@@ -361,7 +360,7 @@ def test_check_campaign_looks_past_a_scene_not_yet_computed(tmp_path):
     cdir = tmp_path / "c"
     (cdir / "r/2").mkdir(parents=True)
     (cdir / "r/2" / "result.json").write_text("{")  # r/1 not computed yet, r/2 garbled
-    _, damaged = R.check_campaign([("reference-a", ["r/1", "r/2"])], scenes, cdir, move=False)
+    _, damaged = R.check_campaign([("reference-a", ["r/1", "r/2"])], scenes, cdir)
     assert [(d[0], d[1]) for d in damaged] == [("r/2", "garbled")]
 
 

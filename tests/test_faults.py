@@ -395,3 +395,104 @@ def test_sigkill_leaves_a_lock_that_unlock_removes(tmp_path):
     assert unlock.returncode == 0, unlock.stderr[-2000:]
     dry = run_snakemake(tmp_path, CONFIGS / "tiny.yaml", "--cores", "1", "-n", timeout=300)
     assert dry.returncode == 0 and "LockException" not in dry.stdout + dry.stderr
+
+
+# --------------------------------------------------------------------------- damaged records (issue 26)
+
+
+def _batch_of(tmp_path, n=3):
+    from analysis.scene import Scene
+
+    scenes = [{"scene_id": f"reference/w{w}", "scene": Scene.from_dict(
+        {"N": 8, "omega": w, "a": 2.0, "transient": 1, "measure": 2, "samples_per_period": 10}).to_dict()}
+        for w in (0.9, 1.0, 1.1)[:n]]
+    root = tmp_path / "results" / "c"
+    return scenes, root, root / "batches" / "reference-000000000000" / "manifest.json"
+
+
+def _fifo(p):
+    p.unlink()
+    os.mkfifo(p)
+
+
+def _dev_zero(p):
+    p.unlink()
+    p.symlink_to("/dev/zero")
+
+
+def _sparse(p):
+    with open(p, "r+b") as fh:
+        fh.truncate(3 * 10**9)
+
+
+def _edited(p):
+    import json
+
+    from analysis.campaign.records import physics_checksum
+
+    rec = json.loads(p.read_text())
+    rec["result"]["beta"], rec["result"]["regime"] = 0.123456, "T"
+    rec["physics_sha256"] = physics_checksum(rec)  # valid, but not the record its batch wrote
+    p.write_text(json.dumps(rec))
+
+
+def _quarantine_is_a_file(p):
+    p.write_text("{")
+    (p.parent / "quarantine").write_text("a file")
+
+
+def _scene_folder_is_a_file(p):
+    shutil.rmtree(p.parent)
+    p.parent.write_text("a file")
+
+
+def _deleted(p):
+    p.unlink()
+
+
+DAMAGE = {"fifo": (_fifo, "unreadable", "FIFO"), "symlink to /dev/zero": (_dev_zero, "unreadable", "character device"),
+          "sparse 3 GB": (_sparse, "unreadable", "3 GB, over the limit"),
+          "edited with its checksum": (_edited, "changed", "not the one its batch wrote"),
+          "quarantine is a file": (_quarantine_is_a_file, "garbled", "not JSON"),
+          "scene folder is a file": (_scene_folder_is_a_file, "unreadable", "NotADirectoryError"),
+          "deleted after its batch": (_deleted, "missing", "no file")}
+
+
+@pytest.mark.parametrize("what", list(DAMAGE))
+def test_damaged_record_is_found_read_only_then_moved_aside_by_its_batch_and_recomputed(tmp_path, what):
+    """The parse-time check reads only (bounded: never a hang or a MemoryError) and gives the
+    batch the token it will have after its job; the job moves the record aside first, with its
+    reason, and recomputes it alone."""
+    import hashlib
+    import json
+
+    from analysis.campaign import check_campaign, read_result, run_batch
+    from analysis.campaign.records import read_listing
+    from analysis.scene import Scene
+
+    damage, problem, says = DAMAGE[what]
+    scenes, root, manifest = _batch_of(tmp_path)
+    run_batch(scenes, root, manifest, campaign="c", batch="b", repo=REPO)
+    target = root / scenes[1]["scene_id"] / "result.json"
+    keep = {s["scene_id"]: (root / s["scene_id"] / "result.json").read_bytes() for s in scenes if s is not scenes[1]}
+    damage(target)
+    batches = [("reference-000000000000", [s["scene_id"] for s in scenes])]
+    objs = {s["scene_id"]: Scene.from_dict(s["scene"]) for s in scenes}
+    listing = sorted((str(p), p.is_symlink()) for p in tmp_path.rglob("*"))
+    token, damaged = check_campaign(batches, objs, root)
+    assert [(d[0], d[1]) for d in damaged] == [(scenes[1]["scene_id"], problem)] and says in damaged[0][2]
+    assert sorted((str(p), p.is_symlink()) for p in tmp_path.rglob("*")) == listing  # nothing moved
+    summary = run_batch(scenes, root, manifest, campaign="c", batch="b", repo=REPO)
+    assert (summary["computed"], summary["kept"]) == (1, 2)
+    rec = read_result(target, objs[scenes[1]["scene_id"]])
+    assert rec is not None and rec["result"]["beta"] != 0.123456
+    for sid, raw in keep.items():
+        assert (root / sid / "result.json").read_bytes() == raw  # batch-mates untouched
+    (reason,) = (target.parent / "quarantine").glob(f"*-{problem}-reason.json")
+    assert json.loads(reason.read_text())["problem"] == problem
+    aside = list(target.parent.glob("quarantine.*.not-a-folder")) + list(
+        target.parent.parent.glob(f"{target.parent.name}.*.not-a-folder"))
+    assert [x.read_text() for x in aside] == (["a file"] if "is a file" in what else [])  # renamed, kept
+    assert check_campaign(batches, objs, root) == (token, [])  # the token it ran with: it runs once
+    listed = read_listing(manifest.parent)[scenes[1]["scene_id"]]
+    assert listed["file_sha256"] == hashlib.sha256(target.read_bytes()).hexdigest()

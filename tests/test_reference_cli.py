@@ -33,7 +33,7 @@ def test_the_contract_command_prints_one_json_object():
 
 def test_optional_flags_and_the_readable_table():
     p = cli("--N", "8", "--transient", "2", "--measure", "5", "--method", "stepped", "--dt", "2e-3",
-            "--initial", "random", "--tc", "1e-3")
+            "--initial", "random")
     assert p.returncode == 0, p.stderr
     assert "reference/stepped" in p.stdout and "beta" in p.stdout and "bead" in p.stdout
     p = cli("--N", "8", "--transient", "2", "--measure", "5", "--regularization", "cluster",

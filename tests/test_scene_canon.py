@@ -350,16 +350,15 @@ def test_read_yaml_mapping_of_each_kind_of_file(tmp_path):
 
 
 def test_unreadable_yaml_file_names_the_reason(tmp_path, monkeypatch):
-    from pathlib import Path
-
+    import analysis.yamlio
     from analysis.scene import read_yaml_mapping
 
     p = tmp_path / "s.yaml"
     p.write_text("N: 12\n")
 
-    def denied(self, *a, **k):
+    def denied(*a, **k):  # the one reader of YAML files (analysis.io.read_bytes_bounded) is refused
         raise PermissionError(13, "Permission denied")
-    monkeypatch.setattr(Path, "read_text", denied)
+    monkeypatch.setattr(analysis.yamlio, "read_bytes_bounded", denied)
     with pytest.raises(SceneError) as exc:
         read_yaml_mapping(p, "scene")
     assert exc.value.allowed == "a readable YAML file (Permission denied)"
@@ -377,8 +376,3 @@ def test_yaml_text_error_gives_line_and_column():
     assert exc.value.field == "yaml"
     assert exc.value.allowed == f"valid YAML (syntax error at line 3, column 1: {raw.value.problem})"
     assert raw.value.problem  # what YAML found wrong, in its words
-    from analysis.scene import _yaml_problem
-
-    class Bare(Exception):
-        pass
-    assert _yaml_problem(Bare()) == "syntax error: Bare"

@@ -8,6 +8,11 @@
   disk is complete, none is recomputed (same mtime, one attempt in its log).
 * Damaged records (truncated, deleted, a deleted scene folder, hand-edited) are moved
   aside with the reason and recomputed, alone, on the next start.
+* Snakemake commands that run no job (--unlock, --summary, --list-rules, --touch, -n and an
+  abbreviation of --dry-run) leave the results tree as it was, byte for byte, even with damaged
+  records in it; the next real run moves those aside and recomputes them (issue 26): a record that
+  is a FIFO, a symlink to /dev/zero or a sparse 3 GB file, one edited with its checksum recomputed
+  (the table must not show it), a scene folder replaced by a file, a quarantine that is a file.
 """
 from __future__ import annotations
 
@@ -184,7 +189,7 @@ def test_damaged_records_are_moved_aside_and_recomputed_alone(tmp_path):
     proc = _damage_run(tmp_path, cfg, 2)
     assert proc.returncode == 0, proc.stderr[-3000:]
     out = proc.stdout + proc.stderr
-    assert "2 record(s) moved aside" in out and "garbled" in out and "missing" in out
+    assert "2 record(s) to be moved aside and recomputed" in out and "garbled" in out and "missing" in out
     assert _last_run_counts(root) == (2, 1)  # the two damaged ones; the failed one kept (retry off)
     after = _results(root)
     for p, m in before.items():
@@ -216,3 +221,104 @@ def test_damaged_records_are_moved_aside_and_recomputed_alone(tmp_path):
     assert df.loc[df["status"] == "ok", "beta"].ne(0.5).all()
     again = run_snakemake(tmp_path, cfg, "--cores", "2", "--dry-run", "--config", "retry_failed=False", timeout=300)
     assert "Nothing to be done" in again.stdout + again.stderr, again.stdout[-3000:]
+
+
+def _tree(root: Path) -> dict:
+    """Every path under ``root`` with its type, mode and size, and the content of the small
+    regular files (symlinks not followed, FIFOs not opened, big files not read)."""
+    import hashlib
+    import os
+    import stat
+
+    out = {}
+    for dirpath, dirs, files in os.walk(root):
+        for name in dirs + files:
+            p = Path(dirpath) / name
+            st = p.lstat()
+            what = (stat.S_IFMT(st.st_mode), stat.S_IMODE(st.st_mode), st.st_size)
+            if stat.S_ISLNK(st.st_mode):
+                what += (os.readlink(p),)
+            elif stat.S_ISREG(st.st_mode) and st.st_size < 2**20:
+                what += (hashlib.sha256(p.read_bytes()).hexdigest(),)
+            out[str(p.relative_to(root))] = what
+    return out
+
+
+def test_commands_that_run_no_job_move_nothing_and_a_run_recomputes_damaged_records(tmp_path):
+    import os
+
+    import yaml
+
+    from analysis.campaign import cli as campaign_cli
+    from analysis.campaign.records import physics_checksum
+
+    cfg = yaml.safe_load((CONFIGS / "fail.yaml").read_text())
+    cfg["campaign"] = "ro"
+    cfg["grids"] = [{"name": "fine", "omega": [0.9, 1.0, 1.1, 1.2, 1.3], "a": 2.0}]
+    config = tmp_path / "ro.yaml"
+    config.write_text(yaml.safe_dump(cfg))
+    off = ("--config", "retry_failed=False")
+    first = run_snakemake(tmp_path, config, "--cores", "2", *off, timeout=600)
+    assert first.returncode == 0, first.stderr[-3000:]
+    root = tmp_path / "results" / "ro"
+    df = pd.read_csv(root / "campaign.csv")
+    ids = list(df["scene_id"])
+    assert len(ids) == 5 and (df["status"] == "ok").all()
+    fifo, zero, sparse, edited, folder = (root / sid / "result.json" for sid in ids)
+    fifo.unlink()
+    os.mkfifo(fifo)
+    zero.unlink()
+    zero.symlink_to("/dev/zero")
+    with open(sparse, "r+b") as fh:
+        fh.truncate(3 * 10**9)
+    rec = json.loads(edited.read_text())
+    rec["result"]["beta"], rec["result"]["regime"] = 0.123456, "T"
+    rec["physics_sha256"] = physics_checksum(rec)  # a careful edit: valid, but not what its batch wrote
+    edited.write_text(json.dumps(rec))
+    (edited.parent / "quarantine").write_text("not a folder")
+    import shutil
+
+    shutil.rmtree(folder.parent)
+    folder.parent.write_text("a file where the scene folder was")
+
+    before = _tree(tmp_path / "results")
+    for args in (["--unlock"], ["--summary"], ["--list-rules"], ["--touch", "--cores", "1"], ["--dryr"], ["-n"]):
+        proc = run_snakemake(tmp_path, config, *args, *off, timeout=300)
+        assert proc.returncode == 0, (args, proc.stderr[-3000:])
+        assert _tree(tmp_path / "results") == before, args  # nothing moved, written or deleted
+    out = proc.stdout + proc.stderr  # what -n says
+    assert "5 record(s) to be moved aside" in out and "a FIFO (named pipe), not a regular file" in out
+    assert "a character device, not a regular file" in out and "3 GB, over the limit" in out
+    assert "changed: the file is not the one its batch wrote" in out and "NotADirectoryError" in out
+
+    # the table made from whatever is there says which record is not its batch's, never its value
+    assert campaign_cli.main([str(config), "--aggregate", str(tmp_path / "results")]) == 0
+    crash = pd.read_csv(root / "campaign.csv").set_index("scene_id")
+    assert crash.loc[ids[3], "status"] == "invalid" and crash.loc[ids[3], "error"].startswith("changed: ")
+    assert pd.isna(crash.loc[ids[3], "beta"])
+
+    run = run_snakemake(tmp_path, config, "--cores", "2", *off, timeout=600)
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    df = pd.read_csv(root / "campaign.csv").set_index("scene_id")
+    assert (df["status"] == "ok").all() and df["beta"].notna().all()
+    for sid, problem in zip(ids, ["unreadable", "unreadable", "unreadable", "changed", "unreadable"]):
+        p = root / sid / "result.json"
+        got = read_result(p)
+        assert got is not None and got["result"]["beta"] == df.loc[sid, "beta"], sid  # the table is the record
+        reasons = list((p.parent / "quarantine").glob(f"*-{problem}-reason.json"))
+        assert len(reasons) == 1, (sid, sorted(x.name for x in p.parent.rglob("*")))
+    assert df.loc[ids[3], "beta"] != 0.123456
+    moved = list((edited.parent / "quarantine").glob("*-result.json"))
+    assert len(moved) == 1 and json.loads(moved[0].read_text())["result"]["beta"] == 0.123456  # kept
+    assert [x.read_text() for x in edited.parent.glob("quarantine.*.not-a-folder")] == ["not a folder"]
+    assert [x.read_text() for x in folder.parent.parent.glob(folder.parent.name + ".*.not-a-folder")] == [
+        "a file where the scene folder was"]
+    assert stat_is_fifo(next((fifo.parent / "quarantine").glob("*-result.json")))
+    again = run_snakemake(tmp_path, config, "-n", *off, timeout=300)
+    assert "Nothing to be done" in again.stdout + again.stderr, again.stdout[-3000:]
+
+
+def stat_is_fifo(p: Path) -> bool:
+    import stat
+
+    return stat.S_ISFIFO(p.lstat().st_mode)

@@ -40,9 +40,9 @@ def _err(path, value, allowed):
 
 @functools.lru_cache(maxsize=None)
 def _full_schema() -> dict:
-    import yaml
+    from ..yamlio import read_yaml
 
-    return yaml.safe_load(SCHEMA_PATH.read_text())
+    return read_yaml(SCHEMA_PATH)
 
 
 def section_schema() -> dict:
@@ -60,9 +60,9 @@ def check_section(section: Mapping) -> None:
 
 @functools.lru_cache(maxsize=None)
 def _config_yaml_section() -> dict:
-    import yaml
+    from ..yamlio import read_yaml
 
-    data = yaml.safe_load(CONFIG_PATH.read_text()) or {}
+    data = read_yaml(CONFIG_PATH) or {}
     sec = data.get("accuracy") if isinstance(data, Mapping) else None
     if not isinstance(sec, Mapping):
         raise _err("", sec, f"an accuracy section in {CONFIG_PATH}")

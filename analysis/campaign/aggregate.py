@@ -1,7 +1,9 @@
 """Aggregation: one row per scene of a campaign from the records on disk, and the per-bead
-profiles.  Every record is read through :func:`.records.inspect_record`, so a row says ``ok``
-or ``failed`` only for a valid record that is there; otherwise ``missing``, ``stale`` or
-``invalid`` (with the reason).  No Snakemake in here.
+profiles.  Every record is read through :func:`.records.classify`, so a row says ``ok``
+or ``failed`` only for a valid record that is there and is the one its batch listed; otherwise
+``missing``, ``stale`` or ``invalid`` (with the reason: a record changed after its batch is
+``invalid`` with ``changed: ...``, so a table never shows a value its batch did not write).
+No Snakemake in here.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from .grid import COLUMNS, Campaign
-from .records import inspect_record
+from .records import LISTING, classify, read_listing
 
 #: Columns of the aggregated campaign CSV, in order (then every scene column).
 RESULT_COLUMNS = (
@@ -27,6 +29,23 @@ PHYSICS_KEYS = ("method", "regime", "beta", "beta_err", "beta_stat_err", "beta_t
 
 def result_path(results_root: str | Path, campaign: str, scene_id: str) -> Path:
     return Path(results_root) / campaign / scene_id / "result.json"
+
+
+def campaign_listing(cdir: str | Path) -> dict[str, dict]:
+    """scene id -> its listed checksums, from every batch of the campaign folder (a scene listed
+    by two batches, of the local and the cluster plan: the newer listing)."""
+    found = []
+    for d in Path(cdir).glob("batches/*"):
+        for name in (LISTING, "manifest.json"):
+            try:
+                found.append(((d / name).stat().st_mtime_ns, d))
+                break
+            except OSError:
+                continue
+    out: dict[str, dict] = {}
+    for _, d in sorted(found):
+        out.update(read_listing(d))
+    return out
 
 
 def _row_of(rec: dict, row: dict, prof: list, scene_id: str) -> None:
@@ -61,9 +80,12 @@ def aggregate(camp: Campaign, results_root: str | Path = "results"):
     import pandas as pd
 
     rows, prof = [], []
+    listed = campaign_listing(Path(results_root) / camp.name)
     for r in camp.rows:
         path = result_path(results_root, camp.name, r.scene_id)
-        rec, problem, detail = inspect_record(path, r.scene, r.scene_id)
+        rec, problem, detail, _ = classify(path, r.scene, r.scene_id, listed)
+        if rec is None and problem is None:  # not computed yet
+            problem, detail = "missing", f"no file {path}"
         s = r.scene
         row: dict[str, Any] = {k: None for k in RESULT_COLUMNS}
         row.update(scene_id=r.scene_id, grids=";".join(r.grids), solver=s.solver,

@@ -43,9 +43,9 @@ def main(argv=None) -> int:
     records exist, or count the scenes done."""
     import argparse
 
-    import yaml
+    from ..yamlio import YamlError
 
-    p = argparse.ArgumentParser(prog="python -m analysis.campaign", description=main.__doc__)
+    p = argparse.ArgumentParser(prog="python -m analysis.campaign", description=main.__doc__, allow_abbrev=False)
     p.add_argument("config", help="campaign YAML (e.g. config.yaml)")
     p.add_argument("--schema", default=str(SCHEMA))
     p.add_argument("--csv", action="store_true", help="print the scene table as CSV")
@@ -59,10 +59,16 @@ def main(argv=None) -> int:
         from .batches import plan_batches
         from .grid import load_campaign
 
-        schema = args.schema if Path(args.schema).exists() else None
+        from .config import load_schema
+
+        # a schema file that does not exist: the project's; any other file must be a JSON schema
+        schema = load_schema(args.schema) if Path(args.schema).exists() else None
         config = resolve_config([args.config], schema=schema)
         camp = load_campaign(config, schema)
-    except (SceneError, OSError, yaml.YAMLError) as exc:
+    except YamlError as exc:  # names the file itself
+        print(exc, file=sys.stderr)
+        return 2
+    except (SceneError, OSError) as exc:
         print(f"{args.config}: {exc}", file=sys.stderr)
         return 2
     if args.aggregate:

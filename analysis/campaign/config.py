@@ -22,7 +22,8 @@ SCHEMA = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.
 #: The default campaign, used when no config file is given.
 DEFAULT_CONFIG = Path(__file__).resolve().parents[2] / "config.yaml"
 
-CAMPAIGN_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
+#: A campaign or grid name (used with fullmatch: "p3\n" is no name; Python's ``$`` would let it pass).
+CAMPAIGN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
 #: Folders under results/ that belong to other parts of the project: no campaign may use them.
 RESERVED_NAMES = ("accuracy", "quasi2d", "quasi2d_wide", "benchmarks", "logs")
 
@@ -47,9 +48,15 @@ def _short(value, n: int = 80) -> str:
 
 
 def load_schema(path: str | Path = SCHEMA) -> dict:
-    import yaml
+    """A JSON schema from a YAML file (read strictly): a mapping, or a one-line YamlError."""
+    from ..yamlio import read_yaml_mapping
 
-    return yaml.safe_load(Path(path).read_text())
+    data = read_yaml_mapping(path, "a mapping (a JSON schema)")
+    if not data:
+        from ..yamlio import YamlError
+
+        raise YamlError(str(path), "not_mapping", "an empty file, not a JSON schema")
+    return data
 
 
 def _path_text(parts: Iterable) -> str:
@@ -136,7 +143,7 @@ def fill_defaults(data: Any, schema: Mapping, root: Mapping | None = None) -> An
 def coerce_scalars(data: Any, schema: Mapping, root: Mapping | None = None) -> Any:
     """Snakemake's ``--config key={a: 1}`` gives nested values as strings: a string where the
     schema wants a boolean, integer or number is read as YAML (and kept if it is not one)."""
-    import yaml
+    from ..yamlio import YamlError, load_yaml
 
     root = schema if root is None else root
     node = _resolve_ref(schema, root)
@@ -149,8 +156,8 @@ def coerce_scalars(data: Any, schema: Mapping, root: Mapping | None = None) -> A
         want = sub_r.get("type") if isinstance(sub_r, Mapping) else None
         if isinstance(data[key], str) and want in ("boolean", "integer", "number"):
             try:
-                value = yaml.safe_load(data[key])
-            except yaml.YAMLError:
+                value = load_yaml(data[key], f"--config {key}")
+            except YamlError:
                 continue
             ok = {"boolean": isinstance(value, bool),
                   "integer": isinstance(value, int) and not isinstance(value, bool),
@@ -177,9 +184,12 @@ def merge(base: dict, extra: Mapping) -> dict:
 
 
 def read_config_file(path: str | Path) -> dict:
-    import yaml
+    """The mapping of a campaign config file, read strictly (:mod:`analysis.yamlio`: duplicate
+    keys, YAML 1.1 octal and base-60 numbers, alias bombs, FIFOs, huge or non-UTF-8 files are
+    refused in one line naming the file and the place)."""
+    from ..yamlio import read_yaml
 
-    data = yaml.safe_load(Path(path).read_text())
+    data = read_yaml(path)
     if not isinstance(data, dict):
         raise ConfigError("(top level)", data, f"a mapping of campaign keys in {path}")
     return data
@@ -217,10 +227,19 @@ def resolve_data(data: Mapping, *, schema: Mapping | str | Path | None = SCHEMA)
     return data
 
 
+#: Largest integer any key takes (a seed is below 2**31, a count far below): a 400-digit integer is
+#: refused here, not by an OverflowError where it meets a float.
+MAX_INTEGER = 10**18
+
+
 def _check_finite(node, path: list) -> None:
-    """NaN or infinity is no value of any key (JSON schema's bounds let NaN through)."""
+    """NaN or infinity is no value of any key (JSON schema's bounds let NaN through), nor is an
+    integer beyond :data:`MAX_INTEGER`."""
     if isinstance(node, float) and not math.isfinite(node):
         raise ConfigError(_path_text(path), node, "a finite number")
+    if isinstance(node, int) and not isinstance(node, bool) and abs(node) > MAX_INTEGER:
+        raise ConfigError(_path_text(path), f"an integer of {len(str(abs(node)))} digits",
+                          f"an integer of at most {len(str(MAX_INTEGER)) - 1} digits")
     if isinstance(node, Mapping):
         for k, v in node.items():
             _check_finite(v, path + [k])
@@ -232,7 +251,7 @@ def _check_finite(node, path: list) -> None:
 def check_name(config: Mapping) -> str:
     """The campaign name: identifier-safe and not a folder another part of the project writes."""
     name = config.get("campaign")
-    if not isinstance(name, str) or not CAMPAIGN_NAME.match(name):
+    if not isinstance(name, str) or not CAMPAIGN_NAME.fullmatch(name):
         raise ConfigError("campaign", name, "a name of letters, digits, '_' and '-'")
     q2d = (config.get("quasi2d") or {}).get("name", "quasi2d")
     reserved = set(RESERVED_NAMES) | {q2d}

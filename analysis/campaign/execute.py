@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import hashlib
 import os
 import socket
 import subprocess
@@ -24,9 +25,9 @@ import traceback
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from ..io import sync_to_disk, write_json_atomic, write_text_atomic
+from ..io import dumps_json, sync_to_disk, write_json_atomic, write_text_atomic
 from ..scene import Scene
-from .records import failure_history, inspect_record, make_record, quarantine
+from .records import classify, failure_history, make_record, quarantine, read_listing, write_listing
 
 
 @functools.lru_cache(maxsize=8)
@@ -144,16 +145,6 @@ def execute_scene(scene_dict: Mapping | Scene, out: str | Path, *, campaign: str
 SYNC_SECONDS = 5.0
 
 
-def needs_run(path: str | Path, scene: Scene, scene_id: str, retry_failed: bool) -> tuple[bool, str | None, str]:
-    """(run it?, problem, detail) for one scene of a batch, from its record on disk."""
-    rec, problem, detail = inspect_record(path, scene, scene_id)
-    if rec is None:
-        return True, problem, detail
-    if rec["status"] == "failed" and retry_failed:
-        return True, None, "retry of a failed scene"
-    return False, None, ""
-
-
 def _process_started() -> float | None:
     """When this process started (seconds since the epoch, to 10 ms; from ``/proc``: its start in
     clock ticks since boot against the uptime), or None where there is no ``/proc``."""
@@ -211,9 +202,10 @@ def run_batch(scenes: Sequence[Mapping], results_dir: str | Path, manifest: str 
               keep_workdir: bool = True, progress: bool = False) -> dict:
     """Run the scenes of one batch in this process; write the manifest last.
 
-    ``scenes``: mappings with ``scene_id`` and ``scene`` (a scene dict).  A scene whose valid
-    record is on disk is kept (a failed one too unless ``retry_failed``); a damaged record is
-    moved aside first.  One line per finished scene goes to stderr with the count done / total.
+    ``scenes``: mappings with ``scene_id`` and ``scene`` (a scene dict).  First every damaged
+    record is moved aside (:func:`_first_step`); then a scene whose valid record is on disk is kept
+    (a failed one too unless ``retry_failed``) and the others are computed.  The SHA-256 of every
+    record goes to the batch's listing (``checksums.json``), written just before the manifest.  One line per finished scene goes to stderr with the count done / total.
     Raises RuntimeError at the end (after every scene was tried) if some scene has no valid
     record, so the batch is not taken as finished.  The records are synced to disk every
     :data:`SYNC_SECONDS` and before the manifest, not one by one.
@@ -224,23 +216,23 @@ def run_batch(scenes: Sequence[Mapping], results_dir: str | Path, manifest: str 
     timing = _BatchTiming()
     t0 = last_sync = time.perf_counter()
     entries, computed, kept, broken = [], 0, 0, []
+    listing: dict[str, dict] = {}
     print(f"[{_now()}] batch {batch}: {total} scenes", file=sys.stderr, flush=True)
+    plan = _first_step(scenes, results_dir, Path(manifest).parent, retry_failed, broken, timing)
     for k, item in enumerate(scenes, 1):
         sid = item["scene_id"]
         out = results_dir / sid / "result.json"
+        if isinstance(plan[sid], str):  # its scene could not be read (the traceback is above)
+            print(f"[{k}/{total}] {sid}: {plan[sid]}", file=sys.stderr, flush=True)
+            continue
+        scene, run, rec, digest = plan[sid]
         try:
-            t1 = time.perf_counter()
-            scene = Scene.from_dict(item["scene"])
-            run, problem, detail = needs_run(out, scene, sid, retry_failed)
-            if problem not in (None, "missing"):
-                quarantine(out, problem, detail)
-                print(f"  {sid}: record moved aside ({problem}: {detail})", file=sys.stderr, flush=True)
             t2 = time.perf_counter()
-            timing.add("check", t2 - t1)
             if run:
                 rec = execute_scene(scene, out, campaign=campaign, scene_id=sid,
                                     log=out.parent / "scene.log", repo=repo, progress=progress,
                                     keep_workdir=keep_workdir, durable=False)
+                digest = hashlib.sha256(dumps_json(rec).encode("utf-8")).hexdigest()  # the bytes written
                 computed += 1
                 timing.scene(time.perf_counter() - t2, rec["provenance"]["wall_seconds"])
                 if time.perf_counter() - last_sync >= SYNC_SECONDS:
@@ -249,10 +241,10 @@ def run_batch(scenes: Sequence[Mapping], results_dir: str | Path, manifest: str 
                 if rec["status"] == "failed":
                     what += f" ({rec['error']['type']}: {rec['error']['message'][:120]})"
             else:
-                rec = inspect_record(out, scene, sid)[0]
                 kept += 1
                 what = f"kept ({rec['status']})"
             entries.append({"scene_id": sid, "status": rec["status"], "physics_sha256": rec["physics_sha256"]})
+            listing[sid] = {"file_sha256": digest, "physics_sha256": rec["physics_sha256"]}
         except Exception as exc:  # noqa: BLE001 -- one scene never loses its batch-mates
             broken.append(sid)
             what = f"ERROR {type(exc).__name__}: {exc}"
@@ -267,8 +259,39 @@ def run_batch(scenes: Sequence[Mapping], results_dir: str | Path, manifest: str 
           file=sys.stderr, flush=True)
     if broken:
         raise RuntimeError(f"batch {batch}: {len(broken)} scene(s) without a record: {', '.join(broken[:5])}")
+    write_listing(Path(manifest).parent, listing)  # what the next check compares the records with
     write_json_atomic(manifest, summary)
     return summary
+
+
+def _first_step(scenes: Sequence[Mapping], results_dir: Path, batch_dir: Path, retry_failed: bool,
+                broken: list, timing: _BatchTiming) -> dict:
+    """The first step of a batch: every record checked against the batch's listing, and every
+    damaged one moved aside with its reason (a missing one its batch had written: the reason only)
+    before anything is computed -- exactly what the parse-time check found pending, so the batch's
+    token after this job is the one it ran with.  Returns scene id -> (scene, run?, record, digest),
+    or the error of a scene that cannot be read."""
+    t1 = time.perf_counter()
+    listed = read_listing(batch_dir)
+    plan = {}
+    for item in scenes:
+        sid = item["scene_id"]
+        out = results_dir / sid / "result.json"
+        try:
+            scene = Scene.from_dict(item["scene"])
+            rec, problem, detail, digest = classify(out, scene, sid, listed)
+            if problem is not None:
+                quarantine(out, problem, detail)
+                print(f"  {sid}: record {'moved aside' if problem != 'missing' else 'missing'} "
+                      f"({problem}: {detail})", file=sys.stderr, flush=True)
+            run = rec is None or (rec["status"] == "failed" and retry_failed)
+            plan[sid] = (scene, run, rec, digest)
+        except Exception as exc:  # noqa: BLE001 -- one scene never loses its batch-mates
+            broken.append(sid)
+            plan[sid] = f"ERROR {type(exc).__name__}: {exc}"
+            traceback.print_exc(file=sys.stderr)
+    timing.add("check", time.perf_counter() - t1)
+    return plan
 
 
 def execute_trajectory(scene_dict: Mapping, out: str | Path, *, log: str | Path | None = None,

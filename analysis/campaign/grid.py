@@ -410,7 +410,7 @@ def load_campaign(config: Mapping, schema: Mapping | str | Path | None = None, *
         if not isinstance(grid, Mapping):
             raise ConfigError(f"grids[{i}]", grid, "a mapping of columns")
         gname = grid.get("name")
-        if not isinstance(gname, str) or not GRID_NAME.match(gname):
+        if not isinstance(gname, str) or not GRID_NAME.fullmatch(gname):
             raise ConfigError(f"grids[{i}].name", gname, "a name of letters, digits, '_' and '-'")
         if gname in grids:
             raise ConfigError(f"grids[{i}].name", gname, "a grid name not used twice")

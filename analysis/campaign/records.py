@@ -16,8 +16,23 @@ Every read goes through :func:`inspect_record`: the JSON schema of a record
 valid ones and jsonschema for the rest), the checksum (a hand edit changes it), the number of
 beads (an incomplete record), and, when the campaign's scene is given, that the record is for that
 scene.  A record that fails is never used; :func:`quarantine` moves it to
-``<scene>/quarantine/<stamp>-result.json`` with ``<stamp>-reason.json`` beside it, and never
-deletes anything.  No Snakemake in here.
+``<scene>/quarantine/<stamp>-result.json`` with ``<stamp>-<problem>-reason.json`` beside it, and
+never deletes anything (a path on the way that is not a folder, such as a scene folder replaced
+by a file or a ``quarantine`` that is a file, is renamed aside the same way).
+
+Records are read with bounds (:func:`analysis.io.read_bytes_bounded`): a record that is a FIFO, a
+symlink to ``/dev/zero`` or a file over :data:`MAX_RECORD_BYTES` (a sparse 3 GB file) is
+``unreadable`` from its ``fstat``, never read.
+
+Each batch lists the SHA-256 of the records it wrote in ``batches/<key>/checksums.json``
+(:func:`write_listing`, beside its manifest): a valid record whose bytes are not the listed ones
+was changed after its batch and is ``changed`` (:func:`compare_listing`), so that a table never
+shows a record its batch did not write.  This catches edits, not forgeries: whoever can write
+``results/`` can rewrite a listing too.
+
+:func:`check_campaign` (at every Snakemake parse) only reads: it decides which records are
+damaged and gives their batches a new token; the batch job then moves them aside first
+(:func:`.execute.run_batch`).  No Snakemake in here.
 """
 
 from __future__ import annotations
@@ -30,7 +45,7 @@ import time
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from ..io import json_default, write_json_atomic
+from ..io import UnsafeFile, json_default, read_bytes_bounded, write_json_atomic
 from ..scene import Scene
 
 #: The format of a record (a record without it, or of another format, is invalid).
@@ -41,7 +56,11 @@ TIMING_KEYS = ("wall_seconds", "events_per_second", "versions", "lammps_version"
                "run_seconds_per_period", "run_cpu_seconds_per_period", "workdir")
 NOT_PHYSICS = ("provenance", "physics_sha256")
 #: Why a record is not used (the reason written next to a record that was moved aside).
-PROBLEMS = ("missing", "unreadable", "garbled", "invalid", "tampered", "incomplete", "stale")
+PROBLEMS = ("missing", "unreadable", "garbled", "invalid", "tampered", "incomplete", "stale", "changed")
+#: Largest record read (one of 100 000 beads is ~8 MB); a bigger file is unreadable, never read.
+MAX_RECORD_BYTES = 64 * 2**20
+#: The file of a batch that lists its records' SHA-256 (written by the batch, beside its manifest).
+LISTING = "checksums.json"
 
 
 def canonical_bytes(obj) -> bytes:
@@ -85,9 +104,9 @@ def make_record(*, status: str, campaign: str, scene_id: str, scene: Scene, resu
 
 @functools.lru_cache(maxsize=1)
 def _record_schema() -> dict:
-    import yaml
+    from ..yamlio import read_yaml
 
-    return yaml.load(RECORD_SCHEMA.read_text(), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+    return read_yaml(RECORD_SCHEMA)
 
 
 @functools.lru_cache(maxsize=1)
@@ -123,16 +142,28 @@ def inspect_record(path: str | Path, scene: Scene | None = None,
 
     ``problem`` is one of :data:`PROBLEMS`.  With ``scene`` (and ``scene_id``) given, a valid
     record made for another scene is ``stale``."""
+    return inspect_file(path, scene, scene_id)[:3]
+
+
+def inspect_file(path: str | Path, scene: Scene | None = None, scene_id: str | None = None):
+    """:func:`inspect_record` and the SHA-256 of the file's bytes (None if it could not be read)."""
     path = Path(path)
     try:
-        raw = path.read_bytes()
+        raw = read_bytes_bounded(path, MAX_RECORD_BYTES)
     except FileNotFoundError:
-        return None, "missing", f"no file {path}"
+        return None, "missing", f"no file {path}", None
+    except UnsafeFile as exc:
+        return None, "unreadable", str(exc), None
     except OSError as exc:
-        return None, "unreadable", f"{type(exc).__name__}: {exc}"
+        return None, "unreadable", f"{type(exc).__name__}: {exc}", None
+    digest = hashlib.sha256(raw).hexdigest()
+    return (*_inspect_bytes(raw, scene, scene_id), digest)
+
+
+def _inspect_bytes(raw: bytes, scene: Scene | None, scene_id: str | None):
     try:
         rec = json.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, ValueError) as exc:
+    except (UnicodeDecodeError, ValueError, RecursionError) as exc:
         return None, "garbled", f"not JSON ({type(exc).__name__}: {exc}; {len(raw)} bytes)"
     errors = schema_errors(rec)
     if errors:
@@ -156,6 +187,61 @@ def inspect_record(path: str | Path, scene: Scene | None = None,
     return rec, None, ""
 
 
+# --------------------------------------------------------------------------- batch listings
+
+
+def read_listing(batch_dir: str | Path) -> dict[str, dict]:
+    """scene id -> {"file_sha256", "physics_sha256"} of the records a batch wrote last
+    (``checksums.json``; for a batch of an older version, the physics checksums of its manifest);
+    {} if there is none or it cannot be read (then nothing is compared)."""
+    batch_dir = Path(batch_dir)
+    for name, key in ((LISTING, "scenes"), ("manifest.json", "scenes")):
+        try:
+            data = json.loads(read_bytes_bounded(batch_dir / name, MAX_RECORD_BYTES).decode("utf-8"))
+            entries = data[key]
+            if isinstance(entries, dict):
+                return {str(k): dict(v) for k, v in entries.items() if isinstance(v, dict)}
+            return {str(e["scene_id"]): {"physics_sha256": e["physics_sha256"]} for e in entries}
+        except FileNotFoundError:
+            continue
+        except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError):
+            return {}
+    return {}
+
+
+def write_listing(batch_dir: str | Path, entries: Mapping[str, Mapping]) -> None:
+    write_json_atomic(Path(batch_dir) / LISTING, {"scenes": {k: dict(v) for k, v in entries.items()}})
+
+
+def compare_listing(rec: Mapping, digest: str | None, listed: Mapping | None) -> str:
+    """'' if the record is the one its batch listed (or it is not listed), else why not."""
+    if not listed:
+        return ""
+    want = listed.get("file_sha256")
+    if want is not None and digest != want:
+        return (f"the file is not the one its batch wrote (SHA-256 {str(digest)[:12]}…, listed "
+                f"{str(want)[:12]}…): changed after its batch")
+    want = listed.get("physics_sha256")
+    if want is not None and rec.get("physics_sha256") != want:
+        return "its physics_sha256 is not the one its batch manifest lists: changed after its batch"
+    return ""
+
+
+def classify(path: str | Path, scene: Scene, scene_id: str, listed: Mapping[str, Mapping]):
+    """(record, problem, detail, digest) of one scene's record against its batch's listing: a
+    missing record of a listed scene (its batch had written it) is ``missing``; an unlisted
+    missing one is not computed yet (problem None, record None); a valid record that is not the
+    listed one is ``changed``.  The one rule of the parse-time check and of the batch job."""
+    rec, problem, detail, digest = inspect_file(path, scene, scene_id)
+    if problem == "missing" and scene_id not in listed:
+        return None, None, "", None
+    if problem is None:
+        why = compare_listing(rec, digest, listed.get(scene_id))
+        if why:
+            return None, "changed", why, digest
+    return rec, problem, detail, digest
+
+
 def read_result(path: str | Path, scene: Scene | None = None) -> dict | None:
     """A valid record, or None (missing, unreadable, garbled, invalid, tampered, incomplete or,
     with ``scene``, stale)."""
@@ -166,28 +252,63 @@ def _stamp() -> str:
     return f"{time.strftime('%Y%m%dT%H%M%S')}-{time.time_ns() % 10**9:09d}-{os.getpid()}"
 
 
+def _clear_way(folder: Path, stamp: str) -> list[str]:
+    """Rename aside the first path on the way to ``folder`` that exists but is not a folder (a
+    scene folder replaced by a file); returns what was renamed, as 'old -> new'."""
+    for d in [folder, *folder.parents]:
+        if d.is_dir():
+            return []
+        if os.path.lexists(d):
+            aside = d.with_name(f"{d.name}.{stamp}.not-a-folder")
+            os.replace(d, aside)
+            return [f"{d} -> {aside}"]
+    return []
+
+
 def quarantine(path: str | Path, problem: str, detail: str) -> Path:
     """Move a damaged record aside (never delete it) and write why; for a missing record, only
-    the reason.  Returns the reason file."""
+    the reason.  A scene folder (or a folder above it) that is a file, and a ``quarantine`` that is
+    not a folder, are renamed aside first (``<name>.<stamp>.not-a-folder``).  Returns the reason
+    file, ``<stamp>-<problem>-reason.json``."""
     path = Path(path)
     qdir = path.parent / "quarantine"
     stamp = _stamp()
+    renamed = _clear_way(path.parent, stamp)
+    if os.path.lexists(qdir) and not qdir.is_dir():
+        aside = qdir.with_name(f"quarantine.{stamp}.not-a-folder")
+        os.replace(qdir, aside)
+        renamed.append(f"{qdir} -> {aside}")
     moved = None
-    if path.exists():
+    if os.path.lexists(path):
         qdir.mkdir(parents=True, exist_ok=True)
         moved = qdir / f"{stamp}-{path.name}"
         os.replace(path, moved)
-    reason = qdir / f"{stamp}-reason.json"
-    write_json_atomic(reason, {"record": str(path), "problem": problem, "detail": detail,
-                               "moved_to": str(moved) if moved else None,
-                               "at": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
+    reason = qdir / f"{stamp}-{problem}-reason.json"
+    info = {"record": str(path), "problem": problem, "detail": detail,
+            "moved_to": str(moved) if moved else None, "at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    if renamed:
+        info["renamed"] = renamed
+    write_json_atomic(reason, info)
     return reason
+
+
+def _reasons(path: str | Path) -> list[tuple[str, str]]:
+    """(stamp, token entry) of each reason file of a scene, oldest first: the entry is the problem
+    for a reason named ``<stamp>-<problem>-reason.json``, the stamp for an older one."""
+    d = Path(path).parent / "quarantine"
+    if not d.is_dir():
+        return []
+    out = []
+    for p in d.glob("*-reason.json"):
+        base = p.name[: -len("-reason.json")]
+        head, _, last = base.rpartition("-")
+        out.append((head, last) if last in PROBLEMS and head else (base, base))
+    return sorted(out)
 
 
 def quarantine_history(path: str | Path) -> list[str]:
     """Stamps of the records of a scene that were moved aside (or found missing), oldest first."""
-    d = Path(path).parent / "quarantine"
-    return sorted(p.name[: -len("-reason.json")] for p in d.glob("*-reason.json")) if d.is_dir() else []
+    return [stamp for stamp, _ in _reasons(path)]
 
 
 def failure_history(path: str | Path) -> list[str]:
@@ -200,12 +321,14 @@ def batch_token(paths: Sequence[str | Path], retry_failed: bool = True,
                 pending: Mapping[str, str] | None = None) -> str:
     """The 'attempt' parameter of a batch job: Snakemake reruns a job whose parameters changed.
 
-    A function of what reruns never delete: the scenes' quarantined records (moved aside when
-    damaged or found missing) and, with ``retry_failed``, their failure histories
-    (``failures/*.json``).  A finished batch keeps the token it was started with; each new
-    failure or damaged record changes it, and the next start reruns that batch, which
-    recomputes only what is missing or invalid.  With ``retry_failed`` off a failed scene keeps
-    its token (its latest failure, the one in result.json, is left out).
+    A function of what reruns never delete: the scenes' quarantine reasons (one per record moved
+    aside or found missing: its problem) and, with ``retry_failed``, their failure histories
+    (``failures/*.json``), plus ``pending`` (path -> problem: the records found damaged now, which
+    the batch job will move aside as its first step, writing exactly those reasons).  So the token
+    is the same before that job (damage pending) and after it (reasons written): the job runs once.
+    A finished batch keeps the token it was started with; each new failure or damaged record
+    changes it.  With ``retry_failed`` off a failed scene keeps its token (its latest failure,
+    the one in result.json, is left out).
     """
     parts = []
     for p in paths:
@@ -214,9 +337,9 @@ def batch_token(paths: Sequence[str | Path], retry_failed: bool = True,
             rec = inspect_record(p)[0]
             if rec is not None and rec["status"] == "failed":
                 hist = [h for h in hist if h != rec["provenance"].get("failure_id")]
-        q = quarantine_history(p)
-        if pending and str(p) in pending:  # a dry run: what the real run would move aside
-            q = q + [f"pending-{pending[str(p)]}"]
+        q = [entry for _, entry in _reasons(p)]
+        if pending and str(p) in pending:
+            q = q + [pending[str(p)]]
         if hist or q:
             parts.append(f"{p}|{','.join(hist)}|{','.join(q)}")
     if not parts:
@@ -231,32 +354,28 @@ def attempt_token(path: str | Path, retry_failed: bool = True) -> str:
 
 
 def check_campaign(batches: Sequence[tuple[str, Sequence[str]]], scenes: Mapping[str, Scene],
-                   cdir: str | Path, *, retry_failed: bool = True, move: bool = True):
-    """Check every record of a campaign before any job; return (tokens, damaged).
+                   cdir: str | Path, *, retry_failed: bool = True):
+    """Check every record of a campaign before any job; return (tokens, damaged).  Reads only.
 
     ``batches``: (key, scene ids) per batch; ``scenes``: scene id -> Scene; ``cdir``:
-    ``results/<campaign>``.  Every record on disk is inspected; a damaged or stale one is moved
-    aside (``move``; a dry run only reports it), and so is the absence of a record whose batch
-    has a manifest (the batch said it was done).  ``tokens``: batch key -> :func:`batch_token`;
-    ``damaged``: (scene id, problem, detail) of every record found wanting.
+    ``results/<campaign>``.  Every record is inspected (with bounds) and compared with its batch's
+    listing (:func:`classify`): a damaged, stale or changed record, or the absence of one its batch
+    had written, is pending; its batch gets the token it will have once its job has moved the
+    record aside (:func:`batch_token`), so Snakemake reruns that batch, which moves it and
+    recomputes only what is missing or invalid.  ``tokens``: batch key -> token; ``damaged``:
+    (scene id, problem, detail) of every record found wanting.
     """
     cdir = Path(cdir)
     tokens, damaged = {}, []
     for key, ids in batches:
-        done = (cdir / "batches" / key / "manifest.json").exists()
+        listed = read_listing(cdir / "batches" / key)
         paths, pending = [], {}
         for sid in ids:
             path = cdir / sid / "result.json"
             paths.append(path)
-            if not done and not path.exists():
-                continue  # not computed yet: its batch will run anyway
-            rec, problem, detail = inspect_record(path, scenes[sid], sid)
-            if problem is None:
-                continue
-            damaged.append((sid, problem, detail))
-            if move:
-                quarantine(path, problem, detail)
-            else:
+            _, problem, detail, _ = classify(path, scenes[sid], sid, listed)
+            if problem is not None:
+                damaged.append((sid, problem, detail))
                 pending[str(path)] = problem
         tokens[key] = batch_token(paths, retry_failed, pending)
     return tokens, damaged

@@ -13,6 +13,10 @@ def _parser_class():
     import sys
 
     class OneLine(argparse.ArgumentParser):
+        def __init__(self, *args, **kwargs):
+            kwargs.setdefault("allow_abbrev", False)  # no abbreviated flags (--out is not --outdir)
+            super().__init__(*args, **kwargs)
+
         def error(self, message):  # one line, exit code 2 (as python -m analysis)
             print(f"{self.prog}: error: {message}", file=sys.stderr)
             raise SystemExit(2)
@@ -21,11 +25,26 @@ def _parser_class():
 
 
 def main(argv=None) -> int:
+    """The command line; a closed output pipe (``... | head``) ends quietly."""
+    import os
+    import sys
+
+    try:
+        return _main(argv)
+    except BrokenPipeError:
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError):  # pragma: no cover - stdout without a descriptor
+            pass
+        return 141
+
+
+def _main(argv=None) -> int:
     import sys
 
     p = _parser_class()(prog="python -m analysis.quasi2d", description=(
         "Quasi-2D ripples: measured lambda beside 2 pi d / beta of the 1D column (and of the layer)."))
-    sub = p.add_subparsers(dest="command", required=True)
+    sub = p.add_subparsers(dest="command", required=True, parser_class=type(p))
     c = sub.add_parser("compare", help="run the comparison at several (omega, a) points")
     c.add_argument("--points", nargs="+", required=True, metavar="OMEGA:A",
                    help="points as omega:a, e.g. 0.9:2.0 1.0:3.0")
@@ -69,22 +88,7 @@ def main(argv=None) -> int:
     if args.command == "plan":
         return _plan(args, p.prog)
     if args.command == "dispersion-report":
-        import yaml
-
-        from .dispersion import plan
-        from .study_report import readme_block, update_readme, write_all
-
-        dirs = sorted(q.parent for q in Path(args.points).glob("*/summary.json"))
-        planned = None
-        if args.readme or Path(args.config).exists():
-            section = (yaml.safe_load(Path(args.config).read_text()) or {}).get("quasi2d_dispersion")
-            planned = plan(section or {})
-        out = write_all(dirs, Path(args.out), planned=planned)
-        if args.readme:
-            update_readme(args.readme, readme_block(out, [pt.id for pt in planned]))
-        print(f"{len(dirs)} points; wrote {Path(args.out) / 'dispersion.csv'}, table.md, "
-              f"verdicts.md and the figures")
-        return 0
+        return _dispersion_report(args, p.prog)
     try:
         pts = [tuple(float(v) for v in s.split(":")) for s in args.points]
         if any(len(t) != 2 for t in pts):
@@ -93,13 +97,20 @@ def main(argv=None) -> int:
         print(f"{p.prog}: error: --points takes omega:a pairs, got {args.points}", file=sys.stderr)
         return 2
     try:
+        out_folder("--out", args.out)
         rows = compare(pts, args.out, N=args.N, width=args.width, transient=args.transient,
                        measure=args.measure, samples_per_period=args.spp, kn=args.kn,
                        dt_fraction=args.dt_fraction, nprocs=args.nprocs, one_d=args.one_d,
                        force=args.force, progress=args.progress, e=args.e, e_wall=args.e_wall,
                        seed=args.seed)
-    except (SceneError, SimulationError) as exc:
+    except SceneError as exc:
         print(f"{p.prog}: {exc}", file=sys.stderr)
+        return 2
+    except SimulationError as exc:
+        print(f"{p.prog}: {exc}", file=sys.stderr)
+        return 1
+    except OSError as exc:  # a full disk, a file that cannot be written
+        print(f"{p.prog}: error: {_os_text(exc)}", file=sys.stderr)
         return 1
     for r in rows:
         def f(x):
@@ -114,16 +125,96 @@ def main(argv=None) -> int:
 
 
 
-def _plan(args, prog: str) -> int:
+def _os_text(exc: OSError) -> str:
+    where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+    return f"{where}{exc.strerror or exc}"
+
+
+def out_folder(flag: str, name: str) -> Path:
+    """An output folder argument: an existing writable folder, or one that can be created there (not
+    a plain file, a FIFO or a device such as /dev/full); SceneError otherwise, before anything runs.
+    Creates nothing (a refusal later must leave nothing behind)."""
+    import os
+
+    path = Path(name)
+    if path.exists() and not path.is_dir():
+        raise SceneError(flag, name, "a folder (this is a file, a FIFO or a device)")
+    base = path
+    while not base.exists() and base.parent != base:
+        base = base.parent
+    if not base.is_dir():
+        raise SceneError(flag, name, f"a folder that can be created ({base} is not a folder)")
+    if not os.access(base, os.W_OK | os.X_OK):
+        raise SceneError(flag, name, f"a writable folder ({base} is not writable)")
+    return path
+
+
+def _section(config: str) -> dict:
+    """The quasi2d_dispersion section of a config, read strictly (analysis.yamlio); SceneError
+    (a YamlError) or StudyError for a file that is not a mapping."""
+    from ..yamlio import read_yaml_mapping
+    from .dispersion import StudyError
+
+    data = read_yaml_mapping(config, "a mapping of config keys")
+    section = data.get("quasi2d_dispersion")
+    if section is not None and not isinstance(section, dict):
+        raise StudyError(f"{config}: quasi2d_dispersion must be a mapping, got {type(section).__name__}")
+    return section or {}
+
+
+def _dispersion_report(args, prog: str) -> int:
+    """Every argument checked (the config, --readme and its marker, --points, --out) before a file is
+    written; then the tables and figures, then the README block."""
     import sys
 
-    import yaml
+    from ..io import UnsafeFile, read_bytes_bounded
+    from .dispersion import StudyError, plan
+    from .study_report import BEGIN, END, readme_block, update_readme, write_all
+
+    try:
+        planned = None
+        if args.readme or Path(args.config).exists():
+            planned = plan(_section(args.config))
+        if args.readme:
+            try:
+                text = read_bytes_bounded(args.readme, 16 * 2**20).decode("utf-8")
+            except UnsafeFile as exc:
+                raise SceneError("--readme", args.readme, f"a Markdown file ({exc})") from None
+            except OSError as exc:
+                raise SceneError("--readme", args.readme, f"a readable Markdown file ({exc.strerror or exc})") from None
+            except UnicodeDecodeError:
+                raise SceneError("--readme", args.readme, "a Markdown file in UTF-8") from None
+            if not ((BEGIN in text and END in text) or "<!-- quasi2d-dispersion-results -->\n" in text):
+                raise SceneError("--readme", args.readme, "a file with the quasi2d-dispersion-results marker")
+        if not Path(args.points).is_dir():
+            raise SceneError("--points", args.points, "a folder of <point-id>/summary.json")
+        out_folder("--out", args.out)
+    except (SceneError, StudyError) as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    dirs = sorted(q.parent for q in Path(args.points).glob("*/summary.json"))
+    try:
+        out = write_all(dirs, Path(args.out), planned=planned)
+        if args.readme:
+            update_readme(args.readme, readme_block(out, [pt.id for pt in planned]))
+    except OSError as exc:
+        print(f"{prog}: error: {_os_text(exc)}", file=sys.stderr)
+        return 1
+    except ValueError as exc:  # a garbled summary.json
+        print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 1
+    print(f"{len(dirs)} points; wrote {Path(args.out) / 'dispersion.csv'}, table.md, "
+          f"verdicts.md and the figures")
+    return 0
+
+
+def _plan(args, prog: str) -> int:
+    import sys
 
     from .dispersion import StudyError, plan
 
     try:
-        section = (yaml.safe_load(Path(args.config).read_text()) or {}).get("quasi2d_dispersion")
-        points = plan(section or {})
+        points = plan(_section(args.config))
     except (OSError, StudyError, SceneError) as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         return 2
@@ -138,22 +229,45 @@ def _resummarize(args, prog: str) -> int:
     import json
     import sys
 
-    import yaml
-
+    from ..io import read_bytes_bounded
     from .dispersion import StudyError, points_by_id, resummarize
 
     try:
-        section = (yaml.safe_load(Path(args.config).read_text()) or {}).get("quasi2d_dispersion")
-        point = points_by_id(section or {})[args.point]
+        point = points_by_id(_section(args.config))[args.point]
     except KeyError:
         print(f"{prog}: point: {args.point!r} is not a point of {args.config}", file=sys.stderr)
         return 2
-    except (OSError, StudyError) as exc:
+    except (OSError, StudyError, SceneError) as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         return 2
+    cell = Path(args.cell)
+    missing = [n for n in ("result.json", "surface.npz") if not (cell / n).is_file()]
     old_path = Path(args.out) / "summary.json"
-    old = json.loads(old_path.read_text()) if old_path.exists() else None
-    s = resummarize(point, args.cell, args.out, old)
+    try:
+        if missing:
+            raise SceneError("--cell", args.cell, f"a finished cell's folder (no {', '.join(missing)} in it)")
+        old = None
+        if old_path.exists():
+            try:
+                old = json.loads(read_bytes_bounded(old_path, 64 * 2**20).decode("utf-8"))
+            except (OSError, ValueError) as exc:
+                raise SceneError("--out", args.out, f"a folder whose summary.json is a JSON summary "
+                                 f"({type(exc).__name__}: {' '.join(str(exc).split())[:120]})") from None
+            if not isinstance(old, dict):
+                raise SceneError("--out", args.out, "a folder whose summary.json is a JSON object")
+        out_folder("--out", args.out)
+    except SceneError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        s = resummarize(point, args.cell, args.out, old)
+    except OSError as exc:
+        print(f"{prog}: error: {_os_text(exc)}", file=sys.stderr)
+        return 1
+    except (ValueError, KeyError) as exc:  # a garbled result.json or surface.npz in the cell
+        print(f"{prog}: error: {args.cell}: cannot be summarized ({type(exc).__name__}: "
+              f"{' '.join(str(exc).split())[:200]})", file=sys.stderr)
+        return 1
     print(f"{point.id}: {s['status']}, pattern {s.get('pattern')} "
           f"({s.get('pattern_robust')} by the 3rd-highest bead), lambda {s.get('lambda_measured')}")
     return 0

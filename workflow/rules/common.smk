@@ -16,6 +16,10 @@ from analysis.errors import SceneError
 # `python -m analysis.campaign X`, wherever Snakemake runs (--directory included).
 try:
     if workflow.overwrite_configfiles:
+        # Snakemake has read them already, leniently (a key given twice keeps the last, 010 is 8):
+        # each is read again by the project's strict loader, which refuses those in one line.
+        for _f in workflow.overwrite_configfiles:
+            C.read_config_file(_f)
         _resolved = C.resolve_data(config)
     else:
         _resolved = C.resolve_data(
@@ -50,23 +54,19 @@ _BY_KEY = {b.key: b for b in C.plan_batches(CAMPAIGN.rows, _BATCHING, cluster=no
 _BY_KEY.update({b.key: b for b in BATCHES})
 _CALIBRATION = C.calibration(f"{CDIR}/batches", {b.key: b.estimate for b in BATCHES})
 
-# Every record is checked before the DAG is built: a damaged, stale or (for a finished batch)
-# missing record is moved aside with the reason (a dry run only reports it), which changes its
-# batch's token, so Snakemake reruns that batch, and the batch recomputes only what is missing
-# or invalid.  Only the main process moves records.
-# Snakemake does not say at parse time whether this is a dry run, so the command line does.
-DRYRUN = any(
-    a in ("--dry-run", "--dryrun", "--just-print") or re.fullmatch(r"-[a-zA-Z]*n[a-zA-Z]*", a)
-    for a in sys.argv[1:]
-)
-# A cluster job re-reading this file computes the same tokens and moves nothing.
+# Every record is checked before the DAG is built, and only read (this code runs at every parse:
+# `--unlock`, `--summary`, `--list-rules`, `--touch`, `-n`, any abbreviation of any of them, and
+# each cluster job): a damaged, stale or changed record, or a missing one its batch had written,
+# gives its batch the token it will have once the batch's job has moved the record aside, so
+# Snakemake reruns that batch; the job moves it aside as its first step and recomputes only what
+# is missing or invalid (analysis.campaign.records.check_campaign, execute.run_batch).
 BATCH_TOKENS, _DAMAGED = C.check_campaign(
     [(b.key, b.scene_ids) for b in BATCHES], {r.scene_id: r.scene for r in CAMPAIGN.rows},
-    CDIR, retry_failed=RETRY, move=workflow.is_main_process and not DRYRUN,
+    CDIR, retry_failed=RETRY,
 )
 if workflow.is_main_process:
     print(f"campaign {CNAME}: {len(CAMPAIGN.rows)} scenes in {len(BATCHES)} batch jobs"
-          + (f"; {len(_DAMAGED)} record(s) {'to be moved' if DRYRUN else 'moved'} aside and recomputed:"
+          + (f"; {len(_DAMAGED)} record(s) to be moved aside and recomputed by their batch jobs:"
              if _DAMAGED else ""), file=sys.stderr)
     for _sid, _problem, _detail in _DAMAGED:
         print(f"  {_sid}: {_problem}: {_detail}", file=sys.stderr)
@@ -75,6 +75,7 @@ if workflow.is_main_process:
 wildcard_constraints:
     campaign=re.escape(CNAME),
     batch=r"(reference|lammps)-[0-9a-f]{12}",
+    token=r"rerun-[0-9a-f]{16}",
     traj=r"(reference|lammps)/N~[^/]+/omega~[^/]+",
     slice=r"N~[^/_]+_e~[^/_]+_e_wall~[^/_]+",
 
@@ -97,6 +98,15 @@ def batch_scenes(wildcards):
 def batch_attempt(wildcards):
     """params: the batch's token; it changes only after a failure (retry_failed) or a damaged record."""
     return BATCH_TOKENS.get(wildcards.batch, "new")
+
+
+def batch_attempt_file(wildcards):
+    """input: the attempt note of a batch whose token is not 'new' (rule batch_attempt writes it).
+    A params change alone would be consumed by `--touch` (it records the new token as done without
+    running anything); a note that `--touch` cannot create is missing at the next real run, so the
+    batch runs then."""
+    token = batch_attempt(wildcards)
+    return [] if token == "new" else [f"{CDIR}/batches/{wildcards.batch}/attempts/{token}.json"]
 
 
 def batch_resource(key):
@@ -137,6 +147,13 @@ def rule_resource(solver, key):
 
 def batch_files(solver=None):
     return [f"{CDIR}/batches/{b.key}/manifest.json" for b in BATCHES if solver in (None, b.solver)]
+
+
+def attempt_files():
+    """The attempt notes of the batches that run again (a target of their own: Snakemake does not
+    remake a missing input of a job whose output is up to date, and `--touch` leaves it missing)."""
+    return [f"{CDIR}/batches/{b.key}/attempts/{BATCH_TOKENS[b.key]}.json" for b in BATCHES
+            if BATCH_TOKENS.get(b.key, "new") != "new"]
 
 
 def trajectory_files():
@@ -185,13 +202,16 @@ def map_tables(wildcards):
 def all_targets():
     """The final targets (asked for by the all rule): the campaign table, the comparison, every
     figure, and every batch manifest and trajectory themselves, so that a missing one is rebuilt
-    even when a table made from it exists (Snakemake skips missing intermediate files)."""
-    return [f"{CDIR}/campaign.csv", f"{CDIR}/comparison.html"] + figure_targets() + batch_files() + trajectory_files()
+    even when a table made from it exists (Snakemake skips missing intermediate files), and the
+    attempt notes of the batches that run again."""
+    return ([f"{CDIR}/campaign.csv", f"{CDIR}/comparison.html"] + figure_targets() + batch_files()
+            + attempt_files() + trajectory_files())
 
 
 # Cheap bookkeeping rules run where Snakemake runs, never as cluster jobs.
 localrules:
     all,
+    batch_attempt,
     aggregate,
     fig_trajectories,
     fig_beta_map,

@@ -4,11 +4,27 @@
 # result, or failed with the error).  The job's declared output is the batch manifest, written
 # last: the records are not declared outputs, because Snakemake deletes a job's outputs before
 # rerunning it, and a batch rerun for one damaged record must not delete its valid batch-mates.
-# The records are checked before every run (common.smk) and listed, with their checksums, in the
-# manifest.  One rule per solver; batching.<solver>.max_scenes: 1 gives one job per scene.
+# The records are checked (read only) at every parse (common.smk) against the batch's listing
+# (checksums.json, written by the batch just before its manifest, and like the records not a
+# declared output: it must survive the rerun it decides); a batch with a damaged record gets a new
+# attempt token, and its job moves the record aside first.  One rule per solver;
+# batching.<solver>.max_scenes: 1 gives one job per scene.
+
+
+# The note that a batch runs again (a new attempt token: a failure to retry, a damaged record), as
+# an input of its job: written by this cheap local job of a real run, never by --touch or a dry run.
+rule batch_attempt:
+    output:
+        f"{RESULTS}/{{campaign}}/batches/{{batch}}/attempts/{{token}}.json",
+    run:
+        from analysis.io import write_json_atomic
+
+        write_json_atomic(output[0], {"batch": wildcards.batch, "token": wildcards.token})
 
 
 rule reference_batch:
+    input:
+        attempt=batch_attempt_file,
     output:
         manifest=f"{RESULTS}/{{campaign}}/batches/{{batch}}/manifest.json",
     log:
@@ -34,6 +50,8 @@ rule reference_batch:
 
 
 rule lammps_batch:
+    input:
+        attempt=batch_attempt_file,
     output:
         manifest=f"{RESULTS}/{{campaign}}/batches/{{batch}}/manifest.json",
     log:

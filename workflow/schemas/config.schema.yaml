@@ -129,7 +129,7 @@ $defs:
     additionalProperties: false
     required: [name]
     properties:
-      name: {type: string, pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$", description: "grid name: letters, digits, '_' and '-'"}
+      name: {type: string, pattern: '^[A-Za-z0-9][A-Za-z0-9_-]*\Z', description: "grid name: letters, digits, '_' and '-'"}
       description: {type: string}
       use:
         description: "what the grid feeds: a list of maps, atlas, crosscheck"
@@ -182,7 +182,7 @@ $defs:
 properties:
   campaign:
     type: string
-    pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$"
+    pattern: '^[A-Za-z0-9][A-Za-z0-9_-]*\Z'
     description: "campaign name (letters, digits, '_' and '-'); results go to results/<campaign>/"
   description:
     type: string
@@ -276,7 +276,7 @@ properties:
     type: object
     additionalProperties: false
     properties:
-      name: {type: string, pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$", description: "results folder under results/"}
+      name: {type: string, pattern: '^[A-Za-z0-9][A-Za-z0-9_-]*\Z', description: "results folder under results/"}
       N: {type: integer, minimum: 2, description: "layers of beads"}
       width: {type: number, exclusiveMinimum: 0, description: "cell width W (units d)"}
       seed: {type: integer, minimum: 0, description: "seed of the packing's jitter (recorded in each result)"}
@@ -308,7 +308,7 @@ properties:
     type: object
     additionalProperties: false
     properties:
-      name: {type: string, pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$", description: "results folder under results/"}
+      name: {type: string, pattern: '^[A-Za-z0-9][A-Za-z0-9_-]*\Z', description: "results folder under results/"}
       committed: {type: string, description: "folder of the committed per-point summaries (reused, not rerun)"}
       physics:
         type: object
@@ -345,7 +345,7 @@ properties:
           additionalProperties: false
           required: [row, omega, gamma]
           properties:
-            row: {type: string, pattern: "^[A-Za-z0-9_-]+$"}
+            row: {type: string, pattern: '^[A-Za-z0-9_-]+\Z'}
             omega: {oneOf: [{type: number, exclusiveMinimum: 0}, {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}}]}
             gamma: {oneOf: [{type: number, exclusiveMinimum: 0}, {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}}]}
             N: {oneOf: [{type: integer, minimum: 2}, {type: array, minItems: 1, items: {type: integer, minimum: 2}}]}
@@ -373,7 +373,7 @@ properties:
         description: "a mapping scene name (letters, digits, '_' and '-') -> scene fields, plus dense (true/false) and description"
         type: object
         minProperties: 1
-        propertyNames: {pattern: "^[A-Za-z0-9][A-Za-z0-9_-]*$"}
+        propertyNames: {pattern: '^[A-Za-z0-9][A-Za-z0-9_-]*\Z'}
         additionalProperties:
           type: object
           properties:

@@ -30,7 +30,7 @@ properties:
       solver: {enum: [reference, lammps]}
   result: {type: ["object", "null"]}
   error: {type: ["object", "null"]}
-  physics_sha256: {type: string, pattern: "^[0-9a-f]{64}$"}
+  physics_sha256: {type: string, pattern: '^[0-9a-f]{64}\Z'}
   provenance:
     type: object
     required: [attempt, git_revision, host, started_at, finished_at, wall_seconds, cpu_seconds, timing]
