@@ -146,8 +146,9 @@ _StrictLoader.add_constructor("tag:yaml.org,2002:float", _StrictLoader.construct
 
 def load_yaml(text: str, name: str = "<text>") -> Any:
     """The value of a YAML text, read strictly (see the module docstring); YamlError otherwise."""
-    loader = _StrictLoader(text)
+    loader = None
     try:
+        loader = _StrictLoader(text)  # its reader refuses unprintable characters already
         return loader.get_single_data()
     except _Refused as exc:
         m = exc.mark
@@ -161,7 +162,8 @@ def load_yaml(text: str, name: str = "<text>") -> Any:
     except RecursionError:
         raise YamlError(name, "strict", "nested too deeply") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def decode_utf8(raw: bytes, name: str) -> str:

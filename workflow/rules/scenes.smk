@@ -16,10 +16,13 @@
 rule batch_attempt:
     output:
         f"{RESULTS}/{{campaign}}/batches/{{batch}}/attempts/{{token}}.json",
+    log:
+        f"{RESULTS}/{{campaign}}/batches/{{batch}}/attempts/{{token}}.log",
     run:
-        from analysis.io import write_json_atomic
+        from analysis.io import write_json_atomic, write_text_atomic
 
         write_json_atomic(output[0], {"batch": wildcards.batch, "token": wildcards.token})
+        write_text_atomic(log[0], f"batch {wildcards.batch} runs again as attempt {wildcards.token}\n")
 
 
 rule reference_batch:
