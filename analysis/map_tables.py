@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from . import maps as M
+from .beta import t_factor
 from .errors import FitError
 
 #: Columns of the map table in order (the CSV behind beta_map_<slice>.png).
@@ -39,7 +40,7 @@ MAP_COLUMNS = [
     "is_max", "is_max_by_value", "on_edge", "counted", "neighbour_upper", "nearest_regular",
     "branch", "omega_step", "a_step",
     "fit_rel_err", "exp_intercept", "exp_chi2", "exp_dof", "exp_chi2_red", "exp_p", "exponential",
-    "beta_lower", "beta_upper",
+    "beta_lower", "beta_upper", "half_ratio", "exp_model", "exp_delta_chi2", "exp_curvature",
     "n_runs", "n_seeds", "beta_seed_sem", "beta_prop_err", "regime_share",
 ]
 
@@ -111,8 +112,9 @@ def slice_table(scenes, slice_id: str, grids=None):
 
 #: How the runs (seeds) of one map cell become its beta; quoted in the verdict table's rules.
 SEED_RULE = ("β of a cell is the mean over its k runs (seeds, random initial gaps; the touching run "
-             "counts once), with error max(sample standard error of the mean, √(Σ Eᵢ²)/k), Eᵢ each "
-             "run's own total error; a cell of one run keeps that run's β and error")
+             "counts once), with error max(sample standard error of the mean × Student's t of k − 1 "
+             "degrees of freedom, √(Σ Eᵢ²)/k), Eᵢ each run's own total error; a cell of one run keeps "
+             "that run's β and error")
 
 def _distinct_runs(g):
     """The runs of one cell, with touching runs that differ only in their seed counted once
@@ -158,8 +160,8 @@ def combine_seeds(df):
 
     * ``beta`` = mean of beta_i;
     * ``beta_prop_err`` = sqrt(sum E_i^2) / k with E_i each run's beta_total_err, what the runs'
-      own errors give the mean;  ``beta_seed_sem`` = std(beta_i, ddof=1) / sqrt(k), the scatter
-      between the seeds (NaN for k = 1);
+      own errors give the mean;  ``beta_seed_sem`` = t_factor(k - 1) std(beta_i, ddof=1) / sqrt(k),
+      the scatter between the seeds as a published 68.27 % interval (NaN for k = 1);
     * ``beta_total_err`` = max of the two (the scatter of 2-8 seeds can be small by chance, the
       runs' errors miss what differs between initial states);  ``beta_err`` (fit error) = sqrt(sum
       beta_err_i^2) / k;
@@ -188,7 +190,7 @@ def combine_seeds(df):
             err = np.nan_to_num(ok["beta_total_err"].astype(float).to_numpy(), nan=0.0)
             fit = np.nan_to_num(ok["beta_err"].astype(float).to_numpy(), nan=0.0)
             prop = float(np.sqrt(np.sum(err**2)) / k)
-            sem = float(np.std(b, ddof=1) / math.sqrt(k)) if k > 1 else math.nan
+            sem = float(t_factor(k - 1) * np.std(b, ddof=1) / math.sqrt(k)) if k > 1 else math.nan
             rep["beta"], rep["beta_prop_err"], rep["beta_seed_sem"] = float(np.mean(b)), prop, sem
             rep["beta_total_err"] = max(prop, sem) if k > 1 else prop
             rep["beta_err"] = float(np.sqrt(np.sum(fit**2)) / k)
@@ -209,7 +211,8 @@ def _fit_quality(row, prof) -> dict:
     """The exponential-premise columns of one cell (NaN where there is no profile or no fit)."""
     nan = math.nan
     out = dict(fit_rel_err=nan, exp_intercept=nan, exp_chi2=nan, exp_dof=nan, exp_chi2_red=nan,
-               exp_p=nan, exponential=None, beta_lower=nan, beta_upper=nan)
+               exp_p=nan, exponential=None, beta_lower=nan, beta_upper=nan, half_ratio=nan,
+               exp_model=M.EXP_NONE, exp_delta_chi2=nan, exp_curvature=nan)
     b, be = row.get("beta"), row.get("beta_err")
     if b is not None and np.isfinite(b) and b != 0 and be is not None and np.isfinite(be):
         out["fit_rel_err"] = float(be) / abs(float(b))
@@ -220,10 +223,14 @@ def _fit_quality(row, prof) -> dict:
                       prof["sigma_err"].to_numpy(float))
     except FitError:
         return out
-    lower, upper = M.half_slopes(prof["zbar"].to_numpy(float), prof["sigma"].to_numpy(float))
+    zb, sg, se = (prof[c].to_numpy(float) for c in ("zbar", "sigma", "sigma_err"))
+    lower, upper = M.half_slopes(zb, sg)
+    mc = M.compare_models(zb, sg, se)
     out.update(exp_intercept=f.intercept, exp_chi2=f.chi2, exp_dof=f.dof, exp_chi2_red=f.chi2_red,
                exp_p=f.p, exponential=bool(f.p >= M.EXP_P_MIN) if np.isfinite(f.p) else None,
-               beta_lower=lower, beta_upper=upper)
+               beta_lower=lower, beta_upper=upper,
+               half_ratio=lower / upper if np.isfinite(lower) and np.isfinite(upper) and upper > 0 and lower > 0
+               else nan, exp_model=mc.status, exp_delta_chi2=mc.delta_chi2, exp_curvature=mc.curvature)
     return out
 
 
@@ -283,7 +290,7 @@ def map_table(scenes, profiles, slice_id: str, grids=None, size=3, n_sigma=1.0, 
 #: Columns of fit_quality.csv: the exponential premise, cell by cell over every map.
 FIT_QUALITY_COLUMNS = ["slice", "scene_id", "N", "e", "e_wall", "omega", "a", "status", "regime", "beta",
                        "beta_err", "fit_rel_err", "exp_chi2", "exp_dof", "exp_chi2_red", "exp_p", "exponential",
-                       "beta_lower", "beta_upper"]
+                       "beta_lower", "beta_upper", "half_ratio", "exp_model", "exp_delta_chi2", "exp_curvature"]
 
 
 def fit_quality_table(tables):
@@ -305,11 +312,13 @@ def maxima_table(tables):
 
 
 def significant_cells(cells):
-    """The map cells with beta > 2 total errors and a finite lambda (analysis.maps.wavelength)."""
+    """The map cells with beta > 2 sigma (analysis.beta.significant: k_sigma(2) = 2.19 published total
+    errors) and a finite lambda (analysis.maps.wavelength)."""
     if cells is None or not len(cells):
         return cells
-    b = cells["beta"].astype(float)
-    sig = (b > M.LAMBDA_N_SIGMA * cells["beta_total_err"].astype(float)) & (cells["status"] == "ok")
+    from .beta import significant
+
+    sig = significant(cells["beta"].astype(float), cells["beta_total_err"].astype(float)) & (cells["status"] == "ok")
     return cells[sig & np.isfinite(cells["lambda"].astype(float))]
 
 

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from scipy import stats as _st
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent / "configs"))
@@ -160,7 +161,8 @@ def test_seed_mean_and_the_stated_error():
     r = out.iloc[0]
     b = np.array([0.030, 0.034, 0.026])
     prop = math.sqrt(0.004**2 + 0.002**2 + 0.003**2) / 3
-    sem = np.std(b, ddof=1) / math.sqrt(3)
+    t2 = _st.t.ppf(_st.norm.cdf(1.0), 2)  # the scatter of 3 seeds: Student's t of 2 degrees of freedom
+    sem = t2 * np.std(b, ddof=1) / math.sqrt(3)
     assert r["beta"] == pytest.approx(b.mean(), rel=1e-12)
     assert r["beta_prop_err"] == pytest.approx(prop, rel=1e-12)
     assert r["beta_seed_sem"] == pytest.approx(sem, rel=1e-12)
@@ -171,7 +173,7 @@ def test_seed_mean_and_the_stated_error():
     # scatter larger than the runs' errors: the scatter wins
     rows = [_cell(1.0, 2.0, s, beta, 1e-4) for s, beta in ((1, 0.02), (2, 0.03), (3, 0.04))]
     r = T.combine_seeds(pd.DataFrame(rows)).iloc[0]
-    assert r["beta_total_err"] == pytest.approx(0.01 / math.sqrt(3), rel=1e-12)
+    assert r["beta_total_err"] == pytest.approx(t2 * 0.01 / math.sqrt(3), rel=1e-12)
 
 
 def test_failed_runs_are_left_out_and_copies_of_a_touching_run_count_once():
@@ -258,13 +260,13 @@ def test_fit_quality_and_the_exponential_verdict_take_one_run_per_cell():
                           for s, f in ((2, 0.9), (3, 1.1))])
     more = pd.concat([scenes, extra], ignore_index=True)
     tab = T.map_table(more, profiles, SLICE, grids=["maps"])
-    cols = ["fit_rel_err", "exp_chi2", "exp_p", "beta_lower", "beta_upper"]
+    cols = ["fit_rel_err", "exp_chi2", "exp_p", "beta_lower", "beta_upper", "exp_model", "exp_delta_chi2"]
     pd.testing.assert_frame_equal(tab[cols], base[cols])
     i = (tab["omega"] == 1.0) & (tab["a"] == 2.5)
     assert tab.loc[i, "n_seeds"].item() == 3 and tab.loc[i, "beta_err"].item() != base.loc[i, "beta_err"].item()
     rows = {r["id"]: r for r in V.exponential_claims(more[more["status"] == "ok"], tab)}
-    n_cells = int(((tab["status"] == "ok") & tab["regime"].eq("irregular")).sum())
-    assert f"over {n_cells} irregular map scenes" in rows["exponential"]["ours"]
+    compared = tab.loc[tab["status"] == "ok", "exp_model"].isin([M.EXP_PREFERRED, M.EXP_CURVED, M.EXP_REJECTED])
+    assert f"of {int(compared.sum())} map cells" in rows["exponential"]["ours"]
 
 
 # --------------------------------------------------------------------------- the verdict rules the ensembles feed
