@@ -216,6 +216,16 @@ def plan(st: Settings) -> list[list[dict]]:
     return out
 
 
+def batch_of(batches, index) -> list[dict]:
+    """The runs of batch ``index`` (its number, as the workflow's 3-digit text) of a plan; a
+    SceneError naming the batches there are (none without a paper_readings section)."""
+    i = int(index)
+    if not 0 <= i < len(batches):
+        there = f"a batch 000..{len(batches) - 1:03d}" if batches else "no batch: the config has no paper_readings section"
+        raise SceneError("paper_readings batch", index, there)
+    return batches[i]
+
+
 # --------------------------------------------------------------------------- one run, every reading
 
 

@@ -325,3 +325,12 @@ def test_the_block_names_every_reading_and_the_check_finds_a_stale_page(tmp_path
     assert DOC.main(args + ["--check"]) == 0
     assert "old" not in doc.read_text(encoding="utf-8")
     assert DOC.main(["--results", str(tmp_path / "none"), "--doc", str(doc), "--config", str(conf)]) == 2
+
+
+def test_a_batch_is_looked_up_by_its_number():
+    batches = RD.plan(ST)
+    assert RD.batch_of(batches, "002") == batches[2]
+    with pytest.raises(SceneError, match="a batch 000..002"):
+        RD.batch_of(batches, "003")
+    with pytest.raises(SceneError, match="no paper_readings section"):
+        RD.batch_of([], "000")

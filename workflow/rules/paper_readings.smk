@@ -31,12 +31,6 @@ localrules:
     paper_readings,
 
 
-def _pr_tasks(wildcards):
-    if PR_ST is None:
-        raise WorkflowError("the config has no paper_readings section (config.yaml has one)")
-    return PR_BATCHES[int(wildcards.pr_batch)]
-
-
 rule paper_readings_batch:
     output:
         rows=f"{PR_DIR}/batches/{{pr_batch}}.csv",
@@ -47,7 +41,7 @@ rule paper_readings_batch:
     benchmark:
         f"{PR_DIR}/logs/batch_{{pr_batch}}.benchmark.tsv"
     params:
-        tasks=_pr_tasks,
+        tasks=lambda w: PR.batch_of(PR_BATCHES, w.pr_batch),
         study=PR_CFG,
         base=config["base"],
     threads: 1
