@@ -111,7 +111,7 @@ def main(argv=None) -> int:
     from .readings import settings
     from .report import splice
 
-    ap = argparse.ArgumentParser(prog="python -m analysis.readings_doc", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m analysis.readings_doc", description=__doc__.splitlines()[0])
     ap.add_argument("--results", default=None, help="the study's results folder (default: results/<paper_readings.name>)")
     ap.add_argument("--doc", default="docs/paper/readings.md", help="the page (default: %(default)s)")
     ap.add_argument("--config", default="config.yaml", help="the config (default: %(default)s)")

@@ -402,7 +402,7 @@ def splice(text: str, name: str, block: str) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m analysis.report",
+    ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m analysis.report",
                                  description="Write or check the README's blocks generated from a results folder.")
     sub = ap.add_subparsers(dest="command", required=True)
     rd = sub.add_parser("readme", help="write (or --check) the README's results blocks")

@@ -132,7 +132,7 @@ def main(argv=None) -> int:
 
     from analysis import campaign as C
 
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.splitlines()[0])
     p.add_argument("--cores", type=int, default=2)
     p.add_argument("--maps", type=int, nargs="+", default=[30, 12])
     p.add_argument("--keep", type=Path, help="keep the Snakemake folders under this directory")

@@ -53,9 +53,9 @@ PHYSICS_KNOBS = ("dt_fraction", "kn", "normal")
 
 
 def study_points(config: str | Path = "config.yaml") -> dict[str, Point]:
-    import yaml
+    from ..yamlio import read_yaml_mapping  # strict: duplicate keys, YAML 1.1 numbers, alias bombs refused
 
-    section = (yaml.safe_load(Path(config).read_text()) or {}).get("quasi2d_dispersion") or {}
+    section = read_yaml_mapping(config, "a mapping of config keys").get("quasi2d_dispersion") or {}
     return points_by_id(section)
 
 
@@ -189,7 +189,7 @@ def main(argv=None) -> int:
     import argparse
     import sys
 
-    ap = argparse.ArgumentParser(prog="python -m analysis.quasi2d.cost", description=(
+    ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m analysis.quasi2d.cost", description=(
         "The quasi-2D accuracy–cost ladder (issue 23): run one rung, or tabulate the rungs."))
     sub = ap.add_subparsers(dest="command", required=True)
     r = sub.add_parser("rung", help="run one full-length rung cell")
