@@ -86,7 +86,7 @@ def periods_needed(best, rel_tol):
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     p.add_argument("--csv", default=None, help="accuracy.csv of `snakemake accuracy_cost` "
                    "(default results/accuracy/full/accuracy.csv, else .../quick/...)")
     p.add_argument("--scenes", nargs="+", default=["fluid", "dense_e07"])

@@ -74,7 +74,7 @@ def report(name: str, runs: list[dict], periods: float, cells_at_once: int,
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     ap.add_argument("--point", default="N10_w1_G3_W190_s1")
     ap.add_argument("--periods", type=float, default=10.0)
     ap.add_argument("--config", default=str(REPO / "config.yaml"))

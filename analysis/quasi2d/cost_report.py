@@ -418,7 +418,7 @@ def write_report(doc: str | Path = "docs/quasi2d/cost.md", figure: str | Path | 
 def main(argv=None) -> int:
     import argparse
 
-    ap = argparse.ArgumentParser(prog="python -m analysis.quasi2d.cost_report", description=(
+    ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m analysis.quasi2d.cost_report", description=(
         "The cost page's tables and the Pareto figure from the committed summaries (runs "
         "nothing)."))
     ap.add_argument("--doc", default="docs/quasi2d/cost.md")

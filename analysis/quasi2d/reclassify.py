@@ -192,7 +192,7 @@ def surface_figure(root: str | Path, cells=FIGURE_CELLS):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m analysis.quasi2d.reclassify",
+    ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m analysis.quasi2d.reclassify",
                                  description=__doc__.splitlines()[0])
     ap.add_argument("root", help="folder of committed points (studies/quasi2d_dispersion/points)")
     ap.add_argument("--out", required=True, help="folder for reclassify.json and reclassify.md")

@@ -325,9 +325,9 @@ def collect_table(rows: list[dict]) -> str:
 
 
 def _section(config: str) -> dict:
-    import yaml
+    from ..yamlio import read_yaml_mapping  # strict: duplicate keys, YAML 1.1 numbers, alias bombs refused
 
-    return dict((yaml.safe_load(Path(config).read_text()) or {}).get(SECTION) or {})
+    return dict(read_yaml_mapping(config, "a mapping of config keys").get(SECTION) or {})
 
 
 def rerun_command(p: disp.Point) -> str:
@@ -336,7 +336,7 @@ def rerun_command(p: disp.Point) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m analysis.quasi2d.study2",
+    ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m analysis.quasi2d.study2",
                                  description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     a = sub.add_parser("plan", help="print the point ids in the order of value")
