@@ -462,7 +462,7 @@ def readme_blocks(results_dir) -> dict[str, str]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The command line of ``python -m analysis.report`` (the documentation renders it too)."""
-    ap = argparse.ArgumentParser(prog="python -m analysis.report",
+    ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m analysis.report",
                                  description="Write or check the blocks of the README and the documentation "
                                              "generated from a results folder.")
     sub = ap.add_subparsers(dest="command", required=True)

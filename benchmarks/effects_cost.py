@@ -121,7 +121,7 @@ def measure_n(n: int, args) -> dict:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     p.add_argument("--N", type=int, nargs="+", default=[10], help="column lengths to measure")
     p.add_argument("--measure", type=float, default=100.0, help="measured periods per run")
     p.add_argument("--transient", type=float, default=20.0)

@@ -58,7 +58,7 @@ def compare(a: dict, b: dict) -> dict:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     p.add_argument("--e", type=float, default=0.95, help="e = e'")
     p.add_argument("--kn", type=float, nargs="*", default=[1e4, 1e5, 1e6])
     p.add_argument("--seeds", type=int, default=8)
