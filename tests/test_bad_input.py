@@ -377,7 +377,7 @@ def test_quasi2d_compare_out_that_is_no_folder_is_refused(tmp_path, capsys):
     fifo, plain = tmp_path / "fifo", tmp_path / "plain"
     os.mkfifo(fifo)
     plain.write_text("x")
-    for out in ("/dev/full", fifo, plain, plain / "below"):
+    for out in ("/dev/full", fifo, plain, plain / "below", tmp_path / "caf\u00e9"):
         code, _, err = _q2d(capsys, "compare", "--points", "1.0:3.0", "--out", out, "--no-1d")
         assert code == 2 and "\n" not in err and "--out" in err, err
     assert sorted(os.listdir(tmp_path)) == ["fifo", "plain"] and plain.read_text() == "x"

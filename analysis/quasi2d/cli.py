@@ -100,6 +100,9 @@ def _main(argv=None) -> int:
         return 2
     try:
         out_folder("--out", args.out)
+        if not args.out.isascii():  # the LAMMPS folders of the cells go under it
+            raise SceneError("--out", args.out, "a path of ASCII characters only (LAMMPS cannot read or "
+                             "write files at a path with other characters)")
         rows = compare(pts, args.out, N=args.N, width=args.width, transient=args.transient,
                        measure=args.measure, samples_per_period=args.spp, kn=args.kn,
                        dt_fraction=args.dt_fraction, nprocs=args.nprocs, one_d=args.one_d,
