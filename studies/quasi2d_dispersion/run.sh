@@ -28,6 +28,7 @@ DEST=studies/$STUDY/points
 mkdir -p results
 if [ "$STUDY" = quasi2d_dispersion ]; then PLAN=analysis.quasi2d; else PLAN=analysis.quasi2d.study2; fi
 ids=$("$PY" -m $PLAN plan --config config.yaml) || exit 2
+[ -n "${ONLY:-}" ] && ids=$ONLY  # ONLY="ID ...": just these points, in this order
 
 publish() {  # $1 = point id
     local id=$1 src=results/$STUDY/points/$1
