@@ -135,15 +135,21 @@ def test_tiny_campaign_csv(tiny):
         assert col in df.columns
     fitted = df[df["beta"].notna()]
     assert len(fitted) >= len(df) - 1
-    assert (fitted["beta_total_err"] >= fitted["beta_err"] - 1e-15).all()
-    # lambda = 2 pi / beta exactly where beta is significantly positive; elsewhere no number, and a
-    # status that says why (analysis.beta.wavelength)
+    # the total counts the sampling noise once: never below the block error (analysis.stats)
+    blocks = fitted["beta_stat_err"].notna()
+    assert (fitted.loc[blocks, "beta_total_err"] >= fitted.loc[blocks, "beta_stat_err"] * (1 - 1e-12)).all()
+    # lambda = 2 pi / beta exactly where beta is significantly positive (beta > 2 sigma: above
+    # k_sigma(2) = 2.19 published errors, Student's t of 9 dof); elsewhere no number, and a status
+    # that says why (analysis.beta.wavelength)
+    from scipy import stats as _st
+
+    k2 = _st.t.ppf(_st.norm.cdf(2), 9) / _st.t.ppf(_st.norm.cdf(1), 9)
     ok = fitted["lambda_status"] == "ok"
     assert ok.any()
     assert np.allclose(fitted.loc[ok, "lambda"], 2 * np.pi / fitted.loc[ok, "beta"])
-    assert (fitted.loc[ok, "beta"] > 2 * fitted.loc[ok, "beta_total_err"]).all()
+    assert (fitted.loc[ok, "beta"] > k2 * fitted.loc[ok, "beta_total_err"]).all()
     assert fitted.loc[~ok, "lambda"].isna().all()
-    assert (fitted.loc[~ok, "beta"] <= 2 * fitted.loc[~ok, "beta_total_err"]).all()
+    assert (fitted.loc[~ok, "beta"] <= k2 * fitted.loc[~ok, "beta_total_err"]).all()
     assert df["regime"].isin(["T", "2T", "4T", "irregular"]).all()
     assert df["git_revision"].str.fullmatch(r"[0-9a-f]{40}").all()
     assert (df["events"] > 0).all() and (df["wall_seconds"] > 0).all()
