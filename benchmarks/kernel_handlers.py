@@ -209,7 +209,7 @@ def speed(old, reps, quick):
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(allow_abbrev=False, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--commit", default="b56702f", help="the old kernels (default b56702f)")
     p.add_argument("--reps", type=int, default=5)
     p.add_argument("--quick", action="store_true", help="windows 10x shorter")

@@ -23,7 +23,7 @@ from analysis.scene import Scene  # noqa: E402
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     p.add_argument("--kn", type=float, nargs="+", default=[1e4, 1e5, 1e6])
     p.add_argument("--periods", type=float, default=4.0, help="simulated periods per kn (1 transient)")
     p.add_argument("--normal", choices=["hooke", "hertz"], default="hooke")

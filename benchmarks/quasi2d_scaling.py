@@ -57,7 +57,7 @@ def one_run(scene, wd: Path, neigh_every: int = 1) -> dict:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(allow_abbrev=False, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--N", type=int, default=10)
     p.add_argument("--width", type=float, default=200.0)
     p.add_argument("--periods", type=float, default=2.0, help="periods with the plate moving, per run")

@@ -96,8 +96,48 @@ def settings_verdicts(rows: list[dict]) -> dict[str, dict]:
         v["accurate"] = v["accurate"] and bool(r["accurate"])
     for v in out.values():
         v["missing"] = sorted(set(RIPPLE_POINTS) - v["points"])
+        v["failed_somewhere"] = not v["accurate"]
         v["accurate"] = v["accurate"] and not v["missing"]
         v["points"] = sorted(v["points"])
+    return out
+
+
+def _point_of(base: str) -> str:
+    """The point without its seed: N10_w1_G3_W190_s2 -> N10_w1_G3_W190."""
+    return base.rsplit("_s", 1)[0]
+
+
+def seed_pooled(rows: list[dict], setting: str) -> list[dict]:
+    """Per point with two or more seeds at ``setting`` and at the first study's settings: the
+    mean over seeds of λ and of the S(q) peak power, with the standard error of the mean over
+    seeds (the cell-to-cell scatter, which a single cell's block error does not contain), and
+    the study's 2σ verdict between the two means."""
+    import numpy as np
+
+    from .collect import verdict
+
+    groups: dict = {}
+    for r in rows:
+        if r["status"] != "ok":
+            continue
+        key = "reference" if r["is_reference"] else r["setting"]
+        if key in ("reference", setting):
+            groups.setdefault(_point_of(r["base"]), {}).setdefault(key, []).append(r)
+    out = []
+    for point, g in sorted(groups.items()):
+        if len(g.get("reference", [])) < 2 or len(g.get(setting, [])) < 2:
+            continue
+        row = {"point": point, "seeds": len(g[setting])}
+        for q in ("lambda", "peak_power"):
+            ms = []
+            for key in ("reference", setting):
+                v = np.array([r[q] for r in g[key] if r[q] is not None], dtype=float)
+                ms.append((float(v.mean()), float(v.std(ddof=1) / np.sqrt(v.size)))
+                          if v.size > 1 else (None, None))
+            row[q] = ms
+            row[f"{q}_verdict"] = (verdict(ms[0][0], ms[0][1], ms[1][0], ms[1][1])
+                                   if ms[0][0] is not None and ms[1][0] is not None else "–")
+        out.append(row)
     return out
 
 
@@ -121,7 +161,8 @@ def table_markdown(rows: list[dict]) -> str:
                       head, "|" + "---|" * 10]
             continue
         if r["status"] != "ok":
-            acc = f"**failed**: {r['reason']}"
+            why = r["reason"].split(" (log:")[0].split("LAMMPS failed: ")[-1]
+            acc = "**failed**: " + why.replace("|", "/")
         elif r["is_reference"]:
             acc = "reference"
         else:
@@ -132,11 +173,23 @@ def table_markdown(rows: list[dict]) -> str:
             f"{r['mode'] or '–'} | {_fmt(r['peak_power'], r['peak_power_err'])} | "
             f"{r['pattern'] or '–'} / {r['pattern_band'] or '–'} | {cpu} | "
             f"{_fmt(r['wall_seconds'], digits=4)} | {r['load'] or '–'} | {acc} |")
+    pooled = [(name, seed_pooled(rows, name)) for name in
+              sorted({r["setting"] for r in rows if r["base"] in CHECK_POINTS})]
+    for name, pr in pooled:
+        if not pr:
+            continue
+        lines += ["", f"Seeds pooled (mean over seeds ± its standard error, the seed-to-seed "
+                  f"scatter included), first study against {name}:", "",
+                  "| point | seeds | λ (d) | S(q) peak power (d²) |", "|---|---|---|---|"]
+        for x in pr:
+            cells = [f"{_fmt(*x[q][0])} vs {_fmt(*x[q][1])}: {x[q + '_verdict']}"
+                     for q in ("lambda", "peak_power")]
+            lines.append(f"| {x['point']} | {x['seeds']} | {cells[0]} | {cells[1]} |")
     lines += ["", "| setting | accurate at both ripple points | CPU s per cell (ω = 0.8 / ω = 1) |",
               "|---|---|---|"]
     for name, v in settings_verdicts(rows).items():
-        acc = "yes" if v["accurate"] else ("not run at " + ", ".join(v["missing"])
-                                           if v["missing"] else "no")
+        acc = "yes" if v["accurate"] else "no" if v["failed_somewhere"] else (
+            "accurate where run; not run at " + ", ".join(v["missing"]))
         cpu = " / ".join(_fmt(v["cpu"].get(b), digits=4) for b in RIPPLE_POINTS)
         lines.append(f"| {name} | {acc} | {cpu} |")
     return "\n".join(lines) + "\n"
@@ -164,7 +217,9 @@ def build_pareto(rows: list[dict]):
 
     fig, axes = plt.subplots(1, len(RIPPLE_POINTS), figsize=(11, 4.6))
     ok = [r for r in rows if r["status"] == "ok" and r["cpu_seconds"] and r["base"] in RIPPLE_POINTS]
-    costs = [r["cpu_seconds"] for r in ok]
+    failed = [r for r in rows if r["status"] != "ok" and r["cpu_seconds"]
+              and r["base"] in RIPPLE_POINTS]
+    costs = [r["cpu_seconds"] for r in ok + failed]
     xlim = _decades(min(costs) / 1.5, max(costs) * 1.5) if costs else (10.0, 1e4)
     for ax, base in zip(np.atleast_1d(axes), RIPPLE_POINTS):
         sel = [r for r in ok if r["base"] == base]
@@ -193,6 +248,11 @@ def build_pareto(rows: list[dict]):
         if tols:
             ax.axhline(float(np.median(tols)), color="tab:red", ls=":", lw=1.2)
         log_axes(ax, xlim, lo, hi, zero)
+        for r in [r for r in failed if r["base"] == base]:  # a failed cell: a cross at the top
+            ax.scatter(r["cpu_seconds"], hi / 1.6, marker="x", s=50, color="tab:red", zorder=3)
+            x.append(r["cpu_seconds"])
+            y.append(hi / 1.6)
+            sel.append({**r, "setting": r["setting"] + " (failed)"})
         ax.set_xlabel("CPU seconds per cell (squares: wall s, CPU not recorded)")
         ax.set_ylabel("|λ − λ_ref| / λ_ref")
         ax.set_title(base.replace("_", " "), fontsize=9)
@@ -205,7 +265,7 @@ def build_pareto(rows: list[dict]):
             px, py = ax.transData.transform((xi, yi))
             avoid.append((px - 5, py - 5, px + 5, py + 5))
         for r, xi, yi in zip(sel, x, y):
-            txt = "reference" if r["is_reference"] else r["setting"]
+            txt = "reference (wall s)" if r["is_reference"] else r["setting"]
             _label(ax, r_, xi, yi, txt, "k", avoid, placed)
     from matplotlib.lines import Line2D
 
@@ -214,10 +274,11 @@ def build_pareto(rows: list[dict]):
                Line2D([], [], marker="o", ls="", color="tab:green", label="accurate (2σ rule, pattern)"),
                Line2D([], [], marker="o", ls="", markerfacecolor="none", color="tab:red",
                       label="not accurate"),
+               Line2D([], [], marker="x", ls="", color="tab:red", label="failed (at the top)"),
                Line2D([], [], color="k", lw=0.8, alpha=0.6, label="Pareto front"),
                Line2D([], [], color="tab:red", ls=":", lw=1.2, label="2σ tolerance (median)"),
                Line2D([], [], color="0.85", lw=6, label="error 0")]
-    fig.legend(handles=handles, loc="lower center", ncol=6, fontsize=7.5, frameon=False)
+    fig.legend(handles=handles, loc="lower center", ncol=7, fontsize=7, frameon=False)
     fig.suptitle("Quasi-2D cell: λ error against CPU time per cell (one knob at a time)",
                  fontsize=10)
     fig.tight_layout(rect=(0, 0.07, 1, 0.95))
@@ -303,7 +364,8 @@ def perf_markdown(perf: dict) -> str:
     b = base["cpu_seconds"]
     for name, r in runs.items():
         if r.get("status") == "failed":
-            lines.append(f"| {name} | – | – | – | **failed**: {r['reason']} | – |")
+            why = (r.get("note") or r["reason"]).replace("|", "/")
+            lines.append(f"| {name} | – | – | – | **failed**: {why} | – |")
             continue
         if name == "2 cells side by side":
             per = r["cpu_seconds"] / r["cells"]
@@ -356,7 +418,7 @@ def write_report(doc: str | Path = "docs/quasi2d/cost.md", figure: str | Path | 
 def main(argv=None) -> int:
     import argparse
 
-    ap = argparse.ArgumentParser(prog="python -m analysis.quasi2d.cost_report", description=(
+    ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m analysis.quasi2d.cost_report", description=(
         "The cost page's tables and the Pareto figure from the committed summaries (runs "
         "nothing)."))
     ap.add_argument("--doc", default="docs/quasi2d/cost.md")
@@ -364,8 +426,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     out = write_report(args.doc, rungs=args.rungs)
     for name, v in settings_verdicts(out["rows"]).items():
-        print(f"{name}: {'accurate' if v['accurate'] else 'not accurate'}"
-              + (f" (not run at {', '.join(v['missing'])})" if v["missing"] else ""))
+        word = "accurate" if v["accurate"] else "not accurate" if v["failed_somewhere"] else \
+            "accurate where run"
+        print(f"{name}: {word}" + (f" (not run at {', '.join(v['missing'])})" if v["missing"] else ""))
     print(f"wrote {out['figure']} and the generated blocks of {args.doc}")
     return 0
 
