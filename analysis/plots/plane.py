@@ -135,16 +135,19 @@ def _not_rigid(t):
 
 def maxima(tables, counted, out_png):
     """Fig. 9.  Left: the local maxima of β that stand above their neighbours' error bars
-    (filled: counted, with a wavelength and off the grid's edge; open: above the errors but on the
-    edge or without a wavelength), per N, with position bars of half a grid step.  Right: β at every
-    maximum by value (rigid-block cells aside) with its error bar against the highest neighbour's
-    β + error, the test each one must pass."""
+    (filled: counted, off the grid's edge; open: above the errors but on the edge), per N, with
+    position bars of half a grid step.  Right: β at every maximum by value with its error bar against
+    the highest neighbour's β + error, the test each one must pass.  Only cells with a wavelength
+    (β > 2σ) are candidates: rigid blocks and period-T cells with β ~ 1e-6 are not ripple maxima."""
     import pandas as pd
 
     plt = mpl()
     tables = [_not_rigid(t) for t in tables if t is not None and len(t)]
     fig, (ax, axb) = plt.subplots(1, 2, figsize=(11, 4.8), layout="constrained")
-    cand = pd.concat([t[t["is_max_by_value"].astype(bool)] for t in tables], ignore_index=True) if tables else pd.DataFrame()
+    # only cells with a wavelength (β > 2σ): a period-T cell with β ~ 1e-6 over neighbours of 1e-15
+    # "stands out" by value and above its errors, and is no ripple maximum
+    cand = (pd.concat([t[t["is_max_by_value"].astype(bool) & (t["lambda_status"] == M.LAMBDA_OK)] for t in tables],
+                      ignore_index=True) if tables else pd.DataFrame())
     if not tables or cand.empty:
         empty(ax, "no local maximum of β in the maps", OMEGA, AMP)
         empty(axb, "no local maximum of β in the maps", AOMEGA, BETA)
@@ -157,7 +160,7 @@ def maxima(tables, counted, out_png):
     for k, (N, g) in enumerate(cand.groupby("N")):
         st = n_style(k)
         sig, above = g["counted"].astype(bool), g[above_col].astype(bool)
-        for sel, fill, what in ((above & ~sig, "none", "above its errors, on the edge or without λ"),
+        for sel, fill, what in ((above & ~sig, "none", "above its errors, on the grid's edge"),
                                 (sig, st["color"], "counted (above its errors, with λ)")):
             if sel.any():
                 h = g[sel]
@@ -181,7 +184,7 @@ def maxima(tables, counted, out_png):
                  f"{n_sig} counted; bars: half the grid step", fontsize=9)
     axb.set_xlabel(AOMEGA)
     axb.set_ylabel(BETA)
-    axb.set_title(f"the {len(cand)} maxima by value (rigid blocks aside): a maximum counts when\n"
+    axb.set_title(f"the {len(cand)} maxima by value with a wavelength: a maximum counts when\n"
                   "β − 1σ clears the highest neighbour's β + 1σ (bar)", fontsize=9)
     for a in (ax, axb):
         if a.get_legend_handles_labels()[0]:
