@@ -101,12 +101,12 @@ def batch_attempt(wildcards):
 
 
 def batch_attempt_file(wildcards):
-    """input: the attempt note of a batch whose token is not 'new' (rule batch_attempt writes it).
+    """input: the attempt note of a batch whose token is not 'new' (rule batch_attempt makes it).
     A params change alone would be consumed by `--touch` (it records the new token as done without
     running anything); a note that `--touch` cannot create is missing at the next real run, so the
     batch runs then."""
     token = batch_attempt(wildcards)
-    return [] if token == "new" else [f"{CDIR}/batches/{wildcards.batch}/attempts/{token}.json"]
+    return [] if token == "new" else [f"{CDIR}/batches/{wildcards.batch}/attempts/{token}"]
 
 
 def batch_resource(key):
@@ -152,7 +152,7 @@ def batch_files(solver=None):
 def attempt_files():
     """The attempt notes of the batches that run again (a target of their own: Snakemake does not
     remake a missing input of a job whose output is up to date, and `--touch` leaves it missing)."""
-    return [f"{CDIR}/batches/{b.key}/attempts/{BATCH_TOKENS[b.key]}.json" for b in BATCHES
+    return [f"{CDIR}/batches/{b.key}/attempts/{BATCH_TOKENS[b.key]}" for b in BATCHES
             if BATCH_TOKENS.get(b.key, "new") != "new"]
 
 

@@ -12,17 +12,11 @@
 
 
 # The note that a batch runs again (a new attempt token: a failure to retry, a damaged record), as
-# an input of its job: written by this cheap local job of a real run, never by --touch or a dry run.
+# an input of its job: an empty file that a real run creates (touch), and that `--touch` or a dry
+# run never creates (no job runs, so no log: nothing is written under results/).
 rule batch_attempt:
     output:
-        f"{RESULTS}/{{campaign}}/batches/{{batch}}/attempts/{{token}}.json",
-    log:
-        f"{RESULTS}/{{campaign}}/batches/{{batch}}/attempts/{{token}}.log",
-    run:
-        from analysis.io import write_json_atomic, write_text_atomic
-
-        write_json_atomic(output[0], {"batch": wildcards.batch, "token": wildcards.token})
-        write_text_atomic(log[0], f"batch {wildcards.batch} runs again as attempt {wildcards.token}\n")
+        touch(f"{RESULTS}/{{campaign}}/batches/{{batch}}/attempts/{{token}}"),
 
 
 rule reference_batch:
