@@ -39,9 +39,8 @@ def main(argv=None) -> int:
         return 141
 
 
-def _main(argv=None) -> int:
-    import sys
-
+def build_parser():
+    """The command line of ``python -m analysis.quasi2d`` (the documentation renders it too)."""
     p = _parser_class()(prog="python -m analysis.quasi2d", description=(
         "Quasi-2D ripples: measured lambda beside 2 pi d / beta of the 1D column (and of the layer)."))
     sub = p.add_subparsers(dest="command", required=True, parser_class=type(p))
@@ -74,7 +73,12 @@ def _main(argv=None) -> int:
     r.add_argument("--points", default="studies/quasi2d_dispersion/points",
                    help="folder of <point-id>/summary.json")
     r.add_argument("--out", required=True, help="output folder")
-    r.add_argument("--readme", help="also rewrite this README's quasi2d-dispersion results block")
+    r.add_argument("--readme", nargs="+", metavar="PAGE",
+                   help="also rewrite the study's generated blocks in these pages (the README's headline, "
+                        "the results on docs/quasi2d/first_study.md)")
+    r.add_argument("--check", action="store_true",
+                   help="with --readme: write nothing into the pages (and no figures), exit 1 when a "
+                        "block differs")
     r.add_argument("--config", default="config.yaml",
                    help="config whose quasi2d_dispersion section lists the planned cells")
     m = sub.add_parser("resummarize", help=(
@@ -84,6 +88,13 @@ def _main(argv=None) -> int:
     m.add_argument("--out", required=True, help="folder of summary.json (an existing one keeps "
                    "its run commit and predictions)")
     m.add_argument("--config", default="config.yaml")
+    return p
+
+
+def _main(argv=None) -> int:
+    import sys
+
+    p = build_parser()
     args = p.parse_args(argv)
     if args.command == "resummarize":
         return _resummarize(args, p.prog)
@@ -172,25 +183,17 @@ def _dispersion_report(args, prog: str) -> int:
     written; then the tables and figures, then the README block."""
     import sys
 
-    from ..io import UnsafeFile, read_bytes_bounded
     from .dispersion import StudyError, plan
-    from .study_report import BEGIN, END, readme_block, update_readme, write_all
+    from .study_report import BLOCK_MARKERS, update_pages, write_all
 
     try:
         planned = None
         if args.readme or Path(args.config).exists():
             planned = plan(_section(args.config))
-        if args.readme:
-            try:
-                text = read_bytes_bounded(args.readme, 16 * 2**20).decode("utf-8")
-            except UnsafeFile as exc:
-                raise SceneError("--readme", args.readme, f"a Markdown file ({exc})") from None
-            except OSError as exc:
-                raise SceneError("--readme", args.readme, f"a readable Markdown file ({exc.strerror or exc})") from None
-            except UnicodeDecodeError:
-                raise SceneError("--readme", args.readme, "a Markdown file in UTF-8") from None
-            if not ((BEGIN in text and END in text) or "<!-- quasi2d-dispersion-results -->\n" in text):
-                raise SceneError("--readme", args.readme, "a file with the quasi2d-dispersion-results marker")
+        texts = [_page_text(page) for page in args.readme or []]
+        for name, (begin, end) in BLOCK_MARKERS.items() if args.readme else ():
+            if not any(begin in t and end in t for t in texts):
+                raise SceneError("--readme", " ".join(args.readme), f"pages of which one has the {name} markers")
         if not Path(args.points).is_dir():
             raise SceneError("--points", args.points, "a folder of <point-id>/summary.json")
         out_folder("--out", args.out)
@@ -199,9 +202,8 @@ def _dispersion_report(args, prog: str) -> int:
         return 2
     dirs = sorted(q.parent for q in Path(args.points).glob("*/summary.json"))
     try:
-        out = write_all(dirs, Path(args.out), planned=planned)
-        if args.readme:
-            update_readme(args.readme, readme_block(out, [pt.id for pt in planned]))
+        out = write_all(dirs, Path(args.out), planned=planned, figures=not args.check)
+        changed = update_pages(args.readme, out, [pt.id for pt in planned], check=args.check) if args.readme else []
     except OSError as exc:
         print(f"{prog}: error: {_os_text(exc)}", file=sys.stderr)
         return 1
@@ -209,8 +211,29 @@ def _dispersion_report(args, prog: str) -> int:
         print(f"{prog}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 1
     print(f"{len(dirs)} points; wrote {Path(args.out) / 'dispersion.csv'}, table.md, "
-          f"verdicts.md and the figures")
+          f"verdicts.md" + ("" if args.check else " and the figures"))
+    if args.readme:
+        if args.check and changed:
+            print(f"{', '.join(map(str, changed))}: the study's generated blocks differ from the committed "
+                  "cells; refresh them with the same command without --check")
+            return 1
+        print(f"{', '.join(args.readme)}: the study's generated blocks "
+              + ("agree" if args.check else ("updated" if changed else "unchanged")))
     return 0
+
+
+def _page_text(page: str) -> str:
+    """A page given to --readme, read (bounded) as UTF-8; SceneError naming it otherwise."""
+    from ..io import UnsafeFile, read_bytes_bounded
+
+    try:
+        return read_bytes_bounded(page, 16 * 2**20).decode("utf-8")
+    except UnsafeFile as exc:
+        raise SceneError("--readme", page, f"a Markdown file ({exc})") from None
+    except OSError as exc:
+        raise SceneError("--readme", page, f"a readable Markdown file ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise SceneError("--readme", page, "a Markdown file in UTF-8") from None
 
 
 def _plan(args, prog: str) -> int:
