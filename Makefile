@@ -23,7 +23,7 @@ run: $(STAMP)
 	@$(PY) -m analysis where
 	@echo "results/default/comparison.html  (our results against the paper's claims)"
 	@$(PY) -m analysis.report readme --check || true
-	@$(PY) -m analysis.quasi2d dispersion-report --out results/quasi2d_dispersion_committed \
+	@$(PY) -m analysis.quasi2d dispersion-report --out results/quasi2d_dispersion_check \
 		--readme README.md docs/quasi2d/first_study.md --check || true
 
 test: $(STAMP)
