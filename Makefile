@@ -20,9 +20,11 @@ $(STAMP): requirements.lock pyproject.toml
 run: $(STAMP)
 	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES)
 	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES) --report results/report.html report_all
+	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES) paper_readings
 	@$(PY) -m analysis where
 	@echo "results/default/comparison.html  (our results against the paper's claims)"
 	@$(PY) -m analysis.report readme --check || true
+	@$(PY) -m analysis.readings_doc --check || true
 	@$(PY) -m analysis.quasi2d dispersion-report --out results/quasi2d_dispersion_check \
 		--readme README.md docs/quasi2d/first_study.md --check || true
 
