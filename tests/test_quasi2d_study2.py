@@ -144,12 +144,17 @@ def _cell(d, h, ripple, mode, status="ok"):
                             t=np.arange(h.shape[0]), h_robust_centi_d=q, phase_robust=2)
 
 
-def test_reclassify_rows_and_changes(tmp_path):
-    rng = np.random.default_rng(4)
+def _f2_surface(rng):
+    """A noisy surface with an f/2 standing wave at mode 6: 96 periods, 120 slices."""
     x = (np.arange(120) + 0.5)
     k = np.arange(96)[:, None]
     wave = np.cos(2 * np.pi * 6 * x / 120.0)[None, :] * (-1.0) ** k
-    _cell(tmp_path / "a_gains", 10 + wave + rng.normal(0, 0.7, (96, 120)), False, 1)
+    return 10 + wave + rng.normal(0, 0.7, (96, 120))
+
+
+def test_reclassify_rows_and_changes(tmp_path):
+    rng = np.random.default_rng(4)
+    _cell(tmp_path / "a_gains", _f2_surface(rng), False, 1)
     _cell(tmp_path / "b_loses", 10 + rng.normal(0, 0.7, (96, 120)), True, 6)
     _cell(tmp_path / "c_missing", None, True, 6)
     _cell(tmp_path / "d_failed", None, False, None, status="failed")
@@ -190,10 +195,7 @@ def test_surface_figure_is_readable(tmp_path):
     from figure_checks import assert_readable
 
     rng = np.random.default_rng(8)
-    x = (np.arange(120) + 0.5)
-    k = np.arange(96)[:, None]
-    wave = np.cos(2 * np.pi * 6 * x / 120.0)[None, :] * (-1.0) ** k
-    _cell(tmp_path / "c1", 10 + wave + rng.normal(0, 0.7, (96, 120)), False, 1)
+    _cell(tmp_path / "c1", _f2_surface(rng), False, 1)
     fig = RC.surface_figure(tmp_path, cells=("c1",))
     assert len(fig.axes[0].lines) == 2 * 2 * 2 + 1  # 2 surfaces x (S, A2) x (data, continuum)
     assert_readable(fig)
