@@ -26,6 +26,7 @@ include: "workflow/rules/accuracy.smk"  # the accuracy-cost study (not in the de
 include: "workflow/rules/quasi2d.smk"  # the quasi-2D cell (not in the default target)
 include: "workflow/rules/quasi2d_dispersion.smk"  # quasi-2D dispersion (not in the default target)
 include: "workflow/rules/quasi2d_dispersion2.smk"  # its second study, issue 24 (not in the default target)
+include: "workflow/rules/layer3d.smk"  # the 3D vibrated layer (not in the default target)
 include: "workflow/rules/paper_readings.smk"  # why our beta differs from the paper's: the readings study (not in the default target)
 
 

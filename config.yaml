@@ -412,3 +412,20 @@ paper_readings:
     - {name: "Fig. 3(b)", N: 10, omega: 0.925, a: 2.5}
     - {name: "Fig. 3(c)", N: 10, omega: 1.15, a: 2.0}
   batches: 8                 # jobs (one process each, ~300 scenes per process)
+
+# layer3d: the 3D vibrated layer (a box L_x × L_y with a vibrating plate; Bizon et al. 1998).
+# Not part of the default target (a 60 000-bead cell is about 1 CPU minute per period); run with
+#   snakemake --profile workflow/profiles/local --cores 2 layer3d
+# Results: results/<name>/cells/<id>/ (summary.json, surface.npz, surface.png, spectrum.png).
+# Every cell starts from the benchmark's layer (analysis/cells/layer3d/cell.py default_scene:
+# 100 d × 100 d, 6 beads per d², 1 % polydispersity, e(v) with e = 0.7 at √(g d), μ = 0.5),
+# then `defaults`, then its own keys.  The cell below is a short look at case a, not a benchmark
+# cell (those are the study's: studies/bizon3d/).
+layer3d:
+  name: layer3d
+  runtime: 600               # minutes per cell job (scheduler)
+  mem_mb: 4000
+  segment_periods: 5         # a restart file every 5 periods: a stopped cell resumes from it
+  defaults: {nprocs: 2}
+  cells:
+    - {id: bizon_a_look, omega: 0.7287, a: 5.65, measure: 10}

@@ -62,7 +62,7 @@ class EffectSpec:
     doc: str
     params: Mapping[str, Param] = field(default_factory=dict)
     requires: tuple[str, ...] = ()
-    geometries: tuple[str, ...] = ("column1d", "quasi2d")
+    geometries: tuple[str, ...] = ("column1d", "quasi2d", "layer3d")
 
 
 EFFECTS: Mapping[str, EffectSpec] = MappingProxyType(
@@ -118,6 +118,22 @@ EFFECTS: Mapping[str, EffectSpec] = MappingProxyType(
                 geometries=("quasi2d",),
             ),
             EffectSpec(
+                "box_walls",
+                "Side walls of a 3D layer at x = 0, Lx and y = 0, Ly (instead of periodic sides, as "
+                "in Bizon et al. 1998), with the beads' own contact law, friction included.",
+                geometries=("layer3d",),
+            ),
+            EffectSpec(
+                "impact_law",
+                "A normal damping whose restitution depends on the impact speed and rises towards 1 "
+                "at small speeds (LAMMPS damping viscoelastic with a linear spring: 1 - e grows as "
+                "v^(1/2)), calibrated so that e = e_ref at the impact speed sqrt(g d); bead-bead and "
+                "bead-plate alike.  Replaces the constant e and e_wall of the normal contact.",
+                {"e_ref": Param(float, 0.7, 0.05, 0.999,
+                                doc="restitution at the normal impact speed sqrt(g d)")},
+                geometries=("quasi2d", "layer3d"),
+            ),
+            EffectSpec(
                 "drag",
                 "Linear air drag F = -gamma*v on every bead.",
                 {"gamma": Param(float, 0.0, 0.0, 100.0, doc="drag coefficient (units m*sqrt(g/d))")},
@@ -126,6 +142,7 @@ EFFECTS: Mapping[str, EffectSpec] = MappingProxyType(
                 "cohesion",
                 "Adhesive contacts (DMT normal model with surface energy); LAMMPS only.",
                 {"surface_energy": Param(float, 0.0, 0.0, 100.0, doc="DMT work of adhesion")},
+                geometries=("column1d", "quasi2d"),
             ),
         ]
     }
@@ -135,6 +152,7 @@ EFFECTS: Mapping[str, EffectSpec] = MappingProxyType(
 DEFAULT_EFFECTS: dict[str, tuple[str, ...]] = {
     "column1d": ("gravity", "plate", "normal"),
     "quasi2d": ("gravity", "plate", "normal", "friction", "rotation", "side_walls"),
+    "layer3d": ("gravity", "plate", "normal", "friction", "rotation"),
 }
 
 #: The effects without which no scene of this project makes sense.

@@ -33,7 +33,9 @@ from typing import Any, Mapping
 from .effects import EFFECTS, Effect, make_effects
 from .errors import SceneError
 
-GEOMETRIES = ("column1d", "quasi2d")
+GEOMETRIES = ("column1d", "quasi2d", "layer3d")
+#: fields of the 3D layer only: left out of other geometries' dicts (their records stay as they were)
+LAYER3D_FIELDS = ("length", "depth", "polydispersity")
 #: Longest plate period 2π/ω a scene may have (ω ≥ 6.3e-9), and longest simulated time
 #: (transient + measure) × period: every time, step and sample count derived from them is finite.
 MAX_PERIOD = 1e9
@@ -223,7 +225,10 @@ class Scene:
     seed: int = 1
     initial: str = "touching"
     initial_gap: float = 0.5  # largest random gap for initial = random (units d)
-    width: float = 100.0  # quasi2d cell width W (units d)
+    width: float = 100.0  # quasi2d cell width W; layer3d box side L_x (units d)
+    length: float = 100.0  # layer3d box side L_y (units d)
+    depth: float = 6.0  # layer3d beads per unit plate area (units d^-2); Bizon et al. 1998: 6.0
+    polydispersity: float = 0.0  # layer3d: relative standard deviation of the diameters (uniform)
     solver: str = "reference"
     reference: ReferenceSettings = field(default_factory=ReferenceSettings)
     lammps: LammpsSettings = field(default_factory=LammpsSettings)
@@ -267,8 +272,17 @@ class Scene:
         return self.a * (1.0 - np.cos(w * t)), self.a * w * np.sin(w * t)
 
     @property
+    def n_beads(self) -> int:
+        """Beads of a 3D layer: round(depth * L_x * L_y)."""
+        return round(self.depth * self.width * self.length)
+
+    @property
     def label(self) -> str:
         """Short human label used in messages and file names."""
+        if self.geometry == "layer3d":
+            return (f"layer3d_n{canon(self.depth)}_L{canon(self.width)}x{canon(self.length)}"
+                    f"_w{canon(self.omega)}_a{canon(self.a)}_e{canon(self.e)}"
+                    f"_ew{canon(self.e_wall)}_{self.solver}_s{self.seed}")
         core = (f"{self.geometry}_N{self.N}_w{canon(self.omega)}_a{canon(self.a)}"
                 f"_e{canon(self.e)}_ew{canon(self.e_wall)}_{self.solver}_s{self.seed}")
         return core
@@ -283,6 +297,11 @@ class Scene:
         _check_keys("", data, cls)
         d = cls()
         geometry = _choice("geometry", data.get("geometry", d.geometry), GEOMETRIES)
+        if geometry != "layer3d":
+            for key in LAYER3D_FIELDS:
+                if key in data and data[key] != getattr(d, key):
+                    raise SceneError(key, data[key], f"the default: {key} is a field of geometry "
+                                     f"layer3d only (this scene is {geometry})")
         n_lo = 6 if geometry == "column1d" else 1
         N = _num("N", data.get("N", d.N), int, lo=n_lo, hi=100_000)
         effects = make_effects(data.get("effects"), geometry)
@@ -303,6 +322,10 @@ class Scene:
             initial=_choice("initial", data.get("initial", d.initial), INITIALS),
             initial_gap=_num("initial_gap", data.get("initial_gap", d.initial_gap), lo=0.0, hi=100.0),
             width=_num("width", data.get("width", d.width), lo=2.0, hi=1e6),
+            length=_num("length", data.get("length", d.length), lo=2.0, hi=1e6),
+            depth=_num("depth", data.get("depth", d.depth), lo=0.0, hi=1e4, lo_open=True),
+            polydispersity=_num("polydispersity", data.get("polydispersity", d.polydispersity),
+                                lo=0.0, hi=0.2),
             solver=_choice("solver", data.get("solver", d.solver), SOLVERS),
             reference=data["reference"] if isinstance(data.get("reference"), ReferenceSettings)
             else ReferenceSettings.from_dict(data.get("reference")),
@@ -344,6 +367,8 @@ class Scene:
                 v = [e.as_dict() for e in v]
             elif dataclasses.is_dataclass(v):
                 v = dataclasses.asdict(v)
+            elif f.name in LAYER3D_FIELDS and self.geometry != "layer3d":
+                continue
             out[f.name] = v
         return out
 

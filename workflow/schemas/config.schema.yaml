@@ -9,6 +9,29 @@ additionalProperties: false
 required: [campaign, base, grids]
 
 $defs:
+  layer3d_cell:
+    type: object
+    additionalProperties: false
+    properties:
+      id: {type: string, pattern: '^[A-Za-z0-9][A-Za-z0-9_.-]*\Z', maxLength: 100, description: "the cell's folder under results/<name>/cells/"}
+      Lx: {type: number, minimum: 2, maximum: 10000, description: "box side L_x (d)"}
+      Ly: {type: number, minimum: 2, maximum: 10000, description: "box side L_y (d)"}
+      depth: {type: number, exclusiveMinimum: 0, maximum: 1000, description: "beads per unit plate area (d⁻²); Bizon: 6.0"}
+      polydispersity: {type: number, minimum: 0, maximum: 0.2}
+      omega: {type: number, exclusiveMinimum: 0, maximum: 1000}
+      a: {type: number, exclusiveMinimum: 0, maximum: 1000}
+      e: {type: number, exclusiveMinimum: 0, maximum: 1}
+      e_wall: {type: number, exclusiveMinimum: 0, maximum: 1}
+      mu: {type: number, minimum: 0, maximum: 10, description: "Coulomb friction (0: no friction effect at all)"}
+      impact_law: {type: [number, "null"], exclusiveMinimum: 0, exclusiveMaximum: 1, description: "e at v = √(g d) of the speed-dependent restitution; null: constant e, e_wall"}
+      box_walls: {type: boolean, description: "side walls instead of periodic sides"}
+      transient: {type: integer, minimum: 0, maximum: 100000}
+      measure: {type: integer, minimum: 1, maximum: 100000}
+      samples_per_period: {type: integer, minimum: 8, maximum: 400}
+      seed: {type: integer, minimum: 0, maximum: 2147483647}
+      kn: {type: number, minimum: 1, maximum: 1.0e+10}
+      dt_fraction: {type: number, minimum: 1, maximum: 100000}
+      nprocs: {type: integer, minimum: 1, maximum: 4096, description: "MPI ranks per cell"}
   number: {type: number}
   range:
     description: "a range {start, stop, num} (inclusive linspace) or {start, stop, step}"
@@ -550,3 +573,23 @@ properties:
                     window: {type: number, exclusiveMinimum: 0}
                     transient: {type: number, minimum: 0}
                 lammps_hertz: *acc_lammps
+  layer3d:
+    description: >
+      the 3D vibrated layer (a box L_x × L_y, Bizon et al. 1998), run by `snakemake layer3d`:
+      one job per cell, MPI ranks from `nprocs` (workflow/rules/layer3d.smk, analysis/cells/layer3d/)
+    type: object
+    additionalProperties: false
+    properties:
+      name: {type: string, pattern: '^[A-Za-z0-9][A-Za-z0-9_-]*\Z', description: "results folder under results/"}
+      runtime: {type: number, exclusiveMinimum: 0, maximum: 100000, description: "minutes per cell job (scheduler)"}
+      mem_mb: {type: number, exclusiveMinimum: 0, maximum: 10000000, description: "MB per cell job"}
+      segment_periods: {type: integer, minimum: 1, maximum: 100000, description: "periods between restart files"}
+      defaults: {$ref: "#/$defs/layer3d_cell", description: "settings every cell starts from (the benchmark's otherwise)"}
+      cells:
+        type: array
+        maxItems: 1000
+        description: "the cells: an id and the settings that differ from `defaults`"
+        items:
+          allOf:
+            - {$ref: "#/$defs/layer3d_cell"}
+            - {type: object, required: [id]}
