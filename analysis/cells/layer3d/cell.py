@@ -105,6 +105,8 @@ def processor_grid(scene: Scene) -> tuple[int, int]:
     Raises SceneError naming ``lammps.nprocs`` when no grid keeps every subdomain at least
     MIN_SUBDOMAIN wide (the box cannot be split that finely)."""
     n = scene.lammps.nprocs
+    if n == 1:
+        return 1, 1
     best = None
     for px in range(1, n + 1):
         if n % px:
