@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
 from .errors import FitError
+from .inference import ONE_SIGMA, k_sigma, t_factor  # noqa: F401
+from .inference import significant as _significant
 
 
 @dataclass(frozen=True)
@@ -85,35 +86,8 @@ def fit_beta(zbar, sigma, first: int = 3, last_from_top: int = 2) -> BetaFit:
 #: Blocks of the measured window (analysis.stats): a block error has N_BLOCKS - 1 degrees of freedom.
 N_BLOCKS = 10
 BLOCK_DOF = N_BLOCKS - 1
-#: The coverage of a Gaussian 1-sigma interval, 2 Phi(1) - 1 = 68.27 %.
-ONE_SIGMA = math.erf(1.0 / math.sqrt(2.0))
-
-
-@lru_cache(maxsize=None)
-def t_factor(dof: float, k: float = 1.0) -> float:
-    """The multiple of a standard error with ``dof`` degrees of freedom whose interval covers what a
-    Gaussian k-sigma interval covers: t_dof^-1(Phi(k)); k itself for dof = inf.
-
-    A standard error s/sqrt(n) estimated from n batch means is Student-t with n - 1 degrees of
-    freedom: its 1-sigma interval covers P(|t_9| < 1) = 65.7 % for 10 blocks, not 68.3 %.  Every
-    published error bar (``zbar_err``, ``sigma_err``, ``beta_stat_err``, ``beta_total_err``,
-    ``lambda_err``) is the standard error times t_factor(dof): its 1-sigma interval covers 68.27 %."""
-    if not dof > 0:
-        raise ValueError(f"degrees of freedom must be positive, got {dof}")
-    if math.isinf(dof):
-        return float(k)
-    from scipy import stats
-
-    return float(stats.t.ppf(0.5 * (1.0 + math.erf(k / math.sqrt(2.0))), dof))
-
-
-def k_sigma(k: float, dof: float = BLOCK_DOF) -> float:
-    """How many published errors (1-sigma intervals of 68.27 %, :func:`t_factor`) make a "within k
-    sigma" rule cover what a Gaussian k-sigma interval covers: t_factor(dof, k) / t_factor(dof, 1)
-    (2.191 for k = 2 and 9 degrees of freedom; k for dof = inf)."""
-    if k == 0 or math.isinf(dof):
-        return float(k)
-    return t_factor(dof, abs(k)) / t_factor(dof, 1.0) * math.copysign(1.0, k)
+# t_factor, k_sigma and ONE_SIGMA (what a published error means: Student's t at its degrees of
+# freedom) live in analysis.inference and are imported above.
 
 
 # --------------------------------------------------------------------------- wavelength: when 2 pi d / beta is a number
@@ -133,8 +107,9 @@ LAMBDA_HUGE = "2 pi d / beta > 1e6 d: sigma constant over the column (rigid moti
 
 
 def significant(beta, err, n_sigma: float = LAMBDA_N_SIGMA, dof: float = BLOCK_DOF):
-    """beta > n_sigma sigma: beta above k_sigma(n_sigma, dof) published errors (arrays allowed)."""
-    return np.asarray(beta, dtype=float) > k_sigma(n_sigma, dof) * np.asarray(err, dtype=float)
+    """beta > n_sigma sigma: beta above k_sigma(n_sigma, dof) published errors (arrays allowed;
+    the one rule, :func:`analysis.inference.significant`)."""
+    return np.asarray(_significant(beta, err, dof, n_sigma))
 
 
 def wavelength(beta, err, n_sigma: float = LAMBDA_N_SIGMA, dof: float = BLOCK_DOF) -> tuple[float, float, str]:

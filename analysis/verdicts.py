@@ -19,7 +19,7 @@ import numpy as np
 
 from . import fmt as F
 from . import maps as M
-from .beta import k_sigma, t_factor
+from .beta import BLOCK_DOF, k_sigma, t_factor
 from .map_tables import ALL_CELLS, SEED_RULE, significant_cells
 from .paper import PAPER_AOMEGA_C, PAPER_INTERCEPT, PAPER_SLOPE, paper_lambda
 
@@ -243,7 +243,7 @@ def _shift_claims(mx) -> list[dict]:
 
 #: "Within 2σ" of a published error (a Student-t interval of 9 degrees of freedom, analysis.stats):
 #: within k_sigma(2) = 2.19 of them.
-K2 = k_sigma(2.0)
+K2 = k_sigma(2.0, BLOCK_DOF)
 K2_TEXT = f"{K2:.2f} published errors: Student's t of 9 degrees of freedom"
 
 

@@ -420,7 +420,7 @@ def test_total_and_lambda_errors_cover_the_truth(ensemble):
     """The published total error of beta and lambda covers 68.27 % (and its 2-sigma rule, k_sigma(2)
     published errors, 95.45 %) where the noise is correlated between beads and in time, where only
     the blocks can tell the error, and where the profile is not an exponential."""
-    from analysis.beta import k_sigma
+    from analysis.beta import BLOCK_DOF, k_sigma
 
     runs = ensemble()
     n = len(runs)
@@ -429,7 +429,7 @@ def test_total_and_lambda_errors_cover_the_truth(ensemble):
     assert np.mean([covered(r["lambda"], r["lambda_err"], 2 * math.pi / 0.3) for r in runs]) == \
         pytest.approx(NOMINAL, abs=tol(n))
     two = math.erf(2 / math.sqrt(2))
-    assert np.mean([covered(r["beta"], k_sigma(2) * r["beta_total_err"], 0.3) for r in runs]) == \
+    assert np.mean([covered(r["beta"], k_sigma(2, BLOCK_DOF) * r["beta_total_err"], 0.3) for r in runs]) == \
         pytest.approx(two, abs=3 * math.sqrt(two * (1 - two) / n))
 
 
