@@ -21,7 +21,8 @@ MINIMAL = ["gravity", "plate", "normal"]
 COMMANDS = {
     "gravity": [r"^fix\s+gravity\s+all\s+gravity\s"],
     "plate": [r"^fix\s+plate\s+all\s+wall/gran\s", r"wiggle z"],
-    "normal": [r"^pair_style\s+granular", r"^pair_coeff\s.*damping coeff_restitution"],
+    "normal": [r"^pair_style\s+granular", r"^pair_coeff\s.*damping \$\{contact_damping\}",
+               r"^variable\s+contact_damping\s+index\s+coeff_restitution"],
     "friction": [r"^variable\s+contact_tangential\s+string\s", r"^variable\s+friction_mu\s+index\s"],
     "rolling": [r"^variable\s+contact_rolling\s+string\s+\"rolling sds "],
     "rotation": [r"^variable\s+integrator\s+index\s+nve/sphere"],

@@ -171,7 +171,7 @@ def test_quasi2d_column_may_be_one_layer():
 
 
 @pytest.mark.parametrize("path,choices", [
-    ("geometry", "column1d, quasi2d"), ("plate_law", "sin, one_minus_cos"),
+    ("geometry", "column1d, quasi2d, layer3d"), ("plate_law", "sin, one_minus_cos"),
     ("initial", "touching, random"), ("solver", "reference, lammps"),
     ("reference.method", "exact, stepped"), ("reference.regularization", "tc, cluster, none"),
     ("lammps.normal", "hooke, hertz"),
@@ -243,7 +243,14 @@ def test_to_dict_yaml_and_replace_round_trip_every_field():
                               "dt": 1e-3, "max_events_per_period": 10_000_000}
     assert d["lammps"]["normal"] == "hertz" and d["lammps"]["nprocs"] == 2
     assert [e["name"] for e in d["effects"]] == [e.name for e in s.effects]
-    assert list(d) == [f.name for f in dataclasses.fields(Scene)]
+    # every field in order; the 3D layer's own fields only in layer3d scenes
+    from analysis.scene import LAYER3D_FIELDS
+
+    assert list(d) == [f.name for f in dataclasses.fields(Scene) if f.name not in LAYER3D_FIELDS]
+    l3 = Scene.from_dict({"geometry": "layer3d", "solver": "lammps", "length": 50.0, "depth": 3.5,
+                          "polydispersity": 0.01, "effects": ["gravity", "plate", "normal"]})
+    assert list(l3.to_dict()) == [f.name for f in dataclasses.fields(Scene)]
+    assert Scene.from_dict(l3.to_dict()) == l3 and Scene.from_yaml(l3.to_yaml()) == l3
     assert Scene.from_dict(d) == s and Scene.from_yaml(s.to_yaml()) == s
     assert s.to_yaml().startswith("geometry: column1d\nN: 9\n")  # field order kept
     t = s.replace(lammps={"kn": 2e6}, omega=1.5)
