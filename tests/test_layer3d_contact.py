@@ -88,8 +88,8 @@ def test_calibration_hits_e_ref_and_rises_to_one():
     assert all(a > b for a, b in zip(es, es[1:]))  # falls with speed
     assert es[0] > 0.99  # and tends to 1 as v -> 0 (1 - e ∝ v^(1/2))
     # weak damping: 1 - e ∝ c, so ∝ v^(1/2)
-    r = (1 - contact.e_of_v(1e-4, c)) / (1 - contact.e_of_v(1e-2, c))
-    assert r == pytest.approx(0.1, rel=0.02)
+    r = (1 - contact.e_of_v(1e-6, c)) / (1 - contact.e_of_v(1e-4, c))
+    assert r == pytest.approx(0.1, rel=0.01)
 
 
 @pytest.mark.parametrize("e_ref", [0.5, 0.7, 0.9])
@@ -191,3 +191,67 @@ def test_slides_with_coulomb_friction_above_it(theta, mu):
     th = math.radians(theta)
     assert math.tan(th) > 3.5 * mu
     assert incline_acceleration(theta, mu) == pytest.approx(math.sin(th) - mu * math.cos(th), rel=0.01)
+
+
+# ---------------------------------------------------------------- friction: oblique impacts
+
+
+def oblique_wall_impact(vn, vt, mu=0.5, kn=1e4, impact_c=None):
+    """(Δv_t, u_t after / u_t before): a sphere hits the plate with normal speed vn and tangential
+    speed vt (no spin); u_t = v_x − R ω_y is the contact point's tangential velocity."""
+    lmp = _instance(kn, 0.7, 0.7, impact_c, friction_mu=mu)
+    try:
+        lmp.command("create_atoms 1 single 0 0 10.5001 units box")
+        lmp.command("set group all diameter 1.0")
+        lmp.command(f"set group all density {6 / math.pi!r}")
+        lmp.command(f"velocity all set {vt!r} 0 {-vn!r} units box")
+        lmp.command("fix plate all wall/gran granular ${normal} ${kn} ${contact_coeff_wall} tangential "
+                    "${contact_tangential} ${contact_rolling} damping ${contact_damping} zplane 10.0 NULL")
+        lmp.command("fix integrate all nve/sphere")
+        lmp.command(f"timestep {_dt(kn)!r}")
+        lmp.command(f"run {int((0.0001 / vn + 3 * math.pi / math.sqrt(kn)) / _dt(kn)) + 20} post no")
+        v = np.array(lmp.numpy.extract_atom("v")[0])
+        w = np.array(lmp.numpy.extract_atom("omega")[0])
+        return float(v[0] - vt), float((v[0] - 0.5 * w[1]) / vt), float(v[2] / vn)
+    finally:
+        lmp.close()
+
+
+def normal_force_impulse(vn, e=0.7, kn=1e4, m=1.0):
+    """∫|F_n| dt of the linear spring-dashpot with LAMMPS's coeff_restitution damping (exact ODE).
+
+    The hard-sphere value is (1 + e) m v_n; the soft contact's is larger by the dashpot's
+    attractive tail at the end of the contact, which LAMMPS's Coulomb limit μ|F_n| counts."""
+    from scipy.integrate import solve_ivp
+
+    from analysis.lammps_timing import damping_prefactor
+
+    eta = damping_prefactor("hooke", e) * math.sqrt(m * kn)
+
+    def rhs(_t, y):
+        x, u, imp = y
+        return [u, (-kn * x - eta * u) / m, abs(kn * x + eta * u)]
+
+    def out(_t, y):
+        return y[0]
+
+    out.terminal, out.direction = True, -1
+    sol = solve_ivp(rhs, (0, 1.0), [1e-12, vn, 0.0], events=out, rtol=1e-10, atol=1e-14,
+                    max_step=1e-4)
+    return float(sol.y_events[0][0][2])
+
+
+def test_sliding_impact_is_coulomb():
+    """Sliding throughout: the tangential impulse is μ times the normal force's, ∫μ|F_n| dt
+    ((1 + e) m v_n for hard spheres; 2 % more for this soft contact: its dashpot's tail)."""
+    dvt, _, e = oblique_wall_impact(vn=1.0, vt=5.0, mu=0.2)
+    assert e == pytest.approx(0.7, abs=3e-3)
+    assert dvt == pytest.approx(-0.2 * normal_force_impulse(1.0), rel=3e-3)
+    assert normal_force_impulse(1.0) == pytest.approx(1.7, rel=0.03)
+
+
+def test_sticking_impact_reverses_less_than_elastically():
+    """A nearly normal impact sticks; the contact point's tangential velocity comes back reduced
+    (Bizon's model: reversed with factor 0.35; measured here and stated on docs/layer3d/cell.md)."""
+    _, beta_t, _ = oblique_wall_impact(vn=1.0, vt=0.05, mu=0.5)
+    assert -1.0 < beta_t < 0.0  # reversed (rolling back), and by less than an elastic contact

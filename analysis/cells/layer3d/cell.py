@@ -296,18 +296,28 @@ def lammps_values(scene: Scene, lid: float, segment_periods: int, resume_segment
     return vals
 
 
+#: index variables of layer3d.lmp that :func:`compose_input` may override (not physics of the
+#: driven layer: how long and how still the settling is, the timer)
+OVERRIDABLE = ("ke_settle", "settle_max", "timer")
+
+
 def compose_input(scene: Scene, lid: float | None = None, segment_periods: int = 10,
                   resume_segment: int = 0, performance: dict | None = None,
-                  check_box: bool = True) -> str:
+                  check_box: bool = True, overrides: dict | None = None) -> str:
     """The complete LAMMPS input of ``scene``: layer3d.lmp with its values and only its effects.
 
     Runs by hand: ``[mpirun -np K] lmp -in <file>``.  ``resume_segment`` K > 0 continues from
-    ``layer3d.restart.K`` in the working directory."""
-    from ...lammps_driver import compose
+    ``layer3d.restart.K`` in the working directory.  ``overrides``: :data:`OVERRIDABLE` variables
+    (e.g. a looser ``ke_settle`` for timing runs)."""
+    from ...lammps_driver import _lmp_value, compose
 
     check_supported(scene, check_box=check_box)
     lid = lid_height(scene) if lid is None else check_lid(scene, lid)
     values = lammps_values(scene, lid, segment_periods, resume_segment, performance)
+    for k, v in (overrides or {}).items():
+        if k not in OVERRIDABLE:
+            raise SceneError(f"overrides.{k}", v, f"one of {', '.join(OVERRIDABLE)}")
+        values[k] = _lmp_value(v)
     head = (f"# composed by analysis.cells.layer3d for scene {scene.label}\n"
             f"# effects: {', '.join(scene.effect_names)}\n"
             f"# run by hand: [mpirun -np {scene.lammps.nprocs}] lmp -in <this file>\n")
