@@ -255,3 +255,9 @@ def test_sticking_impact_reverses_less_than_elastically():
     (Bizon's model: reversed with factor 0.35; measured here and stated on docs/layer3d/cell.md)."""
     _, beta_t, _ = oblique_wall_impact(vn=1.0, vt=0.05, mu=0.5)
     assert -1.0 < beta_t < 0.0  # reversed (rolling back), and by less than an elastic contact
+
+
+def test_docs_table_is_the_computed_one():
+    page = (FRAGMENTS.parents[1] / "docs" / "layer3d" / "cell.md").read_text()
+    block = page.split("<!-- layer3d-contact:begin -->\n")[1].split("\n<!-- layer3d-contact:end -->")[0]
+    assert block == contact.table_markdown()

@@ -123,3 +123,13 @@ def lammps_coefficients(e_ref: float, kn: float) -> dict[str, float]:
 
 def max_abs_difference(rows: list[dict], key: str) -> float:
     return float(np.max(np.abs([r[key] for r in rows])))
+
+
+def table_markdown(e_ref: float = BIZON_E_FAST) -> str:
+    """The e(v) table of docs/layer3d/cell.md (its block is checked against this by the tests)."""
+    lines = ["| v / √(g d) | Bizon et al. | impact_law (this project) | constant e |",
+             "|---:|---:|---:|---:|"]
+    for r in comparison_table(e_ref):
+        lines.append(f"| {r['v']:.2f} | {r['e_bizon']:.3f} | {r['e_impact_law']:.3f} | "
+                     f"{r['e_constant']:.3f} |")
+    return "\n".join(lines)
