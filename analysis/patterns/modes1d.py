@@ -327,30 +327,9 @@ def _analyse_spectrum(component, Pw, nu_per_window, hi, params, n_tests) -> Spec
     fit = modes >= params.fit_mode_min
     search = modes >= params.mode_min
     thr = spectra.family_threshold(params.alpha, int(search.sum()) * max(1, n_tests))
-    keep = fit.copy()
-    nu_eff = nu
-    for rnd in range(FIT_ROUNDS):
-        C = continuum(P, modes, keep, params.degree, robust=rnd == 0)
-        R = P / C
-        rest = keep & np.isfinite(R) & (R > 0)
-        if rest.sum() > 3:
-            nu_eff = min(nu, nu_from_iqr(np.log(R[rest])))
-        p = spectra.p_values(R, nu_eff)
-        high = fit & (p < thr)
-        grown = high | np.roll(high, 1) | np.roll(high, -1)
-        new_keep = fit & ~grown
-        if np.array_equal(new_keep, keep) or new_keep.sum() < params.degree + 4:
-            break
-        keep = new_keep
-    C = continuum(P, modes, keep, params.degree)
-    R = P / C
-    p = spectra.p_values(R, nu_eff)
-    local = spectra.local_maxima(R)
-    sig = search & local & (p < thr)
-    cand = modes[sig]
-    order = np.argsort(-(P - C)[sig]) if cand.size else []
-    return Spectrum(component, modes, P, C, nu, float(nu_eff), p, float(thr),
-                    tuple(int(cand[i]) for i in order))
+    C, nu_eff, p, peaks = spectra.search_peaks(P, modes, fit, search, nu, thr, params.degree,
+                                               FIT_ROUNDS, iqr=True)
+    return Spectrum(component, modes, P, C, nu, float(nu_eff), p, float(thr), peaks)
 
 
 def peak_estimate(P: np.ndarray, C: np.ndarray, mode: int, nu: float, hi: int) -> dict:

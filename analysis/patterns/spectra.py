@@ -115,6 +115,41 @@ def local_maxima(R: np.ndarray) -> np.ndarray:
     return (Rl[1:-1] >= Rl[:-2]) & (Rl[1:-1] >= Rl[2:])
 
 
+def search_peaks(P: np.ndarray, modes: np.ndarray, fit: np.ndarray, search: np.ndarray, nu,
+                 thr: float, degree: int, rounds: int, iqr: bool) -> tuple:
+    """The continuum under P and its significant peaks: (C, nu_eff, p, peaks).
+
+    The continuum is fitted over the ``fit`` modes, then refitted ``rounds`` - 1 times without the
+    modes found significant (and their neighbours); ``iqr``: nu_eff = min(nu, nu_IQR) of the
+    modes kept (nu a number), else nu is used as given (a number or one per mode, the weights
+    of the fit).  A peak: a ``search`` mode, a local maximum of R = P/C, with p < thr; peaks
+    are ordered by excess power P - C, largest first."""
+    weights = None if np.ndim(nu) == 0 else np.asarray(nu, dtype=float)
+    keep = fit.copy()
+    nu_eff = nu
+    for rnd in range(rounds):
+        C = continuum(P, modes, keep, degree, robust=rnd == 0, weights=weights)
+        R = P / C
+        if iqr:
+            rest = keep & np.isfinite(R) & (R > 0)
+            if rest.sum() > 3:
+                nu_eff = min(nu, nu_from_iqr(np.log(R[rest])))
+        p = p_values(R, nu_eff)
+        high = fit & (p < thr)
+        grown = high | np.roll(high, 1) | np.roll(high, -1)
+        new_keep = fit & ~grown
+        if np.array_equal(new_keep, keep) or new_keep.sum() < degree + 4:
+            break
+        keep = new_keep
+    C = continuum(P, modes, keep, degree, weights=weights)
+    R = P / C
+    p = p_values(R, nu_eff)
+    sig = search & local_maxima(R) & (p < thr)
+    cand = modes[sig]
+    order = np.argsort(-(P - C)[sig]) if cand.size else []
+    return C, nu_eff, p, tuple(int(cand[i]) for i in order)
+
+
 def interp_delta(E: np.ndarray) -> float:
     """delta from the excesses E[n*-1], E[n*], E[n*+1]: log-parabola vertex or centroid (the
     starting point of the peak fit)."""
