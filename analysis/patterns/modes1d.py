@@ -263,7 +263,14 @@ def relief(h: np.ndarray) -> np.ndarray:
 
 
 def fields(g: np.ndarray, window: int) -> dict[str, np.ndarray]:
-    """Per window w: A1, A2 (n_windows, n) and A4 (n_windows, 2, n): the module docstring."""
+    """Per window w: A1, A2 (n_windows, n) and A4 (n_windows, 2, n): the module docstring.
+
+    g may be (K, ...) (fields of any shape per frame: the 3D detector's); the results then
+    have that shape after (n_windows,) and (n_windows, 2)."""
+    if g.ndim > 2:
+        rest = g.shape[1:]
+        flat = fields(g.reshape(g.shape[0], -1), window)
+        return {c: a.reshape(a.shape[:-1] + rest) for c, a in flat.items()}
     K, n = g.shape
     M = K // window
     gw = g[:M * window].reshape(M, window, n)

@@ -203,3 +203,58 @@ def gaussian_peak(n: np.ndarray, y: np.ndarray, c: np.ndarray, mode: float, E: n
     except np.linalg.LinAlgError:
         fisher = math.inf
     return {"n0": n0, "s": sw, "A": A, "fisher": fisher}
+
+
+def joint_peak(modes: np.ndarray, x: np.ndarray, y: np.ndarray, nu: np.ndarray, C: np.ndarray,
+               use: np.ndarray, mode_index: int, degree: int, s_min: float, s_max: float,
+               half: int = 3) -> dict:
+    """The continuum and a Gaussian peak fitted together (the 3D detector's lambda):
+    mu = exp(poly_degree(ln n)) + A exp(-(x - x0)^2 / (2 s^2)) over the ``use`` points by the
+    Gamma likelihood weighted by nu, started from the separate fits (the continuum C and
+    :func:`gaussian_peak` over mode_index +- half); sigma_x0 from the full Fisher information,
+    so that the continuum's own uncertainty under a broad peak is in it.
+
+    modes: the integer n of each point (the continuum's variable); x: the peak's coordinate."""
+    i0 = int(mode_index)
+    lo, hi = max(0, i0 - half), min(len(y) - 1, i0 + half)
+    E = np.array([y[j] - C[j] if 0 <= j < len(y) else 0.0 for j in (i0 - 1, i0, i0 + 1)])
+    g = gaussian_peak(x[lo:hi + 1], y[lo:hi + 1], C[lo:hi + 1], float(x[i0]), E, nu[lo:hi + 1],
+                      s_min, s_max)
+    V = np.vander(np.log(modes.astype(float)), degree + 1)
+    cc = np.linalg.lstsq(V[use], np.log(C[use]), rcond=None)[0]
+    xs, ys, ws, Vs = x[use], y[use], np.asarray(nu, dtype=float)[use], V[use]
+    nd = degree + 1
+
+    def parts(t):
+        cont = np.exp(np.clip(Vs @ t[:nd], -700, 700))
+        G = np.exp(-0.5 * ((xs - t[nd + 1]) / np.exp(t[nd + 2])) ** 2)
+        return cont, np.exp(min(t[nd], LOG_A_MAX)), G
+
+    def jac_rows(t, cont, A, G):
+        x0, s = t[nd + 1], math.exp(t[nd + 2])
+        la = A * G if t[nd] < LOG_A_MAX else 0.0 * G
+        return np.vstack([cont * Vs.T, la, A * G * (xs - x0) / s ** 2,
+                          A * G * (xs - x0) ** 2 / s ** 2])
+
+    def nll(t):
+        cont, A, G = parts(t)
+        m = cont + A * G
+        val = float(np.sum(ws * (np.log(m) + ys / m)))
+        return val, jac_rows(t, cont, A, G) @ (ws * (m - ys) / (m * m))
+
+    t0 = np.concatenate([cc, [math.log(max(g["A"], 1e-300)), g["n0"], math.log(g["s"])]])
+    bounds = [(None, None)] * (nd + 1) + [(float(x[i0]) - 1.0, float(x[i0]) + 1.0),
+                                          (math.log(s_min), math.log(s_max))]
+    res = optimize.minimize(nll, t0, jac=True, method="L-BFGS-B", bounds=bounds)
+    t = res.x if np.all(np.isfinite(res.x)) and res.fun <= nll(t0)[0] else t0
+    cont, A, G = parts(t)
+    x0, s = float(t[nd + 1]), math.exp(t[nd + 2])
+    m = cont + A * G
+    J = np.vstack([cont * Vs.T, A * G, A * G * (xs - x0) / s ** 2, A * G * (xs - x0) ** 2 / s ** 2])
+    info = (J / m * ws) @ (J / m).T
+    try:
+        cov = np.linalg.inv(info)
+        fisher = math.sqrt(cov[nd + 1, nd + 1]) if cov[nd + 1, nd + 1] > 0 else math.inf
+    except np.linalg.LinAlgError:
+        fisher = math.inf
+    return {"n0": x0, "s": s, "A": A, "fisher": fisher, "separate": g}
