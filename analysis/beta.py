@@ -112,6 +112,17 @@ def significant(beta, err, n_sigma: float = LAMBDA_N_SIGMA, dof: float = BLOCK_D
     return np.asarray(_significant(beta, err, dof, n_sigma))
 
 
+def record_dof(rec) -> float:
+    """The degrees of freedom of a record's (or table row's) ``beta_total_err``: its
+    ``beta_total_dof`` (written since issue 31), else BLOCK_DOF (older records)."""
+    d = rec.get("beta_total_dof") if hasattr(rec, "get") else None
+    try:
+        d = float(d)
+    except (TypeError, ValueError):
+        return float(BLOCK_DOF)
+    return d if d > 0 else float(BLOCK_DOF)  # NaN (a table's empty cell) and None: an older record
+
+
 def wavelength(beta, err, n_sigma: float = LAMBDA_N_SIGMA, dof: float = BLOCK_DOF) -> tuple[float, float, str]:
     """(lambda, lambda_err, status) of lambda = 2 pi d / beta, in units d.
 

@@ -19,22 +19,32 @@ The rules
 * :func:`agreement` / :func:`agree` — a and b agree within n_sigma when
   |a − b| ≤ t_{ν}(Φ(n_sigma)) √(s_a² + s_b²), s the standard errors and ν the Welch–Satterthwaite
   degrees of freedom (s_a² + s_b²)² / (s_a⁴/ν_a + s_b⁴/ν_b); the two-sided test covers what a
-  Gaussian n_sigma interval covers (95.45 % for 2σ).
+  Gaussian n_sigma interval covers (95.45 % for 2σ).  Welch's approximation is a little liberal
+  where one side has a single dof (a mean of 2 seeds against a 9-dof value: 66.3 % for 1σ).
 * :func:`pool` — one value from the seeds of one point:
 
   - **inverse-variance mean** (``method = "inverse-variance"``) where the seeds agree by Cochran's
     Q test at :data:`HETEROGENEITY_ALPHA` (p ≥ α): m = Σ a_i x_i, a_i = w_i / Σ w_j,
     w_i = 1/s_i²; standard error √(M / Σ w_i) with Meier's (1953) first-order factor for weights
     estimated from errors of ν_i dof, M = 1 + 4 Σ a_i (1 − a_i) / ν_i (1 for Gaussian errors:
-    without it the "1σ" covered 60 % at n = 10 seeds of 9 dof); dof by Welch–Satterthwaite over
-    the seeds' own dof;
+    without it the "1σ" covered 60 % at n = 10 seeds of 9 dof) and the smallest of the seeds' dof
+    (Hsu's bound; Welch–Satterthwaite assumes known weights and covered 65 % at n = 10, 9 dof).
+    Simulated coverage of the 1σ interval at n = 2, 3, 5, 10 seeds of 9 dof: 68.1, 69.6, 68.3,
+    66.8 % (4000 trials each); with seeds of only 4 dof it falls to 62 % at n = 10;
   - **random-effects mean** (``"random-effects"``) where they scatter more than their errors
     (p < α): DerSimonian–Laird between-seed variance τ², weights w*_i = 1/(s_i² + τ²), and the
     Hartung–Knapp standard error √(Σ w*_i (x_i − m)² / ((n − 1) Σ w*_i)) with Student-t of
-    n − 1 dof;
+    n − 1 dof (exact for known weights; with τ estimated it covers 67–69 % at τ = 3σ and
+    66–67 % at τ = σ for Gaussian seed errors, 65.5–68 % and 65–66 % for seed errors of 9 dof);
   - **the seeds' spread** (``"spread"``) where a seed has no error (None, NaN or 0): the plain mean
     with std/√n and n − 1 dof;
   - one seed (``"single"``) passes through with its own error and dof.
+
+  The choice between the first two by a test costs coverage where the test has little power:
+  under homogeneous seeds the whole rule over-covers a little (≈ 70–72 % at n = 2–3: the
+  random-effects interval of the few rejected points is wide), and at a between-seed scatter
+  comparable to the seeds' errors it under-covers (≈ 59–63 % at τ = σ, n = 2–10), because Q
+  rarely rejects there.  tests/test_inference.py states each number it checks.
 
   The old rule mean ± √(s² + ⟨σ²⟩) counted each seed's noise twice (s contains it) and did not
   shrink with the number of seeds: its "1σ" covered 92 % at n = 2 and ~100 % at n = 10
@@ -240,7 +250,7 @@ def _pool_spread(x: np.ndarray) -> Pooled:
 def _pool_fixed(x: np.ndarray, s: np.ndarray, d: np.ndarray, p: float) -> Pooled:
     w = 1.0 / s**2
     a = w / w.sum()
-    dof = welch_dof((a * s) ** 2, d)
+    dof = float(np.min(d))  # not Welch–Satterthwaite: the weights are estimated too (module docstring)
     meier = 1.0 + 4.0 * float(np.sum(a * (1.0 - a) / d))  # estimated weights (Meier 1953); 1 for dof = inf
     se = math.sqrt(meier / float(w.sum()))
     return Pooled(float(np.sum(a * x)), t_factor(dof) * se, dof, POOL_FIXED, p, x.size)

@@ -30,7 +30,8 @@ from pathlib import Path
 import numpy as np
 
 from . import maps as M
-from .beta import t_factor
+from .beta import record_dof, t_factor
+from .inference import agreement
 from .errors import FitError
 
 #: Columns of the map table in order (the CSV behind beta_map_<slice>.png).
@@ -461,8 +462,10 @@ def _profile_columns(prof_ref, prof_lmp) -> dict:
 
 
 def crosscheck_table(scenes, grids, profiles=None):
-    """Pairs of scenes equal but for the solver: beta and its error from each, their z-score, and
-    the whole sigma profiles compared bead by bead (analysis.maps.profile_chi2)."""
+    """Pairs of scenes equal but for the solver: beta and its error from each, their z-score (in
+    published errors of the difference, with its Welch–Satterthwaite dof ``z_dof``:
+    analysis.inference.agreement), and the whole sigma profiles compared bead by bead
+    (analysis.maps.profile_chi2)."""
     import pandas as pd
 
     df = scenes[in_grids(scenes, grids)]
@@ -483,9 +486,10 @@ def crosscheck_table(scenes, grids, profiles=None):
                            reference_beta=r["beta"], reference_beta_err=r["beta_total_err"],
                            reference_regime=r["regime"], reference_wall_seconds=r["wall_seconds"])
                 try:
-                    d = float(l["beta"]) - float(r["beta"])
-                    s = math.hypot(float(l["beta_total_err"] or 0), float(r["beta_total_err"] or 0))
-                    rec.update(delta_beta=d, delta_beta_err=s, z_score=d / s if s > 0 else math.nan)
+                    ag = agreement(float(l["beta"]), float(l["beta_total_err"] or 0), record_dof(l),
+                                   float(r["beta"]), float(r["beta_total_err"] or 0), record_dof(r))
+                    rec.update(delta_beta=ag.diff, delta_beta_err=ag.err,
+                               z_score=ag.diff / ag.err if ag.err > 0 else math.nan, z_dof=ag.dof)
                 except (TypeError, ValueError):
                     pass
                 ok = r["status"] == "ok" and l["status"] == "ok"

@@ -163,7 +163,9 @@ def summarize(z: np.ndarray, samples_per_period: int, n_blocks: int = N_BLOCKS, 
 
     Keys: zbar, sigma, zbar_err, sigma_err (lists), beta, beta_err (the fit's standard error from
     its residuals, not an interval), beta_stat_err (block error), beta_total_err (module
-    docstring), lambda, lambda_err, regime, n_samples, n_blocks, fit_error (message or None).
+    docstring), beta_total_dof (its Welch–Satterthwaite degrees of freedom; absent from records
+    written before issue 31, which mean :data:`~analysis.beta.BLOCK_DOF`), lambda, lambda_err,
+    regime, n_samples, n_blocks, fit_error (message or None).
     The published errors are 1-sigma intervals of 68.27 % (Student's t, module docstring).
     beta is fitted over beads first .. N - last_from_top (the paper's 3 .. N - 2 by default).
     """
@@ -176,7 +178,7 @@ def summarize(z: np.ndarray, samples_per_period: int, n_blocks: int = N_BLOCKS, 
         "n_samples": int(prof["n_samples"]),
         "n_blocks": int(prof["n_blocks"]),
         "regime": classify_regime(np.asarray(z)[::samples_per_period]),
-        "beta": None, "beta_err": None, "beta_stat_err": None, "beta_total_err": None,
+        "beta": None, "beta_err": None, "beta_stat_err": None, "beta_total_err": None, "beta_total_dof": None,
         "lambda": None, "lambda_err": None, "fit_error": None,
     }
     try:
@@ -197,15 +199,17 @@ def summarize(z: np.ndarray, samples_per_period: int, n_blocks: int = N_BLOCKS, 
             stat_se = float(np.std(bb, ddof=1) / math.sqrt(nbb))
             mis = misfit_variance(prof["zbar"], prof["sigma"], prof["block_sigma"], first, last_from_top)
     stat = t_factor(nbb - 1) * stat_se if math.isfinite(stat_se) else math.nan
-    total, _ = combine_errors(stat_se, nbb, mis, fit.n, fit.beta_err)
-    # lambda is a number only where beta is significantly positive (analysis.beta.wavelength);
-    # otherwise None, and lambda_status says why (never a round-off number like 1e32).
-    lam, lam_err, lam_status = wavelength(fit.beta, total)
+    total, total_dof = combine_errors(stat_se, nbb, mis, fit.n, fit.beta_err)
+    # lambda is a number only where beta is significantly positive (analysis.beta.wavelength) at the
+    # total error's own degrees of freedom (issue 31: they travel into the record as
+    # beta_total_dof); otherwise None, and lambda_status says why (never a round-off number like 1e32).
+    lam, lam_err, lam_status = wavelength(fit.beta, total, dof=total_dof)
     res.update(
         beta=fit.beta,
         beta_err=fit.beta_err,
         beta_stat_err=stat if math.isfinite(stat) else None,
         beta_total_err=total,
+        beta_total_dof=total_dof,
         **{"lambda": lam if math.isfinite(lam) else None,
            "lambda_err": lam_err if math.isfinite(lam_err) else None,
            "lambda_status": lam_status},

@@ -20,6 +20,7 @@ import numpy as np
 from . import fmt as F
 from . import maps as M
 from .beta import BLOCK_DOF, k_sigma, t_factor
+from .inference import significant
 from .map_tables import ALL_CELLS, SEED_RULE, significant_cells
 from .paper import PAPER_AOMEGA_C, PAPER_INTERCEPT, PAPER_SLOPE, paper_lambda
 
@@ -247,13 +248,25 @@ K2 = k_sigma(2.0, BLOCK_DOF)
 K2_TEXT = f"{K2:.2f} published errors: Student's t of 9 degrees of freedom"
 
 
-def _k2_line(row) -> float:
-    """2σ in standard errors of a line fit's parameter: Student's t of n − 2 degrees of freedom where
-    the errors come from the residuals (unweighted, or weighted with χ²/dof > 1), else 2."""
+def _line_dof(row) -> float:
+    """The degrees of freedom of a line fit's standard errors: n − 2 where they come from the
+    residuals (unweighted, or weighted with χ²/dof > 1), else inf (from the points' own errors)."""
     n = int(row["n"])
     chi = row.get("chi2_red")
     from_residuals = not bool(row.get("weighted")) or (chi is not None and np.isfinite(chi) and float(chi) > 1)
-    return t_factor(n - 2, 2.0) if from_residuals and n > 2 else 2.0
+    return float(n - 2) if from_residuals and n > 2 else math.inf
+
+
+def _k2_line(row) -> float:
+    """2σ in standard errors of a line fit's parameter: Student's t of :func:`_line_dof` (2 for inf)."""
+    return t_factor(_line_dof(row), 2.0)
+
+
+def _slope_significant(row, m: float, me: float) -> bool:
+    """|slope| > 2σ, the one rule (analysis.inference.significant) at the fit's dof (issue 31: was a
+    plain 2 standard errors, while the slope's other tests used Student's t)."""
+    dof = _line_dof(row)
+    return significant(abs(m), t_factor(dof) * me, dof)
 
 
 def _halves(r) -> str:
@@ -291,9 +304,11 @@ def _pick_line(fits):
     return fa, None
 
 
-#: When the line through the maxima decides nothing: its slope is within 2 errors of 0.
-FLAT_RULE = ("inconclusive while the slope lies within 2 of its standard errors of 0 (the maxima do not "
-             "determine a rising or falling line, so no value of slope, intercept or x-intercept is tested)")
+#: When the line through the maxima decides nothing: its slope is within 2σ of 0 (Student's t of the
+#: fit's degrees of freedom, as the slope's other tests).
+FLAT_RULE = ("inconclusive while the slope lies within 2σ of 0 (Student's t of the fit's degrees of freedom; "
+             "the maxima do not determine a rising or falling line, so no value of slope, intercept or "
+             "x-intercept is tested)")
 
 
 def _flat_line_claims(pick, text_line, text_c, m, me, b, be) -> list[dict]:
@@ -334,7 +349,7 @@ def lambda_line_claims(fits) -> list[dict]:
                       "inconclusive", f"the x-intercept of the least-squares line through the maxima; {SEED_RULE}",
                       "figures/lambda_fit.csv", n_max)]
     m, me, b, be = (float(pick[k]) for k in ("slope", "slope_err", "intercept", "intercept_err"))
-    if not abs(m) > 2 * me:
+    if not _slope_significant(pick, m, me):
         return _flat_line_claims(pick, text_line, text_c, m, me, b, be)
     zm = abs(m - PAPER_SLOPE) / me if me > 0 else math.inf
     zb = abs(b - PAPER_INTERCEPT) / be if be > 0 else math.inf
@@ -384,7 +399,8 @@ def lambda_scatter_claims(fits) -> list[dict]:
         fg = fits[(fits["group"] == grp) & fits["slope"].notna()]
         if len(fg) != 2:
             continue
-        if grp != ALL_CELLS and not all(abs(float(r["slope"])) > 2 * float(r["slope_err"]) for _, r in fg.iterrows()):
+        if grp != ALL_CELLS and not all(_slope_significant(r, float(r["slope"]), float(r["slope_err"]))
+                                        for _, r in fg.iterrows()):
             continue  # the maxima do not determine the lines (FLAT_RULE): every map cell instead
         sa = float(fg[fg["x"] == "a"]["rel_scatter"].iloc[0])
         saw = float(fg[fg["x"] == "a_omega"]["rel_scatter"].iloc[0])
@@ -396,7 +412,7 @@ def lambda_scatter_claims(fits) -> list[dict]:
                       f"{F.pm(line['slope'], line['slope_err'])}, intercept {F.pm(line['intercept'], line['intercept_err'], 'd')}",
                       "agrees" if saw < sa else "differs",
                       "rms residual / mean λ of the least-squares lines (through the maxima if there are "
-                      "at least min_points and both slopes lie more than 2 errors from 0, else through every "
+                      "at least min_points and both slopes lie more than 2σ from 0, else through every "
                       "map cell with β > 2σ)", "figures/lambda_fit.csv")]
     return []
 
@@ -477,13 +493,18 @@ def crosscheck_claims(cross) -> list[dict]:
         name = F.scene_name(int(r["N"]), r["e"], r["e_wall"], r["omega"], r["a"])
         pid = f"{float(r['omega']):g}_{float(r['a']):g}"
         z = float(r.get("z_score", math.nan))
+        zdof = float(r.get("z_dof", 2 * BLOCK_DOF))
+        zdof = zdof if zdof > 0 else 2 * BLOCK_DOF  # NaN: a table older than issue 31
         if np.isfinite(z):
+            k2 = k_sigma(2.0, zdof)
             rows.append(claim(f"crosscheck_beta_{pid}", f"LAMMPS gives the reference solver's β ({name})",
                               "(not in the paper: a check of our two solvers)",
                               f"β = {F.pm(r['reference_beta'], r['reference_beta_err'])} / d (reference), "
                               f"{F.pm(r['lammps_beta'], r['lammps_beta_err'])} / d (LAMMPS, kn = {F.num(r['lammps_kn'])}); "
-                              f"z = {F.signed(z)}", "agrees" if abs(z) <= K2 else "differs",
-                              f"|β_LAMMPS − β_ref| within 2σ of the combined errors ({K2_TEXT})",
+                              f"z = {F.signed(z)}", "agrees" if abs(z) <= k2 else "differs",
+                              f"|β_LAMMPS − β_ref| within 2σ of the combined errors ({k2:.2f} published "
+                              f"errors: Student's t of the Welch–Satterthwaite {zdof:.3g} degrees of freedom, "
+                              "analysis.inference.agreement)",
                               "figures/crosscheck.csv", z))
         p = float(r.get("profile_p", math.nan))
         if np.isfinite(p):

@@ -76,7 +76,8 @@ def test_the_tables_from_hand_made_records(tmp_path):
     ok = scenes.iloc[0]
     res = result(6)
     for k in A.PHYSICS_KEYS:
-        assert ok[k] == res[k] or (res[k] is None and pd.isna(ok[k])), k
+        assert ok[k] == res.get(k) or (res.get(k) is None and pd.isna(ok[k])), k
+    assert "beta_total_dof" not in res and pd.isna(ok["beta_total_dof"])  # a record older than issue 31 loads
     assert pd.isna(ok["error"])
     assert (ok["wall_seconds"], ok["events_per_second"], ok["cpu_seconds"]) == (0.25, 400.0, 0.5)
     assert ok["versions"] == '{"a": "1", "numpy": "2"}'

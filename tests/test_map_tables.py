@@ -730,8 +730,14 @@ def test_crosscheck_table_pairs_the_solvers_and_compares_beta_and_profiles():
     assert (x["reference_scene"], x["reference_beta"], x["reference_beta_err"], x["reference_wall_seconds"]) == (
         "r", 0.030, 0.003, 2.0)
     assert (x["lammps_beta"], x["lammps_beta_err"], x["lammps_wall_seconds"], x["lammps_kn"]) == (0.034, 0.004, 9.0, 1e5)
-    assert x["delta_beta"] == pytest.approx(0.004) and x["delta_beta_err"] == pytest.approx(0.005)
-    assert x["z_score"] == pytest.approx(0.8)
+    # the difference's published error at its Welch–Satterthwaite dof (records without
+    # beta_total_dof: 9 each, so 9 (4² + 3²)² / (4⁴ + 3⁴)): the standard errors 0.004/t(9) and
+    # 0.003/t(9) in quadrature, times t(that dof)
+    from analysis.inference import t_factor as tf
+    nu = 9 * 25**2 / (4**4 + 3**4)
+    assert x["delta_beta"] == pytest.approx(0.004) and x["z_dof"] == pytest.approx(nu)
+    assert x["delta_beta_err"] == pytest.approx(0.005 * tf(nu) / tf(9))
+    assert x["z_score"] == pytest.approx(0.8 * tf(9) / tf(nu))
     sr = np.array([p["sigma"] for p in pr])
     sl = np.array([p["sigma"] for p in pl])[::-1]
     zz = (sl - sr) / np.hypot(0.02 * sl, 0.02 * sr)
@@ -754,7 +760,7 @@ def test_crosscheck_table_pairs_the_solvers_and_compares_beta_and_profiles():
         "lammps_scene", "lammps_status", "lammps_beta", "lammps_beta_err", "lammps_regime", "lammps_kn",
         "lammps_normal", "lammps_wall_seconds", "lammps_error", "reference_scene", "reference_status",
         "reference_beta", "reference_beta_err", "reference_regime", "reference_wall_seconds", "delta_beta",
-        "delta_beta_err", "z_score", "profile_chi2", "profile_dof", "profile_p", "worst_bead", "worst_z",
+        "delta_beta_err", "z_score", "z_dof", "profile_chi2", "profile_dof", "profile_p", "worst_bead", "worst_z",
         "reference_sigma_top", "reference_sigma_top_err", "lammps_sigma_top", "lammps_sigma_top_err",
         "reference_exp_intercept", "lammps_exp_intercept", "reference_exp_p", "lammps_exp_p"]
     assert (x["lammps_status"], x["lammps_regime"], x["lammps_normal"], x["reference_status"]) == (

@@ -190,15 +190,43 @@ def test_summary_is_plain_json_with_every_key():
     _, _, z = synthetic_column(0.3, K=400)
     res = summarize(z, 50)
     assert set(res) == {"zbar", "sigma", "zbar_err", "sigma_err", "n_samples", "n_blocks", "regime",
-                        "beta", "beta_err", "beta_stat_err", "beta_total_err", "lambda", "lambda_err",
-                        "lambda_status", "fit_error"}
+                        "beta", "beta_err", "beta_stat_err", "beta_total_err", "beta_total_dof", "lambda",
+                        "lambda_err", "lambda_status", "fit_error"}
     assert res["lambda_status"] == "ok"
     for key in ("zbar", "sigma", "zbar_err", "sigma_err"):
         assert type(res[key]) is list and len(res[key]) == 10 and type(res[key][0]) is float
     for key in ("n_samples", "n_blocks"):
         assert type(res[key]) is int
-    for key in ("beta", "beta_err", "beta_stat_err", "beta_total_err", "lambda", "lambda_err"):
+    for key in ("beta", "beta_err", "beta_stat_err", "beta_total_err", "beta_total_dof", "lambda", "lambda_err"):
         assert type(res[key]) is float
+
+
+def test_the_total_errors_dof_travels_into_the_record_and_decides_lambda(monkeypatch):
+    """Issue 31: the Welch–Satterthwaite dof of beta_total_err is kept (beta_total_dof), and the
+    "beta > 2 sigma" rule of lambda uses it, not 9.  A dof of 2 (k_sigma(2, 2) = 3.1 errors) turns a
+    beta of 2.5 errors from a wavelength into none."""
+    import analysis.stats as S
+    from analysis.beta import LAMBDA_OK, LAMBDA_ZERO, k_sigma
+
+    _, _, z = synthetic_column(0.3, K=400)
+    res = summarize(z, 50)
+    assert res["beta_total_dof"] > 0
+    assert res["lambda_status"] == S.wavelength(res["beta"], res["beta_total_err"], dof=res["beta_total_dof"])[2]
+    beta = res["beta"]
+    monkeypatch.setattr(S, "combine_errors", lambda *a: (beta / 2.5, 2.0))
+    low = summarize(z, 50)
+    assert low["beta_total_dof"] == 2.0 and k_sigma(2, 9) < 2.5 < k_sigma(2, 2.0)
+    assert low["lambda_status"] == LAMBDA_ZERO and low["lambda"] is None
+    monkeypatch.setattr(S, "combine_errors", lambda *a: (beta / 2.5, 9.0))
+    assert summarize(z, 50)["lambda_status"] == LAMBDA_OK
+
+
+def test_record_dof_reads_old_and_new_records():
+    from analysis.beta import BLOCK_DOF, record_dof
+
+    assert record_dof({"beta_total_dof": 4.5}) == 4.5
+    assert record_dof({}) == BLOCK_DOF and record_dof({"beta_total_dof": None}) == BLOCK_DOF
+    assert record_dof({"beta_total_dof": float("nan")}) == BLOCK_DOF and record_dof(None) == BLOCK_DOF
 
 
 def test_a_block_without_a_fit_is_left_out_of_the_block_error():

@@ -18,12 +18,12 @@ from .records import LISTING, classify, read_listing
 #: Columns of the aggregated campaign CSV, in order (then every scene column).
 RESULT_COLUMNS = (
     "scene_id", "grids", "status", "error", "solver", "method", "regime",
-    "beta", "beta_err", "beta_stat_err", "beta_total_err", "lambda", "lambda_err", "lambda_status",
-    "fit_error", "Gamma", "a_omega", "events", "steps", "wall_seconds", "cpu_seconds", "events_per_second",
+    "beta", "beta_err", "beta_stat_err", "beta_total_err", "beta_total_dof", "lambda", "lambda_err",
+    "lambda_status", "fit_error", "Gamma", "a_omega", "events", "steps", "wall_seconds", "cpu_seconds", "events_per_second",
     "n_samples", "git_revision", "git_dirty", "versions", "finished_at", "attempt", "result_file",
     "scene",
 )
-PHYSICS_KEYS = ("method", "regime", "beta", "beta_err", "beta_stat_err", "beta_total_err", "lambda",
+PHYSICS_KEYS = ("method", "regime", "beta", "beta_err", "beta_stat_err", "beta_total_err", "beta_total_dof", "lambda",
                 "lambda_err", "lambda_status", "fit_error", "events", "steps", "n_samples")
 
 

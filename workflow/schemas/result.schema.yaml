@@ -62,6 +62,7 @@ allOf:
             beta_err: {$ref: "#/$defs/number_or_null"}
             beta_stat_err: {$ref: "#/$defs/number_or_null"}
             beta_total_err: {$ref: "#/$defs/number_or_null"}
+            beta_total_dof: {$ref: "#/$defs/number_or_null", description: "degrees of freedom of beta_total_err (Welch–Satterthwaite, analysis.stats; optional: older records mean 9)"}
             lambda: {$ref: "#/$defs/number_or_null"}
             lambda_err: {$ref: "#/$defs/number_or_null"}
             lambda_status: {type: string, description: "why lambda is or is not a number (analysis.beta.wavelength)"}
