@@ -22,9 +22,11 @@ of vectors N_n).  Under the null, each window's shell mean is Gamma-distributed 
 q N_n / 2 (N_n / 2 independent conjugate pairs, q = 2 quadratures for A4, else 1).
 
 **Independent windows** (:func:`effective_windows`): windows correlated in time are fewer
-independent windows.  From the windows' Fourier coefficients (their time mean removed, so a
-steady pattern counts as no correlation), the lag-j correlation rho_j per shell (real part),
-its median over the fitted shells (robust to a few peak shells), and
+independent windows.  From the windows' Fourier coefficients, the lag-j correlation rho_j per
+shell (real part), its median over the fitted shells (a steady pattern correlates only its
+own few shells; the median ignores them; the time mean is not removed: that would bias
+rho_j by -1/(M - 1), -1/3 for 4 windows, and a relief frozen in time is indeed one sample of
+its spectrum, not M), and
 M_eff = M / (1 + 2 sum_{j=1}^{M//4} (1 - j/M) rho_j^2) (the power of a complex Gaussian
 coefficient correlates as |rho|^2), within [1, M].  The Gamma shape of shell n is
 nu_n = M_eff q N_n / 2.  The frames themselves (S, one window per frame) are treated alike.
@@ -51,7 +53,8 @@ lambda = L / x0, sigma_lambda = L sigma_x / x0^2 from the Fisher information.  A
 than half a shell (s < ``NARROW_S``) is not resolved within its shell (its Fisher error then
 says nothing: the fit's centre moves freely between shells): x0 is then the power-weighted
 |k| L of its dominant vectors (below) and sigma_x the bin of the box, 1/sqrt(12) shell: a box
-holds whole wavelengths, a sharp peak says only that the preferred wavelength lies in that bin.  The strongest single vector of the peak shell and its
+holds whole wavelengths, a sharp peak says only that the preferred wavelength lies in that bin.
+``dof``: the independent windows less one for a fitted error, None (infinite) for the bin.  The strongest single vector of the peak shell and its
 lambda_lattice = 1/|k| are given beside it.
 
 **Class** (:func:`classify`): from the dominant vectors of the peak band (shells n* - 1 .. n* +
@@ -232,7 +235,7 @@ def effective_windows(F: np.ndarray, lat: Lattice, shells: np.ndarray) -> float:
     sel = np.isin(lat.shell, shells)
     X = F[..., sel].reshape(M, -1)
     sh = np.broadcast_to(lat.shell[sel], F.shape[1:-2] + (int(sel.sum()),)).ravel()
-    d = X - X.mean(axis=0)
+    d = X
     den = np.bincount(sh, weights=np.sum(np.abs(d) ** 2, axis=0), minlength=lat.n_hi + 1)
     use = np.isin(np.arange(lat.n_hi + 1), shells) & (den > 0)
     tau = 1.0
@@ -374,11 +377,14 @@ def standing_ratio(F4: np.ndarray, lat: Lattice, w: np.ndarray) -> float:
 
 def _component_record(c: Component, lat: Lattice) -> dict:
     rec = {"n_windows": c.n_windows, "m_eff": c.m_eff, "threshold_p": c.threshold_p,
-           "peaks": list(c.peaks), "significant": bool(c.peaks), "dof": max(1.0, c.m_eff - 1.0)}
+           "peaks": list(c.peaks), "significant": bool(c.peaks)}
     if c.peaks:
         n = c.peaks[0]
         rec.update(shell=n, p=float(c.p[n - 1]), ratio=float(c.P[n - 1] / c.C[n - 1]),
                    excess=float(c.P[n - 1] - c.C[n - 1]), **peak_lambda(c, lat, n))
+        # the bin of the box is a known spread (dof None: infinite); a fitted error has the
+        # independent windows' dof
+        rec["dof"] = None if rec["narrow"] else max(1.0, c.m_eff - 1.0)
     return rec
 
 
