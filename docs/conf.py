@@ -14,6 +14,7 @@ copyright = "2026, the granular-ripples authors"
 extensions = [
     "myst_parser",
     "sphinx.ext.autodoc",
+    "sphinx.ext.napoleon",
     "sphinx.ext.mathjax",
     "sphinxarg.ext",
     "config_keys",
@@ -31,7 +32,13 @@ autodoc_default_options = {"members": True, "undoc-members": False}
 autodoc_typehints = "none"
 autodoc_mock_imports = ["lammps", "mpi4py"]
 
-html_theme = "alabaster"
+# docstrings: reStructuredText with ``literal`` markup; NumPy- or Google-style sections where a
+# docstring has them (napoleon)
+napoleon_google_docstring = True
+napoleon_numpy_docstring = True
+
+# furo: responsive (the sidebars fold away on a narrow window); a wide table or code block
+# scrolls inside its own box instead of being clipped
+html_theme = "furo"
 html_title = "granular-ripples"
-html_theme_options = {"fixed_sidebar": True, "page_width": "1100px", "sidebar_width": "240px"}
 html_static_path = []

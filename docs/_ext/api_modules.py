@@ -48,11 +48,25 @@ def docutils_complaints(text: str) -> list[str]:
     return [m for m in out if not any(s in m for s in _SPHINX_ONLY)]
 
 
+#: ``|x − y|`` in running text is an absolute value, not a reST substitution: a bar that does not
+#: open a line (a grid table's) and stands outside a ``literal`` is escaped
+_BAR = re.compile(r"(``.*?``)|(?<!\\)\|")
+
+
+def escape_bars(line: str) -> str:
+    """``line`` with its absolute-value bars escaped (``|a|`` -> ``\\|a\\|``), literals and table rows kept."""
+    if line.lstrip().startswith(("|", "+")):
+        return line
+    return _BAR.sub(lambda m: m.group(1) or "\\|", line)
+
+
 def literal_if_unreadable(app, what, name, obj, options, lines) -> None:
-    """autodoc-process-docstring: a docstring docutils cannot read cleanly becomes a literal block."""
+    """autodoc-process-docstring: absolute-value bars are escaped; a docstring docutils still
+    cannot read cleanly becomes a literal block."""
+    lines[:] = [escape_bars(ln) for ln in lines]
     text = "\n".join(lines)
     if text.strip() and docutils_complaints(text):
-        lines[:] = ["::", ""] + ["    " + ln for ln in text.split("\n")] + [""]
+        lines[:] = ["::", ""] + ["    " + ln.replace("\\|", "|") for ln in text.split("\n")] + [""]
 
 
 class AnalysisApi(SphinxDirective):
