@@ -55,7 +55,8 @@ _BAR = re.compile(r"(``.*?``)|(?<!\\)\|")
 
 def escape_bars(line: str) -> str:
     """``line`` with its absolute-value bars escaped (``|a|`` -> ``\\|a\\|``), literals and table rows kept."""
-    if line.lstrip().startswith(("|", "+")):
+    row = line.strip()
+    if row.startswith(("+-", "+=")) or (row.startswith("| ") and row.endswith(" |")):
         return line
     return _BAR.sub(lambda m: m.group(1) or "\\|", line)
 
