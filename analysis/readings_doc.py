@@ -77,7 +77,7 @@ def block(rows, scores, curves, st) -> str:
              f"agree (today's default: {int(d['score'])}); median λ / λ_paper over the map cells with β > 2σ "
              f"{_num(b['median_ratio'])} (default {_num(d['median_ratio'])}).", ""]
     pts = list(st.points)[:2]
-    head = ["reading", "Fig. 3 (of 7)", "T & 2T (N = 10, 12, 14)", "λ at maxima", "slope", "(aω)_c", "score",
+    head = ["reading", "Fig. 3 (of 7)", "T & 2T (N = 10, 12, 14)", "λ at maxima", "slope", "critical aω", "score",
             "median λ / λ_paper", "β_lower / β_upper"] + [f"β; λ at {p[0]}" for p in pts]
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in scores["reading"]:
@@ -92,7 +92,7 @@ def block(rows, scores, curves, st) -> str:
         cells += [_point(rows, r, N, w, a) for _, N, w, a in pts]
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", f"✓ agrees, ✗ differs, ? inconclusive (the rules of comparison.html); the paper: slope 17.378, "
-              "(aω)_c ≈ 1.75, λ / λ_paper = 1.  β in units 1/d, λ in d; β ± its published 1σ error.", ""]
+              "critical aω ≈ 1.75, λ / λ_paper = 1.  β in units 1/d, λ in d; β ± its published 1σ error.", ""]
     lines += _phase_lines(curves, rows, st)
     h = float(d["half_ratio"])
     if math.isfinite(h):

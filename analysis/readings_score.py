@@ -16,7 +16,7 @@ T and 2T, N = 10,      :func:`~analysis.verdicts.regular_claims` (rows ``regular
                        the median of λ / λ_paper lies in [0.5, 2]
 the line's slope (1)   :func:`~analysis.verdicts.lambda_line_claims` (``lambda_line``): slope and
                        intercept of the line through the maxima within 2σ of the paper's
-(aω)_c ≈ 1.75 (1)      the same (``aomega_c``): the x-intercept within 2σ of 1.75
+critical aω ≈ 1.75 (1) the same (``aomega_c``): the x-intercept within 2σ of 1.75
 =====================  ==========================================================================
 
 A reading's *score* is the number of these 13 statements whose verdict is ``agrees``.  Where two
@@ -37,7 +37,7 @@ from .paper import PAPER_E, paper_lambda
 STATEMENTS = ([(f"fig3{lab}", f"Fig. 3{lab}") for lab in ("(a)", "(b)", "(b')", "(c)", "(d)", "(e)", "(e')")]
               + [(f"regular_N{N}", f"T & 2T, N = {N}") for N in (10, 12, 14)]
               + [("lambda_scale", "λ at the maxima"), ("lambda_line", "slope of the line"),
-                 ("aomega_c", "(aω)_c ≈ 1.75")])
+                 ("aomega_c", "critical aω ≈ 1.75")])
 N_STATEMENTS = len(STATEMENTS)
 
 

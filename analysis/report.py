@@ -112,13 +112,13 @@ def _lambda_lines(df) -> list[str]:
             slope = re.search(r"slope ([^,]+)", str(r["ours"]))
             out.append("At the few maxima of β, λ shows no trend with aω within the errors"
                        + (f" (slope {slope.group(1)} d)" if slope else "")
-                       + ", so the paper's line through the maxima and its threshold (aω)_c ≈ 1.75 are not tested.")
+                       + ", so the paper's line through the maxima and its threshold aω ≈ 1.75 are not tested.")
         elif r["verdict"] == "inconclusive":
             n = int(r["value"]) if np.isfinite(r["value"]) else 0
             lead = ("No local maximum of β stands" if n == 0 else
                     f"Only {n} local maximum of β stands" if n == 1 else f"Only {n} local maxima of β stand")
             out.append(f"{lead} above the error bars, so the paper's line through the maxima and "
-                       "(aω)_c ≈ 1.75 cannot be tested.")
+                       "the critical aω ≈ 1.75 cannot be tested.")
         else:
             word = {"agrees": "agrees with", "differs": "differs from"}[r["verdict"]]
             out.append(f"The line through the maxima of β {word} the paper's: {r['ours']}.")

@@ -305,17 +305,17 @@ def _flat_line_claims(pick, text_line, text_c, m, me, b, be) -> list[dict]:
                   "from 0", "inconclusive",
                   f"slope and intercept each within 2 of our standard errors of the paper's values; {FLAT_RULE}; "
                   f"{SEED_RULE}", "figures/lambda_fit.csv, figures/lambda_vs_aomega.png", n),
-            claim("aomega_c", text_c, "(aω)_c ≈ 1.75", f"{who}: (aω)_c = {F.pm(x0, x0e)}, from a line whose slope "
+            claim("aomega_c", text_c, "critical aω ≈ 1.75", f"{who}: critical aω = {F.pm(x0, x0e)}, from a line whose slope "
                   "is not distinguishable from 0", "inconclusive",
                   f"the x-intercept of our line lies within 2 standard errors of 1.75; {FLAT_RULE}; {SEED_RULE}",
                   "figures/lambda_fit.csv", x0)]
 
 
 def lambda_line_claims(fits) -> list[dict]:
-    """The paper's line through the maxima: slope, intercept and (aω)_c."""
+    """The paper's line through the maxima: slope, intercept and the critical aω."""
     fa, pick = _pick_line(fits)
     text_line = f"{LINE} at the maxima (f/2 ripples)"
-    text_c = "Critical (aω)_c ≈ 1.75 for the emergence of ripples"
+    text_c = "A critical aω ≈ 1.75 for the emergence of ripples"
     if pick is None:
         fm = fa[fa["group"] == "all maxima"] if len(fa) else fa
         n_max = int(fm["n"].iloc[0]) if len(fm) else 0
@@ -330,7 +330,7 @@ def lambda_line_claims(fits) -> list[dict]:
                       f"{n_max} maxima: too few for a line{extra}", "inconclusive",
                       f"a least-squares line through the maxima (needs figures.lambda.min_points of them); {SEED_RULE}",
                       "figures/lambda_fit.csv", n_max),
-                claim("aomega_c", text_c, "(aω)_c ≈ 1.75", f"{n_max} maxima: too few for a line{extra_c}",
+                claim("aomega_c", text_c, "critical aω ≈ 1.75", f"{n_max} maxima: too few for a line{extra_c}",
                       "inconclusive", f"the x-intercept of the least-squares line through the maxima; {SEED_RULE}",
                       "figures/lambda_fit.csv", n_max)]
     m, me, b, be = (float(pick[k]) for k in ("slope", "slope_err", "intercept", "intercept_err"))
@@ -349,7 +349,7 @@ def lambda_line_claims(fits) -> list[dict]:
                   "agrees" if zm <= k2 and zb <= k2 else "differs",
                   f"slope and intercept each within 2σ of the paper's values ({k2_text}); {SEED_RULE}",
                   "figures/lambda_fit.csv, figures/lambda_vs_aomega.png", int(pick["n"])),
-            claim("aomega_c", text_c, "(aω)_c ≈ 1.75", f"(aω)_c = {F.pm(x0, x0e)} ({F.num(z0, 2)} errors from 1.75)",
+            claim("aomega_c", text_c, "critical aω ≈ 1.75", f"critical aω = {F.pm(x0, x0e)} ({F.num(z0, 2)} errors from 1.75)",
                   "agrees" if z0 <= k2 else "differs", "the x-intercept of our line lies within 2σ of 1.75 "
                   f"({k2_text}); {SEED_RULE}", "figures/lambda_fit.csv", x0)]
 

@@ -207,14 +207,20 @@ def test_report_on_committed_cells(tmp_path):
     args = ["--points", str(new), "--reclassify", str(tmp_path / "re.json"),
             "--first", str(ROOT / "studies/quasi2d_dispersion/points"), "--out", str(tmp_path / "out")]
     readme = tmp_path / "README.md"
-    readme.write_text("# x\n\n" + rep.HEADLINE[0] + "\nold text\n" + rep.HEADLINE[1] + "\nrest\n")
+    readme.write_text("# x\n\n" + rep.SUMMARY[0] + "\nold table\n" + rep.SUMMARY[1] + "\n\n"
+                      + rep.HEADLINE[0] + "\nold text\n" + rep.HEADLINE[1] + "\nrest\n")
     before = readme.read_text()
     assert rep.main(args + ["--readme", str(readme), "--check"]) == 1
     assert readme.read_text() == before  # --check writes nothing
     assert rep.main(args + ["--readme", str(readme)]) == 0
     text = readme.read_text()
-    assert "old text" not in text and text.endswith("rest\n")
+    assert "old text" not in text and "old table" not in text and text.endswith("rest\n")
     assert "cells with an f/2 ripple at mode ≥ 5" in text
+    # the first table: one row per claim, four columns, every verdict in words, none empty
+    table = text.split(rep.SUMMARY[0])[1].split(rep.SUMMARY[1])[0].strip().splitlines()
+    assert table[0] == "| claim | verdict | error | evidence |"
+    assert all(r.count(" | ") == 3 and "[second study](" in r for r in table[2:]) and len(table) >= 4
+    assert any("2πd/β" in r and "**differs**" in r for r in table[2:])
     assert rep.main(args + ["--readme", str(readme), "--check"]) == 0
     md = (tmp_path / "out" / "verdicts.md").read_text()
     assert "`N7_w1_G3_W320`" in md and "not analysable: `broken`" in md

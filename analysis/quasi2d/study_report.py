@@ -106,9 +106,11 @@ def headline_block(out: dict) -> str:
     lines = [f"- In the quasi-2D cell, ripples with a resolved wavelength formed at {len(points)} of the "
              f"{len(every)} (N, ω, Γ) points that ran{repeats}: N = {_span([g['N'] for g in rip])}, Γ = {_span([g['gamma'] for g in rip])}, "
              f"ω = {_span([g['omega'] for g in rip])}, with λ = {_span(lam)} d."]
+    errs = [g["lambda_measured_err"] for g in rip if g.get("lambda_measured_err")]
     if exp:
-        lines.append(f"- They follow the experimental dispersion relation (Umbanhowar & Swinney 2000): "
-                     f"the measured λ is {_span(exp)} × its value.")
+        lines.append(f"- By this study's rule (λ measured to ±{_span(errs)} d) they follow the experimental dispersion "
+                     f"relation (Umbanhowar & Swinney 2000): the measured λ is {_span(exp)} × its value. "
+                     "The second study, with λ resolved to a few per cent, finds them below it.")
     too_long = []
     for key, name in _HEADLINE_PREDICTIONS.items():
         ratios = [g[f"lambda_{key}"] / g["lambda_measured"] for g in rip if g.get(f"lambda_{key}")]
