@@ -1,10 +1,11 @@
 """Generated text stays true (issue 31): every generated block of README.md and docs/ that can be
 rebuilt from committed data is rebuilt here, and any difference fails.
 
-Rebuilt: the first quasi-2D study's headline (README) and results block (docs/quasi2d/first_study.md)
+Rebuilt: the first quasi-2D study's headline and results blocks (docs/quasi2d/first_study.md)
 from studies/quasi2d_dispersion/points; the cost page's three blocks (docs/quasi2d/cost.md) from
-studies/quasi2d_cost; the second study's headline (README) from studies/quasi2d_dispersion2 and the
-first study's points (slow: it reads every stored heights.npz, about 2 minutes).
+studies/quasi2d_cost; the second study's headline and summary (README) from
+studies/quasi2d_dispersion2 and the first study's points (slow: it reads every stored heights.npz,
+about 2 minutes).
 
 Not rebuilt here, because their inputs are not committed: the 1D findings (README "findings",
 docs/paper/findings.md "results") and docs/paper/readings.md, which come from a full campaign run
@@ -47,7 +48,7 @@ def test_first_quasi2d_study_blocks_match_the_committed_cells(tmp_path):
     assert _first_study_check([ROOT / p for p in FIRST_PAGES], tmp_path / "out") == 0
 
 
-@pytest.mark.parametrize("page, block", [("README.md", "quasi2d-headline"),
+@pytest.mark.parametrize("page, block", [("docs/quasi2d/first_study.md", "quasi2d-headline"),
                                          ("docs/quasi2d/first_study.md", "quasi2d-dispersion-results")])
 def test_a_stale_first_study_block_fails(tmp_path, page, block):
     from analysis.quasi2d.study_report import BLOCK_MARKERS
@@ -85,22 +86,32 @@ def test_a_stale_cost_block_is_rewritten(tmp_path, block):
     assert _cost_page(doc, tmp_path) == text  # the generator restores it: a stale page differs
 
 
-def _second_study_check(readme: Path, out: Path) -> int:
-    from analysis.quasi2d.verdicts2_report import main
-
-    return main(["--points", str(ROOT / "studies/quasi2d_dispersion2/points"),
-                 "--reclassify", str(ROOT / "studies/quasi2d_dispersion2/reclassify/reclassify.json"),
-                 "--first", str(ROOT / "studies/quasi2d_dispersion/points"),
-                 "--config", str(ROOT / "config.yaml"), "--out", str(out),
-                 "--readme", str(readme), "--check"])
-
-
 @pytest.mark.slow
-def test_second_quasi2d_study_headline_matches_the_committed_cells(tmp_path):
-    from analysis.quasi2d.verdicts2_report import HEADLINE
+def test_second_quasi2d_study_blocks_match_the_committed_cells(tmp_path):
+    """As `python -m analysis.quasi2d.verdicts2_report --readme README.md --check`, with the cells
+    loaded once for the three checks."""
+    from analysis.quasi2d import verdicts2 as v2
+    from analysis.quasi2d.verdicts2_report import HEADLINE, SUMMARY, update_readme
 
-    assert _second_study_check(ROOT / "README.md", tmp_path / "out") == 0
-    copy = tmp_path / "README.md"
-    shutil.copy(ROOT / "README.md", copy)
-    _spoil(copy, *HEADLINE)
-    assert _second_study_check(copy, tmp_path / "out") == 1
+    cells = v2.load_cells(ROOT / "studies/quasi2d_dispersion2/points",
+                          ROOT / "studies/quasi2d_dispersion2/reclassify/reclassify.json",
+                          ROOT / "studies/quasi2d_dispersion/points")
+    points = v2.pool(cells)
+    assert not update_readme(ROOT / "README.md", cells, points, check=True)
+    # the committed report text the study page includes (verdicts.md) and its table
+    from analysis.io import write_csv_atomic
+    from analysis.quasi2d.verdicts2_report import cells_frame, cost_markdown, report_markdown
+
+    report = ROOT / "studies/quasi2d_dispersion2/report"
+    text = report_markdown(cells, points, cost_markdown(ROOT / "studies/quasi2d_dispersion2/points",
+                                                        ROOT / "config.yaml"))
+    assert text == (report / "verdicts.md").read_text()
+    write_csv_atomic(tmp_path / "dispersion.csv", cells_frame(cells),
+                     comment="one row per cell of both quasi-2D studies; rules V1-V10 of "
+                             "docs/quasi2d/second_study.md (analysis/quasi2d/verdicts2.py)")
+    assert (tmp_path / "dispersion.csv").read_text() == (report / "dispersion.csv").read_text()
+    for markers in (HEADLINE, SUMMARY):
+        copy = tmp_path / "README.md"
+        shutil.copy(ROOT / "README.md", copy)
+        _spoil(copy, *markers)
+        assert update_readme(copy, cells, points, check=True)
