@@ -180,6 +180,21 @@ class ExpFit:
 EXP_P_MIN = 0.01
 
 
+def exp_chi2_tested(cells):
+    """The χ² test of σᵢ ∝ exp(βz) over map cells: the one definition the figures, the verdict table
+    and the README's text all count with.  A cell is tested when its scene ran (``status`` ok), its
+    test has a p-value (``exp_p`` finite) and it is not a rigid block (``rigid``: a flat profile has
+    no growth to test); it accepts the exponential when ``p >= EXP_P_MIN``.
+
+    Returns ``(tested, accepted, n_rigid)``: the tested rows of ``cells`` (a DataFrame of map cells,
+    analysis.map_tables.MAP_COLUMNS), a boolean Series over them, and the number of rigid-block cells
+    left out."""
+    ok = cells[(cells["status"] == "ok") & np.isfinite(cells["exp_p"].astype(float))]
+    rigid = ok["rigid"].astype("boolean").fillna(False).astype(bool) if "rigid" in ok else np.zeros(len(ok), bool)
+    tested = ok[~np.asarray(rigid)]
+    return tested, tested["exp_p"].astype(float) >= EXP_P_MIN, int(np.sum(rigid))
+
+
 def exp_fit(zbar, sigma, sigma_err, first: int = 3, last_from_top: int = 2) -> ExpFit:
     """The fit of analysis.beta.fit_beta and its chi2 against the sampling errors (see ExpFit).
     Raises analysis.errors.FitError where beta cannot be fitted."""

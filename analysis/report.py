@@ -189,12 +189,9 @@ def exponential_where(cells) -> str:
     """Where σ_i ∝ exp(βz) describes the map profiles by the χ² test, by regime and by N."""
     if cells is None or not len(cells) or "exp_p" not in cells:
         return ""
-    c = cells[(cells["status"] == "ok") & np.isfinite(cells["exp_p"].astype(float))]
-    rigid = c["rigid"].astype(bool) if "rigid" in c else np.zeros(len(c), bool)
-    n_rigid, c = int(rigid.sum()), c[~rigid]  # rigid blocks: a flat profile, nothing to test
+    c, acc, n_rigid = M.exp_chi2_tested(cells)  # the one count of the figure, the verdict and this text
     if not len(c):
         return ""
-    acc = c["exp_p"].astype(float) >= M.EXP_P_MIN
     by = lambda col: ", ".join(f"{k}: {int(acc[g.index].sum())} of {len(g)}" for k, g in c.groupby(col))  # noqa: E731
     text = (f"The χ² test (p ≥ {M.EXP_P_MIN:g}) accepts σᵢ ∝ exp(βz) in {int(acc.sum())} of {len(c)} map cells; "
             f"by regime, {by('regime')}; by N, {by('N')}"

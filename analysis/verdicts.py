@@ -444,11 +444,9 @@ def exponential_claims(ok, cells) -> list[dict]:
                               "when it is preferred in at least 90 % of the cells that are not rigid blocks",
                               "figures/beta_map_*.csv, figures/fit_quality.csv", frac))
     if cells is not None and len(cells) and "exp_p" in cells:
-        c = cells[(cells["status"] == "ok") & np.isfinite(cells["exp_p"].astype(float))]
-        rigid = c["rigid"].astype(bool) if "rigid" in c else np.zeros(len(c), bool)
-        n_rigid, c = int(rigid.sum()), c[~rigid]  # a flat profile has no growth to test
+        c, acc, n_rigid = M.exp_chi2_tested(cells)  # the one count of the figure, this table and the README
         if len(c):
-            good = int((c["exp_p"].astype(float) >= M.EXP_P_MIN).sum())
+            good = int(acc.sum())
             frac = good / len(c)
             left_out = f"; {n_rigid} rigid-block cells (σᵢ equal over the column) not tested" if n_rigid else ""
             rows.append(claim("exponential_chi2", "σᵢ ∝ exp(βz) describes each map cell's profile within its "

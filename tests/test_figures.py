@@ -268,3 +268,25 @@ def test_the_checks_can_fail():
     assert hatched_centres(ax, "////") == [(1.0, 1.0)] and hatched_centres(ax, "....") == []
     assert ascii_problems("χ²/dof = 6.95 ± 0.63, differs: × 1.2 (43×), 30 × 30, x (d)") == []
     plt.close(fig)
+
+
+def test_the_chi2_acceptance_is_one_count_in_the_figure_the_table_and_the_text(tables, drawn, tmp_path):
+    """Issue 36: the fit-quality figure once counted rigid blocks as accepted (372 of 450) while the
+    verdict table left them out (356 of 434).  The figure's per-N labels, the verdict row and the
+    README's sentence now count with analysis.maps.exp_chi2_tested: the same numbers, rigid blocks
+    left out of all three."""
+    import re
+
+    from analysis import report as R
+    from analysis import verdicts as V
+
+    cells = tables["cells"]
+    tested, accepted, n_rigid = M.exp_chi2_tested(cells)
+    assert n_rigid == 2 and len(tested) == int(((cells["status"] == "ok") & ~cells["rigid"].astype(bool)).sum())
+    plots.fit_quality(tables["quality"], tmp_path / "fq.png")
+    labels = [t.get_text() for t in drawn.figures["fq.png"].axes[1].get_legend().get_texts()]
+    per_n = [tuple(map(int, m.groups())) for m in (re.search(r"(\d+) of (\d+) accepted", x) for x in labels) if m]
+    assert (sum(a for a, _ in per_n), sum(n for _, n in per_n)) == (int(accepted.sum()), len(tested))
+    row = {x["id"]: x for x in V.exponential_claims(None, cells)}["exponential_chi2"]
+    assert f"accepts the exponential in {int(accepted.sum())} of {len(tested)} map cells" in row["ours"]
+    assert f"accepts σᵢ ∝ exp(βz) in {int(accepted.sum())} of {len(tested)} map cells" in R.exponential_where(cells)

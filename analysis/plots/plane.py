@@ -328,9 +328,10 @@ def fit_quality(cells, out_png):
         return
     _halves(ax3, c)
     rel = c["fit_rel_err"].astype(float)
-    p = c["exp_p"].astype(float)
+    # the χ² panel counts as the verdict table and the README do: rigid blocks are not tested
+    tested, accepted, n_rigid = M.exp_chi2_tested(c)
     floor = 1e-16
-    rel_ok, p_ok = rel[np.isfinite(rel) & (rel > 0)], p[np.isfinite(p)]
+    rel_ok, p_ok = rel[np.isfinite(rel) & (rel > 0)], tested["exp_p"].astype(float)
     r_lo, r_hi = 1e-3, 10.0
     bins_r = np.logspace(np.log10(r_lo), np.log10(r_hi), 29)
     bins_p = np.logspace(np.log10(floor), 0, 33)
@@ -339,10 +340,10 @@ def fit_quality(cells, out_png):
         r = g["fit_rel_err"].astype(float)
         r = np.clip(r[np.isfinite(r) & (r > 0)], r_lo, r_hi)
         ax1.hist(r, bins=bins_r, histtype="step", color=st["color"], lw=1.4, label=f"N = {N} ({len(r)} cells)")
-        pp = np.clip(g["exp_p"].astype(float).dropna(), floor, 1)
-        acc = int((pp >= M.EXP_P_MIN).sum())
+        tn = tested[tested["N"] == N]
+        pp = np.clip(tn["exp_p"].astype(float), floor, 1)
         ax2.hist(pp, bins=bins_p, histtype="step", color=st["color"], lw=1.4,
-                 label=f"N = {N}: {acc} of {len(pp)} accepted")
+                 label=f"N = {N}: {int(accepted[tn.index].sum())} of {len(tn)} accepted")
     if len(rel_ok):
         ax1.axvline(float(np.median(rel_ok)), color="k", lw=1, label=f"median of all cells {F.num(float(np.median(rel_ok)))}")
     ax1.axvline(0.1, color="tab:red", ls="--", lw=1, label="rule: median < 0.1")
@@ -355,6 +356,8 @@ def fit_quality(cells, out_png):
     ax1.set_xlabel("σ_fit(β) / |β|  (clipped to 10⁻³ … 10)")
     ax2.set_xlabel("p-value of the χ² test  (below 10⁻¹⁶ drawn at 10⁻¹⁶)")
     ax1.set_title("relative fit error of β: standard error of the slope of\nln σᵢ against the mean height, over |β|, beads 3..N−2", fontsize=9)
-    ax2.set_title(f"χ² of ln σᵢ about the fitted line, each bead weighted\nby its sampling error ({len(p_ok)} cells)", fontsize=9)
+    rigid_note = f"; {n_rigid} rigid blocks not tested" if n_rigid else ""
+    ax2.set_title(f"χ² of ln σᵢ about the fitted line, each bead weighted\nby its sampling error ({len(p_ok)} cells{rigid_note})",
+                  fontsize=9)
     fig.suptitle("Does σᵢ ∝ exp(βz) describe the profiles of the (ω, a) maps?", fontsize=10)
     save_png(fig, out_png)
