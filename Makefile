@@ -1,33 +1,56 @@
-# Two commands set up everything on a fresh machine:
-#   make run    -- venv + pinned dependencies, then the default campaign to figures and a report
-#   make test   -- venv + pinned dependencies, then the test suite (both cores: pytest-xdist)
+# Everything on a fresh machine (Python >= 3.11, Linux) is one of these:
+#   make quick  -- venv + pinned dependencies, then a 3 x 3 map of beta (examples/quick.yaml), under a minute
+#   make run    -- the same set-up, then the default campaign, the paper-readings study, the report and the
+#                  checks that every generated block of the README and the docs matches these results
+#                  (exits non-zero when one differs)
+#   make test   -- the same set-up, then the test suite (both cores: pytest-xdist)
 #   make docs   -- the documentation site, docs/_build/html/index.html (warnings are errors)
+# The README's "Quick start" shows the first; docs/getting_started.md how long each takes.
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 CORES  ?= 2
 
-.PHONY: run test test-slow docs bench lint dryrun clean-results mutants
+.PHONY: quick run checks test test-slow docs bench lint dryrun clean-results mutants
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -r requirements.lock
-	$(PY) -m pip install --quiet --no-deps -e .
+	$(PY) -m pip install --quiet --no-deps -e '.[test,docs]'  # the lock pins the extras too
 	@touch $(STAMP)
 
+quick: $(STAMP)
+	@echo "make quick: 9 scenes (examples/quick.yaml) on the reference solver, then their map of β"
+	$(VENV)/bin/snakemake maps --profile workflow/profiles/local --cores $(CORES) --quiet rules \
+		--configfile examples/quick.yaml
+	@$(PY) -m analysis.console campaign table examples/quick.yaml
+
 run: $(STAMP)
+	@echo "make run: 1. the default campaign (config.yaml: 7548 reference scenes, 2 LAMMPS cross-checks, figures),"
+	@echo "          2. its report, 3. the paper-readings study (config/paper_readings.yaml: 2506 scenes, the longest step),"
+	@echo "          4. the checks of every generated block of the README and the docs against these results."
+	@echo "          Times: docs/getting_started.md (measured by tools/timings.py)."
 	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES)
 	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES) --report results/report.html report_all
 	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES) paper_readings
 	@$(PY) -m analysis where
 	@echo "results/default/comparison.html  (our results against the paper's claims)"
-	@$(PY) -m analysis.report readme --check || true
-	@$(PY) -m analysis.readings_doc --check || true
+	@$(MAKE) --no-print-directory checks
+
+# The generated blocks of the README and the docs against the results (each check exits 1 on a
+# difference, and so does make); the write mode of each command refreshes them.
+checks: $(STAMP)
+	@echo "checks 1/4: the campaign's blocks (README.md, docs/paper/findings.md)"
+	@$(PY) -m analysis.report readme --check
+	@echo "checks 2/4: the paper-readings page (docs/paper/readings.md)"
+	@$(PY) -m analysis.readings_doc --check
+	@echo "checks 3/4: the first quasi-2D study (README.md, docs/quasi2d/first_study.md), from its committed cells"
 	@$(PY) -m analysis.quasi2d dispersion-report --out results/quasi2d_dispersion_check \
-		--readme README.md docs/quasi2d/first_study.md --check || true
-	@$(PY) -m analysis.quasi2d.verdicts2_report --readme README.md --check || true
+		--readme README.md docs/quasi2d/first_study.md --check
+	@echo "checks 4/4: the second quasi-2D study (README.md)"
+	@$(PY) -m analysis.quasi2d.verdicts2_report --readme README.md --check
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n $(CORES) --dist loadfile
@@ -42,7 +65,7 @@ docs: $(STAMP)
 bench: $(STAMP)
 	for b in benchmarks/*.py; do $(PY) $$b || exit 1; done
 
-# Mutation testing by hand (README, "Mutation testing"); not part of `make test` or .ci/run.
+# Mutation testing by hand (docs/testing.md, "Mutation testing"); not part of `make test` or .ci/run.
 # `make mutants MODULES="stats beta"` runs some modules only.
 MUTMUT_VERSION := 3.8.1
 mutants: $(STAMP)

@@ -374,10 +374,17 @@ CURVE_KEYS = ("scene_id", "N", "omega", "a", "phase", "beta", "impact_phase")
 PROFILE_KEYS = ("scene_id", "bead", "zbar", "zbar_err", "sigma", "sigma_err")
 
 
-def run_tasks(tasks, st: Settings, progress=None):
-    """(rows, profiles, curves) DataFrames of a batch of runs, in one process."""
+def run_tasks(tasks, st: Settings, progress=None, label: str = "paper_readings batch"):
+    """(rows, profiles, curves) DataFrames of a batch of runs, in one process.  ``progress(k, n)``
+    is called after each run; inside a workflow job the terminal also gets a line every 30 s: runs
+    done, of how many, the estimated end (analysis.progress)."""
     import pandas as pd
 
+    from .campaign.execute import terminal_stream
+    from .progress import Progress
+
+    term = terminal_stream()
+    shown = Progress(len(tasks), label, unit="runs", stream=term) if term is not None else None
     rows, profs, curves = [], [], []
     for k, task in enumerate(tasks):
         r, p, c = run_one(task, st)
@@ -386,6 +393,8 @@ def run_tasks(tasks, st: Settings, progress=None):
         curves += c
         if progress is not None:
             progress(k + 1, len(tasks))
+        if shown is not None:
+            shown.update(k + 1)
     return (pd.DataFrame(rows, columns=list(ROW_KEYS)), pd.DataFrame(profs, columns=list(PROFILE_KEYS)),
             pd.DataFrame(curves, columns=list(CURVE_KEYS)))
 

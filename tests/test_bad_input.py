@@ -39,7 +39,7 @@ BAD_CONFIGS = [
     ("wrong type in base", lambda c: c["base"].update(measure="long"), "base.measure"),
     ("out of range in a grid", lambda c: c["grids"][0].update(e=[0.9, 1.2]), "grids[0].e"),
     ("unknown grid column", lambda c: c["grids"][1].update(restitution=0.9), "grids[1].restitution"),
-    ("missing key", lambda c: c.pop("base"), "base"),
+    ("missing key", lambda c: c.pop("grids"), "grids"),  # base may be left out (issue 36): Scene defaults
     ("bad solver setting", lambda c: c["base"]["lammps"].update(kn=0.5), "base.lammps.kn"),
     ("too few beads", lambda c: c["grids"][0].update(N=4), "grids[0].N"),
     # scenes that validate but that no solver can run (analysis.checks.check_runnable)

@@ -46,9 +46,20 @@ def git_revision(where: str | Path = ".") -> tuple[str | None, bool | None]:
         return None, None
 
 
+#: While :func:`redirect_output` holds a job's output in its log: a text stream onto the stderr it
+#: replaced (the terminal Snakemake runs in), for progress lines the person waiting should see.
+TERMINAL: list = []
+
+
+def terminal_stream():
+    """The stderr a job had before :func:`redirect_output` (None outside one)."""
+    return TERMINAL[-1] if TERMINAL else None
+
+
 @contextlib.contextmanager
 def redirect_output(log_path: str | Path | None):
-    """Send this process's stdout and stderr (file descriptors 1 and 2) to ``log_path``."""
+    """Send this process's stdout and stderr (file descriptors 1 and 2) to ``log_path``; the stderr
+    they had stays reachable through :func:`terminal_stream`."""
     if log_path is None:
         yield
         return
@@ -59,9 +70,11 @@ def redirect_output(log_path: str | Path | None):
     with open(log_path, "a", buffering=1) as fh:
         os.dup2(fh.fileno(), 1)
         os.dup2(fh.fileno(), 2)
+        TERMINAL.append(os.fdopen(os.dup(saved[1]), "w", buffering=1, encoding="utf-8", errors="replace"))
         try:
             yield
         finally:
+            TERMINAL.pop().close()
             sys.stdout.flush()
             sys.stderr.flush()
             os.dup2(saved[0], 1)

@@ -5,6 +5,7 @@
 
 
 localrules:
+    maps,
     table_trajectories,
     table_beta_map,
     table_maxima,
@@ -119,3 +120,9 @@ rule table_crosscheck:
         "../envs/analysis.yaml"
     script:
         "../scripts/map_tables.py"
+
+
+rule maps:
+    """The (ω, a) maps alone: each map slice's table and figure, nothing else (`make quick`)."""
+    input:
+        [f"{FIGDIR}/beta_map_{s}.{x}" for s in CAMPAIGN.map_slices() for x in ("csv", "png")],

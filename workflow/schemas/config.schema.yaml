@@ -6,7 +6,7 @@ description: >
   owns the physical ranges.  Unknown keys are errors everywhere.
 type: object
 additionalProperties: false
-required: [campaign, base, grids]
+required: [campaign, grids]
 
 $defs:
   number: {type: number}
@@ -188,7 +188,9 @@ properties:
     type: string
     description: "free text shown in the report"
   base:
+    description: "the scene every row starts from; a key left out (or the whole of base) takes analysis.scene.Scene's default"
     $ref: "#/$defs/scene"
+    default: {}
   grids:
     description: "a non-empty list of grids"
     type: array
