@@ -190,7 +190,7 @@ def test_cheapest_and_csv_columns():
 
 
 def test_config_yaml_section_loads_and_bad_keys_are_named():
-    sec = yaml.safe_load((REPO / "config.yaml").read_text())["accuracy"]
+    sec = yaml.safe_load((REPO / "config" / "accuracy.yaml").read_text())["accuracy"]
     for mode in ("full", "quick"):
         cfg = A.load_config(sec, mode)
         assert {"fluid", "dense_e08", "dense_e07", "dense_e05", "resting", "p2T"} <= set(cfg.scenes)
@@ -218,7 +218,7 @@ def test_config_yaml_section_loads_and_bad_keys_are_named():
 def test_config_yaml_schema_and_code_agree():
     """config.yaml's section validates against the schema, gives every key the code reads, and the
     schema's defaults are what the code fills in; every key the schema allows is one the code uses."""
-    sec = yaml.safe_load((REPO / "config.yaml").read_text())["accuracy"]
+    sec = yaml.safe_load((REPO / "config" / "accuracy.yaml").read_text())["accuracy"]
     A.check_section(sec)  # raises ConfigError naming the key on disagreement
     schema = A.section_schema()
     props = schema["properties"]
@@ -353,7 +353,7 @@ def test_snakemake_target_dry_run(tmp_path):
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=str(tmp_path))
     assert proc.returncode == 0, proc.stderr[-3000:]
     out = proc.stdout + proc.stderr
-    cfg = A.load_config(yaml.safe_load((REPO / "config.yaml").read_text())["accuracy"], "quick")
+    cfg = A.load_config(yaml.safe_load((REPO / "config" / "accuracy.yaml").read_text())["accuracy"], "quick")
     n, m = len(cfg.scenes), len(cfg.methods())
     for rule, count in (("accuracy_ladder", n * m), ("accuracy_best", n), ("accuracy_evidence", n),
                         ("accuracy_pareto", n), ("accuracy_verdict", n), ("accuracy_table", 1),

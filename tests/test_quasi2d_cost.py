@@ -296,7 +296,7 @@ def test_the_new_default_is_the_cheap_contact_and_the_first_study_keeps_its_sett
     # the committed first-study cells still match the config's plan: collected, never rerun
     import yaml
 
-    section = yaml.safe_load(open(REPO / "config.yaml"))["quasi2d_dispersion"]
+    section = yaml.safe_load(open(REPO / "config" / "quasi2d_dispersion.yaml"))["quasi2d_dispersion"]
     pts = D.plan(section)
     committed = [p for p in pts if os.path.exists(os.path.join(REFS, p.id, "summary.json"))]
     assert len(committed) >= 30

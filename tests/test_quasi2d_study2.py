@@ -128,7 +128,7 @@ def test_config_section_plans():
     import yaml
     from pathlib import Path
 
-    cfg = yaml.safe_load((Path(__file__).resolve().parents[1] / "config.yaml").read_text())
+    cfg = yaml.safe_load((Path(__file__).resolve().parents[1] / "config" / f"{S2.SECTION}.yaml").read_text())
     pts = S2.plan(cfg[S2.SECTION])
     assert len(pts) >= 20
     assert all(p.width >= 5 * p.lambda_exp - 1e-9 for p in pts)
@@ -249,7 +249,7 @@ def _config_section():
     import yaml
     from pathlib import Path
 
-    cfg = yaml.safe_load((Path(__file__).resolve().parents[1] / "config.yaml").read_text())
+    cfg = yaml.safe_load((Path(__file__).resolve().parents[1] / "config" / f"{S2.SECTION}.yaml").read_text())
     return cfg[S2.SECTION]
 
 
@@ -316,7 +316,7 @@ def test_committed_cells_keep_their_ids_and_parameters(study, folder):
     from analysis.quasi2d import dispersion as DISP
 
     root = Path(__file__).resolve().parents[1]
-    sec = yaml.safe_load((root / "config.yaml").read_text())[study]
+    sec = yaml.safe_load((root / "config" / f"{study}.yaml").read_text())[study]
     pts = {p.id: p for p in (S2.plan(sec) if study == S2.SECTION else DISP.plan(sec))}
     done = sorted((root / "studies" / folder / "points").glob("*/summary.json"))
     if not done:

@@ -317,6 +317,7 @@ def test_the_block_names_every_reading_and_the_check_finds_a_stale_page(tmp_path
 
     conf = tmp_path / "config.yaml"
     c = yaml.safe_load(open("config.yaml", encoding="utf-8"))
+    c["paper_readings"] = yaml.safe_load(open("config/paper_readings.yaml", encoding="utf-8"))["paper_readings"]
     c["paper_readings"]["points"] = [{"name": "P", "N": 10, "omega": 0.925, "a": 2.5}]
     conf.write_text(yaml.safe_dump(c), encoding="utf-8")
     args = ["--results", str(res), "--doc", str(doc), "--config", str(conf)]

@@ -24,8 +24,8 @@ from ..scene import Scene
 from .settings import METHODS, ladder
 
 REPO = Path(__file__).resolve().parents[2]
-#: the file whose ``accuracy`` section holds the defaults
-CONFIG_PATH = REPO / "config.yaml"
+#: the file whose ``accuracy`` section holds the defaults (analysis.study_config)
+CONFIG_PATH = REPO / "config" / "accuracy.yaml"
 #: the schema of the whole config; ``properties.accuracy`` is the accuracy section's
 SCHEMA_PATH = REPO / "workflow" / "schemas" / "config.schema.yaml"
 #: the criteria the code reads (the schema documents each; config.yaml gives each a value)

@@ -220,6 +220,9 @@ def resolve_data(data: Mapping, *, schema: Mapping | str | Path | None = SCHEMA)
     if schema is not None:
         if not isinstance(schema, Mapping):
             schema = load_schema(schema)
+        from ..study_config import with_studies
+
+        with_studies(data, schema.get("properties") or {})  # a study section absent: config/<study>.yaml's
         coerce_scalars(data, schema)
         check_schema(data, schema)
         fill_defaults(data, schema)

@@ -173,6 +173,10 @@ def _section(config: str) -> dict:
 
     data = read_yaml_mapping(config, "a mapping of config keys")
     section = data.get("quasi2d_dispersion")
+    if section is None or isinstance(section, dict):  # config/quasi2d_dispersion.yaml under it
+        from ..study_config import section as study_section
+
+        section = study_section("quasi2d_dispersion", data)
     if section is not None and not isinstance(section, dict):
         raise StudyError(f"{config}: quasi2d_dispersion must be a mapping, got {type(section).__name__}")
     return section or {}

@@ -53,10 +53,9 @@ PHYSICS_KNOBS = ("dt_fraction", "kn", "normal")
 
 
 def study_points(config: str | Path = "config.yaml") -> dict[str, Point]:
-    from ..yamlio import read_yaml_mapping  # strict: duplicate keys, YAML 1.1 numbers, alias bombs refused
+    from ..study_config import read_section  # strict: duplicate keys, YAML 1.1 numbers, alias bombs refused
 
-    section = read_yaml_mapping(config, "a mapping of config keys").get("quasi2d_dispersion") or {}
-    return points_by_id(section)
+    return points_by_id(read_section(config, "quasi2d_dispersion"))
 
 
 def rung_id(base: str, physics: dict, performance: dict | None = None) -> str:

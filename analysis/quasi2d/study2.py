@@ -418,9 +418,11 @@ def collect_table(rows: list[dict]) -> str:
 
 
 def _section(config: str) -> dict:
-    from ..yamlio import read_yaml_mapping  # strict: duplicate keys, YAML 1.1 numbers, alias bombs refused
+    """The study's section: the config file's own laid over config/quasi2d_dispersion2.yaml's
+    (analysis.study_config; read strictly: duplicate keys, YAML 1.1 numbers, alias bombs refused)."""
+    from ..study_config import read_section
 
-    return dict(read_yaml_mapping(config, "a mapping of config keys").get(SECTION) or {})
+    return read_section(config, SECTION)
 
 
 def rerun_command(p: disp.Point) -> str:
