@@ -320,17 +320,17 @@ def _flat_line_claims(pick, text_line, text_c, m, me, b, be) -> list[dict]:
                   "from 0", "inconclusive",
                   f"slope and intercept each within 2 of our standard errors of the paper's values; {FLAT_RULE}; "
                   f"{SEED_RULE}", "figures/lambda_fit.csv, figures/lambda_vs_aomega.png", n),
-            claim("aomega_c", text_c, "(aω)_c ≈ 1.75", f"{who}: (aω)_c = {F.pm(x0, x0e)}, from a line whose slope "
+            claim("aomega_c", text_c, "critical aω ≈ 1.75", f"{who}: critical aω = {F.pm(x0, x0e)}, from a line whose slope "
                   "is not distinguishable from 0", "inconclusive",
                   f"the x-intercept of our line lies within 2 standard errors of 1.75; {FLAT_RULE}; {SEED_RULE}",
                   "figures/lambda_fit.csv", x0)]
 
 
 def lambda_line_claims(fits) -> list[dict]:
-    """The paper's line through the maxima: slope, intercept and (aω)_c."""
+    """The paper's line through the maxima: slope, intercept and the critical aω."""
     fa, pick = _pick_line(fits)
     text_line = f"{LINE} at the maxima (f/2 ripples)"
-    text_c = "Critical (aω)_c ≈ 1.75 for the emergence of ripples"
+    text_c = "A critical aω ≈ 1.75 for the emergence of ripples"
     if pick is None:
         fm = fa[fa["group"] == "all maxima"] if len(fa) else fa
         n_max = int(fm["n"].iloc[0]) if len(fm) else 0
@@ -345,7 +345,7 @@ def lambda_line_claims(fits) -> list[dict]:
                       f"{n_max} maxima: too few for a line{extra}", "inconclusive",
                       f"a least-squares line through the maxima (needs figures.lambda.min_points of them); {SEED_RULE}",
                       "figures/lambda_fit.csv", n_max),
-                claim("aomega_c", text_c, "(aω)_c ≈ 1.75", f"{n_max} maxima: too few for a line{extra_c}",
+                claim("aomega_c", text_c, "critical aω ≈ 1.75", f"{n_max} maxima: too few for a line{extra_c}",
                       "inconclusive", f"the x-intercept of the least-squares line through the maxima; {SEED_RULE}",
                       "figures/lambda_fit.csv", n_max)]
     m, me, b, be = (float(pick[k]) for k in ("slope", "slope_err", "intercept", "intercept_err"))
@@ -364,7 +364,7 @@ def lambda_line_claims(fits) -> list[dict]:
                   "agrees" if zm <= k2 and zb <= k2 else "differs",
                   f"slope and intercept each within 2σ of the paper's values ({k2_text}); {SEED_RULE}",
                   "figures/lambda_fit.csv, figures/lambda_vs_aomega.png", int(pick["n"])),
-            claim("aomega_c", text_c, "(aω)_c ≈ 1.75", f"(aω)_c = {F.pm(x0, x0e)} ({F.num(z0, 2)} errors from 1.75)",
+            claim("aomega_c", text_c, "critical aω ≈ 1.75", f"critical aω = {F.pm(x0, x0e)} ({F.num(z0, 2)} errors from 1.75)",
                   "agrees" if z0 <= k2 else "differs", "the x-intercept of our line lies within 2σ of 1.75 "
                   f"({k2_text}); {SEED_RULE}", "figures/lambda_fit.csv", x0)]
 
@@ -460,11 +460,9 @@ def exponential_claims(ok, cells) -> list[dict]:
                               "when it is preferred in at least 90 % of the cells that are not rigid blocks",
                               "figures/beta_map_*.csv, figures/fit_quality.csv", frac))
     if cells is not None and len(cells) and "exp_p" in cells:
-        c = cells[(cells["status"] == "ok") & np.isfinite(cells["exp_p"].astype(float))]
-        rigid = c["rigid"].astype(bool) if "rigid" in c else np.zeros(len(c), bool)
-        n_rigid, c = int(rigid.sum()), c[~rigid]  # a flat profile has no growth to test
+        c, acc, n_rigid = M.exp_chi2_tested(cells)  # the one count of the figure, this table and the README
         if len(c):
-            good = int((c["exp_p"].astype(float) >= M.EXP_P_MIN).sum())
+            good = int(acc.sum())
             frac = good / len(c)
             left_out = f"; {n_rigid} rigid-block cells (σᵢ equal over the column) not tested" if n_rigid else ""
             rows.append(claim("exponential_chi2", "σᵢ ∝ exp(βz) describes each map cell's profile within its "
