@@ -112,13 +112,13 @@ def _lambda_lines(df) -> list[str]:
             slope = re.search(r"slope ([^,]+)", str(r["ours"]))
             out.append("At the few maxima of β, λ shows no trend with aω within the errors"
                        + (f" (slope {slope.group(1)} d)" if slope else "")
-                       + ", so the paper's line through the maxima and its threshold (aω)_c ≈ 1.75 are not tested.")
+                       + ", so the paper's line through the maxima and its threshold aω ≈ 1.75 are not tested.")
         elif r["verdict"] == "inconclusive":
             n = int(r["value"]) if np.isfinite(r["value"]) else 0
             lead = ("No local maximum of β stands" if n == 0 else
                     f"Only {n} local maximum of β stands" if n == 1 else f"Only {n} local maxima of β stand")
             out.append(f"{lead} above the error bars, so the paper's line through the maxima and "
-                       "(aω)_c ≈ 1.75 cannot be tested.")
+                       "the critical aω ≈ 1.75 cannot be tested.")
         else:
             word = {"agrees": "agrees with", "differs": "differs from"}[r["verdict"]]
             out.append(f"The line through the maxima of β {word} the paper's: {r['ours']}.")
@@ -189,12 +189,9 @@ def exponential_where(cells) -> str:
     """Where σ_i ∝ exp(βz) describes the map profiles by the χ² test, by regime and by N."""
     if cells is None or not len(cells) or "exp_p" not in cells:
         return ""
-    c = cells[(cells["status"] == "ok") & np.isfinite(cells["exp_p"].astype(float))]
-    rigid = c["rigid"].astype(bool) if "rigid" in c else np.zeros(len(c), bool)
-    n_rigid, c = int(rigid.sum()), c[~rigid]  # rigid blocks: a flat profile, nothing to test
+    c, acc, n_rigid = M.exp_chi2_tested(cells)  # the one count of the figure, the verdict and this text
     if not len(c):
         return ""
-    acc = c["exp_p"].astype(float) >= M.EXP_P_MIN
     by = lambda col: ", ".join(f"{k}: {int(acc[g.index].sum())} of {len(g)}" for k, g in c.groupby(col))  # noqa: E731
     text = (f"The χ² test (p ≥ {M.EXP_P_MIN:g}) accepts σᵢ ∝ exp(βz) in {int(acc.sum())} of {len(c)} map cells; "
             f"by regime, {by('regime')}; by N, {by('N')}"

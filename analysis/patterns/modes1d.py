@@ -263,7 +263,14 @@ def relief(h: np.ndarray) -> np.ndarray:
 
 
 def fields(g: np.ndarray, window: int) -> dict[str, np.ndarray]:
-    """Per window w: A1, A2 (n_windows, n) and A4 (n_windows, 2, n): the module docstring."""
+    """Per window w: A1, A2 (n_windows, n) and A4 (n_windows, 2, n): the module docstring.
+
+    g may be (K, ...) (fields of any shape per frame: the 3D detector's); the results then
+    have that shape after (n_windows,) and (n_windows, 2)."""
+    if g.ndim > 2:
+        rest = g.shape[1:]
+        flat = fields(g.reshape(g.shape[0], -1), window)
+        return {c: a.reshape(a.shape[:-1] + rest) for c, a in flat.items()}
     K, n = g.shape
     M = K // window
     gw = g[:M * window].reshape(M, window, n)
@@ -327,30 +334,9 @@ def _analyse_spectrum(component, Pw, nu_per_window, hi, params, n_tests) -> Spec
     fit = modes >= params.fit_mode_min
     search = modes >= params.mode_min
     thr = spectra.family_threshold(params.alpha, int(search.sum()) * max(1, n_tests))
-    keep = fit.copy()
-    nu_eff = nu
-    for rnd in range(FIT_ROUNDS):
-        C = continuum(P, modes, keep, params.degree, robust=rnd == 0)
-        R = P / C
-        rest = keep & np.isfinite(R) & (R > 0)
-        if rest.sum() > 3:
-            nu_eff = min(nu, nu_from_iqr(np.log(R[rest])))
-        p = spectra.p_values(R, nu_eff)
-        high = fit & (p < thr)
-        grown = high | np.roll(high, 1) | np.roll(high, -1)
-        new_keep = fit & ~grown
-        if np.array_equal(new_keep, keep) or new_keep.sum() < params.degree + 4:
-            break
-        keep = new_keep
-    C = continuum(P, modes, keep, params.degree)
-    R = P / C
-    p = spectra.p_values(R, nu_eff)
-    local = spectra.local_maxima(R)
-    sig = search & local & (p < thr)
-    cand = modes[sig]
-    order = np.argsort(-(P - C)[sig]) if cand.size else []
-    return Spectrum(component, modes, P, C, nu, float(nu_eff), p, float(thr),
-                    tuple(int(cand[i]) for i in order))
+    C, nu_eff, p, peaks = spectra.search_peaks(P, modes, fit, search, nu, thr, params.degree,
+                                               FIT_ROUNDS, iqr=True)
+    return Spectrum(component, modes, P, C, nu, float(nu_eff), p, float(thr), peaks)
 
 
 def peak_estimate(P: np.ndarray, C: np.ndarray, mode: int, nu: float, hi: int) -> dict:
