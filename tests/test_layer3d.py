@@ -178,22 +178,30 @@ def test_single_bead_takes_off_at_arcsin_one_over_gamma(tmp_path):
 
 
 def test_tiny_layer_record(tmp_path):
-    s = tiny()
-    rec = runner.run_cell(s, tmp_path / "cell", progress=False, segment_periods=2, check_box=False)
+    # the detector searches λ ≥ 6 d and fits its continuum on shells 1..L/6: at least 36 d
+    s = tiny(measure=16, width=36.0, length=36.0, depth=1.0)
+    rec = runner.run_cell(s, tmp_path / "cell", progress=False, segment_periods=8, check_box=False)
     on_disk = json.loads((tmp_path / "cell" / "summary.json").read_text())
     assert on_disk == json.loads(json.dumps(rec))
-    assert rec["params"]["n_beads"] == 200
+    assert rec["params"]["n_beads"] == 1296
     assert rec["timing"]["segments"] == 2
-    assert rec["timing"]["samples"] == 4 * 8 + 1
+    assert rec["timing"]["samples"] == 16 * 8 + 1
     assert not rec["lid"]["touched"] and rec["lid"]["margin"] > 0
     assert rec["surface_file"]["bytes"] < 5 * 2**20
     d = runner.load_surface(tmp_path / "cell" / runner.SURFACE_FILE)
-    assert d["h"].shape == (33, 8, 8)
+    assert d["h"].shape == (129, 18, 18)
     assert np.all(np.isfinite(d["h"]))
-    # the surface of a resting-ish layer of 2 beads per d² lies around its packed height
-    assert 0.5 < float(np.median(d["h"])) < 6.0
-    assert "class" in rec["pattern"]
+    # the surface of a layer of 1 bead per d² (H = 0.9 d) lies within a few d of the plate
+    assert -3.0 < float(np.median(d["h"])) < 4.0
+    assert "undetermined" not in rec["detector"] and "pattern" in rec["detector"]
+    short = runner.run_cell(tiny(measure=2), tmp_path / "short", progress=False, segment_periods=2,
+                            check_box=False)
+    assert short["detector"]["pattern"] is None and "window" in short["detector"]["undetermined"]
     assert not any((tmp_path / "cell").glob("*.dcd"))  # dumps are turned into surfaces and deleted
+    from analysis.plots.layer3d import cell_pictures
+
+    for png in cell_pictures(tmp_path / "cell"):
+        assert png.stat().st_size > 10_000
 
 
 def test_a_folder_of_another_cell_is_refused(tmp_path):

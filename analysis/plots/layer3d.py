@@ -1,5 +1,6 @@
 """Pictures of one 3D layer cell: its top surface at one plate phase in two successive periods,
-and the f/2 field's power |A₂(k)|² in the k-plane with the detector's shell and angles marked.
+and the f/2 field's power |A₂(k)|² in the k-plane with the detector's shell and the six strongest
+wave vectors on it marked.
 
 They read the cell's stored files only (``surface.npz`` and ``summary.json``, written by
 :mod:`analysis.cells.layer3d.runner`), so they can be redrawn without a rerun.
@@ -46,7 +47,7 @@ def cell_pictures(workdir) -> tuple[Path, Path]:
     d = load_surface(wd / SURFACE_FILE)
     spp = int(d["samples_per_period"])
     Lx, Ly = float(d["Lx"]), float(d["Ly"])
-    pat = rec.get("pattern") or {}
+    pat = rec.get("detector") or {}
     ph = int(pat.get("phase") or 0)
     strobe = d["h"][ph::spp]
     plt = mpl()
@@ -59,7 +60,7 @@ def cell_pictures(workdir) -> tuple[Path, Path]:
         ax.set_xlabel("x / d")
         ax.set_ylabel("y / d")
     fig.colorbar(im, ax=axes, shrink=0.85, label="surface height h / d")
-    verdict = pat.get("class") or "no pattern"
+    verdict = pat.get("pattern") or "no pattern"
     period = pat.get("period") or "no period"
     fig.suptitle(f"{rec.get('label', wd.name)}: {verdict}, {period}")
     p1 = wd / "surface.png"
@@ -76,8 +77,12 @@ def cell_pictures(workdir) -> tuple[Path, Path]:
         t = np.linspace(0, 2 * math.pi, 200)
         ax.plot(k0 * np.cos(t), k0 * np.sin(t), color="white", lw=1.0, ls="--",
                 label=f"|k| = 2π/λ, λ = {lam:.1f} d")
-        for ang in pat.get("peak_angles") or []:
-            ax.plot([0, k0 * math.cos(ang)], [0, k0 * math.sin(ang)], color="cyan", lw=0.8)
+        KX, KY = np.meshgrid(kx, ky)
+        ring = np.abs(np.hypot(KX, KY) - k0) <= 0.5 * 2 * math.pi / max(Lx, Ly)
+        order = np.argsort(np.where(ring, np.nan_to_num(P, nan=0.0), 0.0), axis=None)[::-1][:6]
+        for i in order:
+            iy, ix = np.unravel_index(i, P.shape)
+            ax.plot([0, KX[iy, ix]], [0, KY[iy, ix]], color="cyan", lw=0.8)
         ax.legend(loc="upper right", fontsize=8)
     ax.set_xlabel("k_x  (1/d)")
     ax.set_ylabel("k_y  (1/d)")

@@ -61,8 +61,11 @@ WARN_WAVELENGTHS = 3.0
 MIN_SUBDOMAIN = 5.0
 
 #: the lid's clearance above the packed layer: a bead leaving the plate at LID_SPEED_FACTOR
-#: times its peak speed a ω rises (LID_SPEED_FACTOR a ω)² / 2; never less than LID_MIN_CLEARANCE
-LID_SPEED_FACTOR = 2.0
+#: times its peak speed a ω rises (LID_SPEED_FACTOR a ω)² / 2; never less than LID_MIN_CLEARANCE.
+#: 4, not 2: in the 60 000-bead probe of case a (aω = 4.1) one surface bead rose 41 d above the
+#: plate in the second period (a stack of inelastic beads hands its momentum to the lightest,
+#: topmost ones), which a lid at (2 aω)²/2 = 34 d would have stopped.
+LID_SPEED_FACTOR = 4.0
 LID_MIN_CLEARANCE = 20.0
 
 

@@ -103,8 +103,8 @@ def main(argv=None) -> int:
     except (SceneError, SimulationError) as exc:
         print(f"python -m analysis.cells.layer3d: {exc}", file=sys.stderr)
         return 2
-    pat = rec.get("pattern") or {}
-    print(json.dumps({"summary": f"{args.workdir}/summary.json", "class": pat.get("class"),
+    pat = rec.get("detector") or {}
+    print(json.dumps({"summary": f"{args.workdir}/summary.json", "pattern": pat.get("pattern"),
                       "period": pat.get("period"), "lambda": pat.get("lambda"),
                       "lambda_err": pat.get("lambda_err"), "cpu_seconds": rec["cost"]["cpu_seconds"]}))
     return 0

@@ -284,7 +284,10 @@ def finish(scene: Scene, wd: Path, tm: c.Timing, lid: float, perf: dict, runs: l
     stored = load_surface(wd / SURFACE_FILE)
     spp = scene.samples_per_period
     first, last = int(scene.transient) * spp, tm.periods * spp  # the measured periods' frames
-    detector = shells2d.detect(stored["h"][first:last], spp, scene.width, scene.length)
+    try:
+        detector = shells2d.detect(stored["h"][first:last], spp, scene.width, scene.length)
+    except shells2d.DetectorError as exc:  # e.g. a run too short for two detector windows
+        detector = {"pattern": None, "period": None, "lambda": None, "undetermined": str(exc)}
     zoff = math.ceil(scene.a) + 1.0
     zmax_run = float(np.max(s["zmax"]))
     cpu = sum(r["cpu_seconds"] for r in runs)
@@ -307,7 +310,10 @@ def finish(scene: Scene, wd: Path, tm: c.Timing, lid: float, perf: dict, runs: l
         "settle": runs[0]["settle"] if runs else None,
         "surface_file": {"name": SURFACE_FILE, "bytes": (wd / SURFACE_FILE).stat().st_size,
                          "grid": [int(ny), int(nx)], "quantum": HEIGHT_QUANTUM},
-        "runs": runs, "pattern": detector,
+        "runs": runs, "detector": detector,
+        "detector_frames": {"first_period": int(scene.transient), "periods": tm.periods - int(scene.transient),
+                            "phase_index_0": "plate phase ωt = −π/2 (sin) or 0 (one_minus_cos): the "
+                                             "first plate minimum; index k is k/spp of a period later"},
     }
     write_json_atomic(wd / "summary.json", rec)
     return rec
