@@ -23,7 +23,7 @@ $defs:
       e: {type: number, exclusiveMinimum: 0, maximum: 1}
       e_wall: {type: number, exclusiveMinimum: 0, maximum: 1}
       mu: {type: number, minimum: 0, maximum: 10, description: "Coulomb friction (0: no friction effect at all)"}
-      impact_law: {type: [number, "null"], exclusiveMinimum: 0, exclusiveMaximum: 1, description: "e at v = √(g d) of the speed-dependent restitution; null: constant e, e_wall"}
+      impact_law: {oneOf: [{type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}, {type: "null"}], description: "e at v = √(g d) of the speed-dependent restitution; null: constant e, e_wall"}
       box_walls: {type: boolean, description: "side walls instead of periodic sides"}
       transient: {type: integer, minimum: 0, maximum: 100000}
       measure: {type: integer, minimum: 1, maximum: 100000}

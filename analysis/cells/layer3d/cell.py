@@ -13,7 +13,7 @@ the run and how far it stayed below the lid.
 
 Contacts: ``effects/normal.lmp`` (hooke or hertz, restitution e and e_wall), friction and rotation
 as everywhere else (k_t = 2/7 k_n by default), or with the effect ``impact_law`` a restitution that
-rises towards 1 at small impact speeds (:mod:`.contact`: the stand-in for the benchmark's law).
+rises towards 1 at small impact speeds (:mod:`analysis.cells.layer3d.contact`: the stand-in for the benchmark's law).
 
 The box is judged against the pattern it should hold: :func:`experimental_wavelength` is the
 experimental f/2 relation λ/H = 1.0 + 1.1 f*^(−1.32) (Umbanhowar & Swinney 2000 as quoted by

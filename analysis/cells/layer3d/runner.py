@@ -1,7 +1,7 @@
 r"""Running a 3D layer: LAMMPS in restartable segments, the surface of every sample, the record.
 
 A layer of 60 000 beads runs for hours, so a run is cut into segments of ``segment_periods``
-plate periods (:mod:`.cell`, ``lammps_inputs/layer3d.lmp``).  After each segment LAMMPS writes
+plate periods (:mod:`analysis.cells.layer3d.cell`, ``lammps_inputs/layer3d.lmp``).  After each segment LAMMPS writes
 ``layer3d.restart.<k+1>`` (positions, velocities, spins and the contact histories of the pair
 style and of the walls) and the runner turns the segment's DCD dump into the surface h(x, y) of
 every sampled frame, ``surface.seg.<k>.npz``, then deletes the dump.  A rerun in the same folder

@@ -15,7 +15,7 @@ The order (issue 33's): the benchmark cases a, b, c/d with one seed, then their 
 the friction control (case a at μ = 0), the f/4 cases f and g, the dispersion at Γ = 3 in boxes
 wide enough for λ to 5 % (:func:`analysis.studies.bizon3d.rules.min_box`), then the geometry
 question.  The periods: Bizon et al.'s squares and stripes took several hundred periods to form,
-and the settling rule (:mod:`.rules`) needs 96 stable periods after that: 300 periods each.
+and the settling rule (:mod:`analysis.studies.bizon3d.rules`) needs 96 stable periods after that: 300 periods each.
 """
 
 from __future__ import annotations
