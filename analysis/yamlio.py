@@ -8,8 +8,13 @@ It reads strictly, and refuses in one line naming the file and the place (line, 
   :data:`MAX_BYTES` (read with that bound: a FIFO never blocks, a sparse 3 GB file is not read);
 * a file that is not UTF-8 (UTF-16, a Latin-1 byte);
 * a key given twice in one mapping (YAML would keep the last one without a word);
-* YAML 1.1 forms that read as something else than they look: octal ``010`` (8), binary ``0b11``
-  and sexagesimal ``1:30`` (90);
+* YAML 1.1 forms that read as something else than they look, or that YAML 1.1 and YAML 1.2 read
+  differently: octal ``010`` (8 in 1.1, 10 in 1.2) and ``0o10`` (a string in 1.1, 8 in 1.2),
+  binary ``0b11``, sexagesimal ``1:30`` (90), the booleans ``yes``/``no``/``on``/``off`` (1.2:
+  strings; only ``true`` and ``false`` are booleans), and digit separators ``1_000`` (1.2: a
+  string);
+* and it reads the YAML 1.2 floats that YAML 1.1 leaves as strings: ``1e5`` and ``1.0e5`` are
+  100000.0 (not the text ``'1e5'``, which a later check would report as a misleading wrong type);
 * an integer of more than :data:`MAX_INT_DIGITS` digits;
 * more than :data:`MAX_ALIASES` aliases, a recursive alias, or aliases that expand to more than
   :data:`MAX_NODES` nodes (an alias bomb is refused as soon as it is composed, before any value
@@ -41,6 +46,12 @@ MAX_INT_DIGITS = 20
 
 _OCTAL = re.compile(r"[-+]?0[0-7_]+\Z")
 _BINARY = re.compile(r"[-+]?0b[01_]+\Z")
+#: YAML 1.2 octal (a string to YAML 1.1, 8 to YAML 1.2): refused, so no reader guesses.
+_OCTAL12 = re.compile(r"[-+]?0o[0-7]+\Z")
+#: YAML 1.2 floats with an exponent that YAML 1.1 (PyYAML) reads as strings: 1e5, 1.0e5, .5E-3.
+_FLOAT12 = re.compile(r"[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)[eE][-+]?[0-9]+\Z")
+#: The YAML 1.1 booleans that YAML 1.2 reads as strings.
+_BOOL11 = ("yes", "no", "on", "off")
 
 
 class YamlError(SceneError):
@@ -130,6 +141,9 @@ class _StrictLoader(yaml.SafeLoader):
         if sum(c.isdigit() for c in text) > MAX_INT_DIGITS:
             raise _Refused(f"an integer of {sum(c.isdigit() for c in text)} digits (at most "
                            f"{MAX_INT_DIGITS})", node.start_mark)
+        if "_" in text:
+            raise _Refused(f"{text!r} uses a YAML 1.1 digit separator (YAML 1.2 reads it as text); write "
+                           f"{text.replace('_', '')}, or quote it", node.start_mark)
         return super().construct_yaml_int(node)
 
     def construct_yaml_float(self, node):
@@ -137,11 +151,32 @@ class _StrictLoader(yaml.SafeLoader):
         if ":" in text:
             raise _Refused(f"{text!r} is a YAML 1.1 sexagesimal (base 60) number; quote it, or write "
                            "the number in decimal", node.start_mark)
+        if "_" in text:
+            raise _Refused(f"{text!r} uses a YAML 1.1 digit separator (YAML 1.2 reads it as text); write "
+                           f"{text.replace('_', '')}, or quote it", node.start_mark)
         return super().construct_yaml_float(node)
+
+    def construct_yaml_bool(self, node):
+        text = str(self.construct_scalar(node))
+        if text.lower() in _BOOL11:
+            word = "true" if text.lower() in ("yes", "on") else "false"
+            raise _Refused(f"{text!r} is a YAML 1.1 boolean ({word}; YAML 1.2 reads it as text); write "
+                           f"{word}, or quote it for the text", node.start_mark)
+        return super().construct_yaml_bool(node)
+
+    def construct_yaml_str(self, node):
+        text = self.construct_scalar(node)
+        if node.style is None and _OCTAL12.match(text):
+            raise _Refused(f"{text!r} is a YAML 1.2 octal number ({int(text.replace('0o', ''), 8)}; YAML 1.1 "
+                           "reads it as text); write it in decimal, or quote it", node.start_mark)
+        return super().construct_yaml_str(node)
 
 
 _StrictLoader.add_constructor("tag:yaml.org,2002:int", _StrictLoader.construct_yaml_int)
 _StrictLoader.add_constructor("tag:yaml.org,2002:float", _StrictLoader.construct_yaml_float)
+_StrictLoader.add_constructor("tag:yaml.org,2002:bool", _StrictLoader.construct_yaml_bool)
+_StrictLoader.add_constructor("tag:yaml.org,2002:str", _StrictLoader.construct_yaml_str)
+_StrictLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT12, list("-+.0123456789"))
 
 
 def load_yaml(text: str, name: str = "<text>") -> Any:

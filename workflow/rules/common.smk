@@ -16,11 +16,13 @@ from analysis.errors import SceneError
 # `python -m analysis.campaign X`, wherever Snakemake runs (--directory included).
 try:
     if workflow.overwrite_configfiles:
-        # Snakemake has read them already, leniently (a key given twice keeps the last, 010 is 8):
-        # each is read again by the project's strict loader, which refuses those in one line.
+        # Snakemake has read them already, leniently (a key given twice keeps the last, 010 is 8,
+        # 1e5 is text): each is read again by the project's strict loader, which refuses those in
+        # one line, and its values (YAML 1.2: 1e5 is a number) are the ones used, --config on top.
+        _strict = {}
         for _f in workflow.overwrite_configfiles:
-            C.read_config_file(_f)
-        _resolved = C.resolve_data(config)
+            C.merge_config(_strict, C.read_config_file(_f))
+        _resolved = C.resolve_data(C.merge_config(_strict, dict(workflow.config_settings.config)))
     else:
         _resolved = C.resolve_data(
             C.merge_config(C.read_config_file(Path(workflow.basedir) / "config.yaml"), config)
