@@ -93,7 +93,9 @@ def test_a_batch_syncs_after_its_records_and_before_its_manifest(tmp_path, monke
     summary = C.run_batch(_items(), results, manifest, campaign="t", batch="b")
     assert summary["computed"] == 4
     names = [e for e in events if e[0] != "sync"]
-    assert names == [("rename", "result.json")] * 4 + [("fsync", "checksums"), ("rename", "checksums.json"),
+    # each record goes with its checksum file, written just before it (issue 34)
+    assert names == [("rename", "result.json.sha256"), ("rename", "result.json")] * 4 + [
+                                                        ("fsync", "checksums"), ("rename", "checksums.json"),
                                                         ("fsync", "manifest"), ("rename", "manifest.json")]
     last_record = max(i for i, e in enumerate(events) if e == ("rename", "result.json"))
     syncs = [i for i, e in enumerate(events) if e[0] == "sync"]
@@ -104,8 +106,8 @@ def test_a_batch_syncs_after_its_records_and_before_its_manifest(tmp_path, monke
     events.clear()
     monkeypatch.setattr(E, "SYNC_SECONDS", 0.0)
     C.run_batch(_items(6)[4:], results, manifest, campaign="t", batch="b")
-    assert [e[0] for e in events if e[0] != "fsync"] == ["rename", "sync", "rename", "sync", "sync",
-                                                         "rename", "rename"]  # the listing, the manifest
+    assert [e[0] for e in events if e[0] != "fsync"] == ["rename", "rename", "sync", "rename", "rename", "sync",
+                                                         "sync", "rename", "rename"]  # the listing, the manifest
 
 
 def test_records_torn_by_an_os_crash_are_moved_aside_and_recomputed_alone(tmp_path):

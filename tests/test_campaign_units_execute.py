@@ -527,7 +527,14 @@ def test_a_single_scene_is_durable_and_a_batch_leaves_durability_to_its_syncs(tm
         calls.append((os.path.basename(os.path.dirname(path)), kw.get("durable", True)))
         return real(path, data, **kw)
 
+    real_record = E.write_record  # a record and its checksum file (issue 34)
+
+    def spy_record(path, data, **kw):
+        calls.append((os.path.basename(os.path.dirname(path)), kw.get("durable", True)))
+        return real_record(path, data, **kw)
+
     monkeypatch.setattr(E, "write_json_atomic", spy)
+    monkeypatch.setattr(E, "write_record", spy_record)
     E.execute_scene(scene_dict(), tmp_path / "one" / "result.json", progress=False, repo=tmp_path)
     assert calls == [("one", True)]  # the default: fsynced before it is renamed into place
     calls.clear()

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import hashlib
 import os
 import socket
 import subprocess
@@ -25,9 +24,10 @@ import traceback
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from ..io import dumps_json, sync_to_disk, write_json_atomic, write_text_atomic
+from ..io import sync_to_disk, write_json_atomic, write_text_atomic
 from ..scene import Scene
-from .records import classify, failure_history, make_record, quarantine, read_listing, write_listing
+from .records import (classify, failure_history, make_record, quarantine, read_listing_checked, record_text,
+                      write_listing, write_record)
 
 
 @functools.lru_cache(maxsize=8)
@@ -134,7 +134,7 @@ def execute_scene(scene_dict: Mapping | Scene, out: str | Path, *, campaign: str
     if status == "failed":
         # Every failure is also kept on its own: a retry replaces result.json.
         write_json_atomic(Path(out).parent / "failures" / f"{prov['failure_id']}.json", rec)
-    write_json_atomic(out, rec, durable=durable)
+    write_record(out, rec, durable=durable)  # with its checksum file, which Snakemake never deletes
     return rec
 
 
@@ -232,7 +232,7 @@ def run_batch(scenes: Sequence[Mapping], results_dir: str | Path, manifest: str 
                 rec = execute_scene(scene, out, campaign=campaign, scene_id=sid,
                                     log=out.parent / "scene.log", repo=repo, progress=progress,
                                     keep_workdir=keep_workdir, durable=False)
-                digest = hashlib.sha256(dumps_json(rec).encode("utf-8")).hexdigest()  # the bytes written
+                digest = record_text(rec)[1]  # the bytes written
                 computed += 1
                 timing.scene(time.perf_counter() - t2, rec["provenance"]["wall_seconds"])
                 if time.perf_counter() - last_sync >= SYNC_SECONDS:
@@ -272,14 +272,17 @@ def _first_step(scenes: Sequence[Mapping], results_dir: Path, batch_dir: Path, r
     token after this job is the one it ran with.  Returns scene id -> (scene, run?, record, digest),
     or the error of a scene that cannot be read."""
     t1 = time.perf_counter()
-    listed = read_listing(batch_dir)
+    listed, fault = read_listing_checked(batch_dir, [item["scene_id"] for item in scenes])
+    if fault:
+        print(f"  batch {batch_dir.name}: {fault}: its records are checked against their own checksum "
+              "files, and one that nothing vouches for is recomputed", file=sys.stderr, flush=True)
     plan = {}
     for item in scenes:
         sid = item["scene_id"]
         out = results_dir / sid / "result.json"
         try:
             scene = Scene.from_dict(item["scene"])
-            rec, problem, detail, digest = classify(out, scene, sid, listed)
+            rec, problem, detail, digest = classify(out, scene, sid, listed, fault)
             if problem is not None:
                 quarantine(out, problem, detail)
                 print(f"  {sid}: record {'moved aside' if problem != 'missing' else 'missing'} "

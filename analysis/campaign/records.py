@@ -56,11 +56,15 @@ TIMING_KEYS = ("wall_seconds", "events_per_second", "versions", "lammps_version"
                "run_seconds_per_period", "run_cpu_seconds_per_period", "workdir")
 NOT_PHYSICS = ("provenance", "physics_sha256")
 #: Why a record is not used (the reason written next to a record that was moved aside).
-PROBLEMS = ("missing", "unreadable", "garbled", "invalid", "tampered", "incomplete", "stale", "changed")
+PROBLEMS = ("missing", "unreadable", "garbled", "invalid", "tampered", "incomplete", "stale", "changed",
+            "unlisted")
 #: Largest record read (one of 100 000 beads is ~8 MB); a bigger file is unreadable, never read.
 MAX_RECORD_BYTES = 64 * 2**20
 #: The file of a batch that lists its records' SHA-256 (written by the batch, beside its manifest).
 LISTING = "checksums.json"
+#: The second copy of a record's checksum, beside it (``result.json.sha256``): written by the job
+#: just before the record, and like it never a declared output, so Snakemake never deletes it.
+SIDECAR_SUFFIX = ".sha256"
 
 
 def canonical_bytes(obj) -> bytes:
@@ -193,20 +197,92 @@ def _inspect_bytes(raw: bytes, scene: Scene | None, scene_id: str | None):
 def read_listing(batch_dir: str | Path) -> dict[str, dict]:
     """scene id -> {"file_sha256", "physics_sha256"} of the records a batch wrote last
     (``checksums.json``; for a batch of an older version, the physics checksums of its manifest);
-    {} if there is none or it cannot be read (then nothing is compared)."""
+    {} if there is none or it cannot be read (see :func:`read_listing_checked` for why)."""
+    return read_listing_checked(batch_dir)[0]
+
+
+def _entry(v) -> dict | None:
+    if not isinstance(v, dict):
+        return None
+    out = {k: v[k] for k in ("file_sha256", "physics_sha256") if isinstance(v.get(k), str)}
+    return out or None
+
+
+def read_listing_checked(batch_dir: str | Path, scene_ids: Sequence[str] = ()) -> tuple[dict[str, dict], str]:
+    """(entries, fault) of a batch's listing (:func:`read_listing`).  ``fault`` is '' for a
+    listing that lists every one of ``scene_ids`` that has a record on disk (or for no listing
+    and no manifest: a batch that has not finished yet), else one line saying what is wrong with
+    it: unreadable, garbled, or incomplete (``{"scenes": {}}``).  A record that a damaged listing
+    does not list is vouched for only by its own checksum file (:func:`classify`)."""
     batch_dir = Path(batch_dir)
-    for name, key in ((LISTING, "scenes"), ("manifest.json", "scenes")):
+    for name in (LISTING, "manifest.json"):
+        path = batch_dir / name
         try:
-            data = json.loads(read_bytes_bounded(batch_dir / name, MAX_RECORD_BYTES).decode("utf-8"))
-            entries = data[key]
-            if isinstance(entries, dict):
-                return {str(k): dict(v) for k, v in entries.items() if isinstance(v, dict)}
-            return {str(e["scene_id"]): {"physics_sha256": e["physics_sha256"]} for e in entries}
+            data = json.loads(read_bytes_bounded(path, MAX_RECORD_BYTES).decode("utf-8"))
         except FileNotFoundError:
             continue
-        except (OSError, ValueError, KeyError, TypeError, AttributeError, RecursionError):
-            return {}
-    return {}
+        except UnsafeFile as exc:
+            return {}, f"its listing {path} is unreadable ({exc})"
+        except OSError as exc:
+            return {}, f"its listing {path} is unreadable ({type(exc).__name__}: {exc})"
+        except (ValueError, RecursionError) as exc:
+            return {}, f"its listing {path} is garbled (not JSON: {type(exc).__name__})"
+        entries = data.get("scenes") if isinstance(data, dict) else None
+        out: dict[str, dict] = {}
+        if isinstance(entries, dict):
+            out = {str(k): e for k, v in entries.items() if (e := _entry(v)) is not None}
+        elif isinstance(entries, list):
+            out = {str(v["scene_id"]): {"physics_sha256": e["physics_sha256"]} for v in entries
+                   if isinstance(v, dict) and "scene_id" in v and (e := _entry(v)) and "physics_sha256" in e}
+        else:
+            return {}, f"its listing {path} is garbled (no mapping of scenes)"
+        bad = len(entries) - len(out)
+        unlisted = [sid for sid in scene_ids if sid not in out and os.path.lexists(batch_dir.parents[1] / sid / "result.json")]
+        if bad or unlisted:
+            n = len(scene_ids) or len(entries)
+            return out, (f"its listing {path} is incomplete: it lists {len(out)} of {n} scenes"
+                         + (f", {bad} garbled" if bad else "")
+                         + (f" (not {', '.join(unlisted[:3])}{' …' if len(unlisted) > 3 else ''})" if unlisted else ""))
+        return out, ""
+    return {}, ""
+
+
+def sidecar_path(path: str | Path) -> Path:
+    """The checksum file of a record (``result.json.sha256``)."""
+    path = Path(path)
+    return path.with_name(path.name + SIDECAR_SUFFIX)
+
+
+def read_sidecar(path: str | Path) -> str | None:
+    """The SHA-256 that a record's checksum file gives (None: no such file); '' for a checksum
+    file that is damaged (not one SHA-256 in hex, not a regular file, unreadable)."""
+    try:
+        text = read_bytes_bounded(sidecar_path(path), 256).decode("ascii").strip()
+    except FileNotFoundError:
+        return None
+    except (OSError, UnicodeDecodeError):
+        return ""
+    return text if len(text) == 64 and all(c in "0123456789abcdef" for c in text) else ""
+
+
+def record_text(rec: Mapping) -> tuple[str, str]:
+    """(text, SHA-256 of its UTF-8 bytes) of a record as :func:`write_record` writes it."""
+    from ..io import dumps_json
+
+    text = dumps_json(rec)
+    return text, hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def write_record(path: str | Path, rec: Mapping, *, durable: bool = True) -> str:
+    """Write a record and its checksum file; returns the SHA-256 of the record's bytes.  The
+    checksum file goes first: a kill between the two leaves the old record (or none) beside a
+    checksum that does not match it, so the record is recomputed, never trusted."""
+    from ..io import write_text_atomic
+
+    text, digest = record_text(rec)
+    write_text_atomic(sidecar_path(path), digest + "\n", durable=durable)
+    write_text_atomic(path, text, durable=durable)
+    return digest
 
 
 def write_listing(batch_dir: str | Path, entries: Mapping[str, Mapping]) -> None:
@@ -227,18 +303,28 @@ def compare_listing(rec: Mapping, digest: str | None, listed: Mapping | None) ->
     return ""
 
 
-def classify(path: str | Path, scene: Scene, scene_id: str, listed: Mapping[str, Mapping]):
-    """(record, problem, detail, digest) of one scene's record against its batch's listing: a
-    missing record of a listed scene (its batch had written it) is ``missing``; an unlisted
-    missing one is not computed yet (problem None, record None); a valid record that is not the
-    listed one is ``changed``.  The one rule of the parse-time check and of the batch job."""
+def classify(path: str | Path, scene: Scene, scene_id: str, listed: Mapping[str, Mapping],
+             listing_fault: str = ""):
+    """(record, problem, detail, digest) of one scene's record against its batch's listing and
+    its own checksum file (:func:`write_record`): a missing record of a listed scene (its batch had
+    written it) is ``missing``; an unlisted missing one is not computed yet (problem None, record
+    None); a valid record that is not the listed one, or not the one its checksum file names, is
+    ``changed``; with ``listing_fault`` (the listing is damaged: :func:`read_listing_checked`), a
+    valid record that neither the listing nor a checksum file vouches for is ``unlisted``.  The one
+    rule of the parse-time check, the batch job and the aggregate."""
     rec, problem, detail, digest = inspect_file(path, scene, scene_id)
     if problem == "missing" and scene_id not in listed:
         return None, None, "", None
     if problem is None:
         why = compare_listing(rec, digest, listed.get(scene_id))
+        side = read_sidecar(path)
+        if not why and side is not None and side != digest:
+            why = (f"the file is not the one its batch wrote (SHA-256 {str(digest)[:12]}…, its checksum file "
+                   f"{sidecar_path(path).name} says {side[:12] or 'nothing readable'}…): changed after its batch")
         if why:
             return None, "changed", why, digest
+        if listing_fault and scene_id not in listed and side is None:
+            return None, "unlisted", f"nothing vouches for it: {listing_fault}, and it has no checksum file", digest
     return rec, problem, detail, digest
 
 
@@ -354,7 +440,7 @@ def attempt_token(path: str | Path, retry_failed: bool = True) -> str:
 
 
 def check_campaign(batches: Sequence[tuple[str, Sequence[str]]], scenes: Mapping[str, Scene],
-                   cdir: str | Path, *, retry_failed: bool = True):
+                   cdir: str | Path, *, retry_failed: bool = True, faults: list | None = None):
     """Check every record of a campaign before any job; return (tokens, damaged).  Reads only.
 
     ``batches``: (key, scene ids) per batch; ``scenes``: scene id -> Scene; ``cdir``:
@@ -363,17 +449,20 @@ def check_campaign(batches: Sequence[tuple[str, Sequence[str]]], scenes: Mapping
     had written, is pending; its batch gets the token it will have once its job has moved the
     record aside (:func:`batch_token`), so Snakemake reruns that batch, which moves it and
     recomputes only what is missing or invalid.  ``tokens``: batch key -> token; ``damaged``:
-    (scene id, problem, detail) of every record found wanting.
+    (scene id, problem, detail) of every record found wanting.  ``faults``, if given, gets
+    (batch key, one line) for each damaged listing.
     """
     cdir = Path(cdir)
     tokens, damaged = {}, []
     for key, ids in batches:
-        listed = read_listing(cdir / "batches" / key)
+        listed, fault = read_listing_checked(cdir / "batches" / key, ids)
+        if fault and faults is not None:
+            faults.append((key, fault))
         paths, pending = [], {}
         for sid in ids:
             path = cdir / sid / "result.json"
             paths.append(path)
-            _, problem, detail, _ = classify(path, scenes[sid], sid, listed)
+            _, problem, detail, _ = classify(path, scenes[sid], sid, listed, fault)
             if problem is not None:
                 damaged.append((sid, problem, detail))
                 pending[str(path)] = problem

@@ -62,9 +62,10 @@ _CALIBRATION = C.calibration(f"{CDIR}/batches", {b.key: b.estimate for b in BATC
 # gives its batch the token it will have once the batch's job has moved the record aside, so
 # Snakemake reruns that batch; the job moves it aside as its first step and recomputes only what
 # is missing or invalid (analysis.campaign.records.check_campaign, execute.run_batch).
+_LISTING_FAULTS = []
 BATCH_TOKENS, _DAMAGED = C.check_campaign(
     [(b.key, b.scene_ids) for b in BATCHES], {r.scene_id: r.scene for r in CAMPAIGN.rows},
-    CDIR, retry_failed=RETRY,
+    CDIR, retry_failed=RETRY, faults=_LISTING_FAULTS,
 )
 if workflow.is_main_process:
     print(f"campaign {CNAME}: {len(CAMPAIGN.rows)} scenes in {len(BATCHES)} batch jobs"
@@ -72,6 +73,8 @@ if workflow.is_main_process:
              if _DAMAGED else ""), file=sys.stderr)
     for _sid, _problem, _detail in _DAMAGED:
         print(f"  {_sid}: {_problem}: {_detail}", file=sys.stderr)
+    for _key, _fault in _LISTING_FAULTS:  # its records are checked against their checksum files
+        print(f"  batch {_key}: {_fault}", file=sys.stderr)
 
 
 wildcard_constraints:

@@ -1,0 +1,162 @@
+"""Reliability, fourth round (issue 34): each mechanism that a hostile probe found failing, as a
+test that reproduces it (docs/reliability/round4.md has the inventory)."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+PY = sys.executable
+
+
+def _env():
+    return {**os.environ, "PYTHONPATH": str(REPO)}
+
+
+def one_line(text: str) -> str:
+    lines = [line for line in text.splitlines() if line.strip()]
+    assert len(lines) == 1 and "Traceback" not in text, text
+    return lines[0]
+
+
+# --------------------------------------------------------------------------- the YAML 1.1 forms
+
+
+@pytest.mark.parametrize("text, says", [
+    ("N: 010", "YAML 1.1 octal"),
+    ("N: 0o10", "YAML 1.2 octal"),
+    ("retry_failed: no", "YAML 1.1 boolean (false"),
+    ("retry_failed: On", "YAML 1.1 boolean (true"),
+    ("yes: 3", "YAML 1.1 boolean (true"),
+    ("N: 1_000", "digit separator"),
+    ("a: 1_0.5", "digit separator"),
+])
+def test_yaml_forms_that_1_1_and_1_2_read_differently_are_refused_by_name(text, says):
+    from analysis.yamlio import YamlError, load_yaml
+
+    with pytest.raises(YamlError) as exc:
+        load_yaml(text, "c.yaml")
+    assert says in str(exc.value) and str(exc.value).startswith("c.yaml: ") and "line 1" in str(exc.value)
+
+
+def test_yaml_reads_1_2_floats_and_keeps_what_both_agree_on():
+    from analysis.yamlio import load_yaml
+
+    assert load_yaml("a: 1e5\nb: 1.0e5\nc: -.5E-3\nd: 1.0e+5\ne: '1e5'\nf: true\ng: 'no'\nh: 0x10\ni: 010.5") == {
+        "a": 1e5, "b": 1e5, "c": -5e-4, "d": 1e5, "e": "1e5", "f": True, "g": "no", "h": 16, "i": 10.5}
+
+
+def test_bad_yaml_1_1_boolean_in_a_configfile_is_refused_by_snakemake_in_one_line(tmp_path):
+    """Snakemake reads a --configfile leniently (`no` is False); the workflow reads it again strictly."""
+    cfg = (REPO / "tests" / "configs" / "tiny.yaml").read_text().replace("retry_failed: true", "retry_failed: no")
+    (tmp_path / "c.yaml").write_text(cfg)
+    smk = Path(PY).parent / "snakemake"
+    p = subprocess.run([str(smk), "-s", str(REPO / "Snakefile"), "--configfile", "c.yaml", "-n", "--cores", "1"],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=300, env=_env())
+    assert p.returncode != 0 and "YAML 1.1 boolean" in p.stdout + p.stderr, p.stderr[-2000:]
+    assert "Traceback" not in p.stdout + p.stderr
+
+
+# --------------------------------------------------------------------------- 2: batch listings
+
+
+def _batch(tmp_path, n=3):
+    from analysis.scene import Scene
+
+    scenes = [{"scene_id": f"reference/w{w}", "scene": Scene.from_dict(
+        {"N": 8, "omega": w, "a": 2.0, "transient": 1, "measure": 2, "samples_per_period": 10}).to_dict()}
+        for w in (0.9, 1.0, 1.1)[:n]]
+    root = tmp_path / "results" / "c"
+    return scenes, root, root / "batches" / "reference-000000000000" / "manifest.json"
+
+
+def _edit(path: Path) -> None:
+    from analysis.campaign import physics_checksum
+    from analysis.io import write_json_atomic
+
+    rec = json.loads(path.read_text())
+    rec["result"]["beta"] = 0.123456  # valid, with its checksum recomputed
+    rec["physics_sha256"] = physics_checksum(rec)
+    write_json_atomic(path, rec)
+
+
+def _listing_deleted(batch_dir: Path) -> None:
+    (batch_dir / "checksums.json").unlink()
+    (batch_dir / "manifest.json").unlink()  # what Snakemake does before the rerun
+
+
+def _listing_emptied(batch_dir: Path) -> None:
+    (batch_dir / "checksums.json").write_text('{"scenes": {}}')
+
+
+def _listing_garbled(batch_dir: Path) -> None:
+    (batch_dir / "checksums.json").write_text('{"scenes": {"reference/w1.0": ')
+
+
+@pytest.mark.parametrize("damage", [_listing_deleted, _listing_emptied, _listing_garbled])
+def test_damaged_listing_never_vouches_for_an_edited_record(tmp_path, damage, capfd):
+    """An edited record whose batch listing is deleted (Snakemake then deletes the manifest too),
+    emptied or garbled is caught by its own checksum file, moved aside and recomputed; the listing's
+    fault is said in one line, at parse time and in the batch log."""
+    from analysis.campaign import check_campaign, read_result, run_batch
+    from analysis.scene import Scene
+
+    scenes, root, manifest = _batch(tmp_path)
+    run_batch(scenes, root, manifest, campaign="c", batch="b", repo=REPO)
+    target = root / scenes[1]["scene_id"] / "result.json"
+    _edit(target)
+    damage(manifest.parent)
+    objs = {s["scene_id"]: Scene.from_dict(s["scene"]) for s in scenes}
+    faults: list = []
+    _, damaged = check_campaign([("reference-000000000000", list(objs))], objs, root, faults=faults)
+    assert [(d[0], d[1]) for d in damaged] == [(scenes[1]["scene_id"], "changed")]
+    if damage is not _listing_deleted:
+        assert len(faults) == 1 and "checksums.json" in faults[0][1] and "\n" not in faults[0][1]
+    capfd.readouterr()
+    summary = run_batch(scenes, root, manifest, campaign="c", batch="b", repo=REPO)
+    assert (summary["computed"], summary["kept"]) == (1, 2)
+    assert read_result(target)["result"]["beta"] != 0.123456
+    assert list((target.parent / "quarantine").glob("*-changed-reason.json"))
+    if damage is not _listing_deleted:
+        assert "checksums.json is" in capfd.readouterr().err
+
+
+def test_damaged_listing_and_no_checksum_file_means_recomputed(tmp_path):
+    """A record that neither a (damaged) listing nor a checksum file vouches for is unlisted:
+    moved aside and recomputed; its batch-mates with checksum files are kept."""
+    from analysis.campaign import check_campaign, run_batch
+    from analysis.campaign.records import sidecar_path
+    from analysis.scene import Scene
+
+    scenes, root, manifest = _batch(tmp_path)
+    run_batch(scenes, root, manifest, campaign="c", batch="b", repo=REPO)
+    target = root / scenes[0]["scene_id"] / "result.json"
+    _edit(target)
+    sidecar_path(target).unlink()
+    _listing_emptied(manifest.parent)
+    objs = {s["scene_id"]: Scene.from_dict(s["scene"]) for s in scenes}
+    _, damaged = check_campaign([("reference-000000000000", list(objs))], objs, root)
+    assert [(d[0], d[1]) for d in damaged] == [(scenes[0]["scene_id"], "unlisted")]
+    summary = run_batch(scenes, root, manifest, campaign="c", batch="b", repo=REPO)
+    assert (summary["computed"], summary["kept"]) == (1, 2)
+    assert check_campaign([("reference-000000000000", list(objs))], objs, root)[1] == []
+
+
+def test_damaged_checksum_file_alone_reruns_its_record(tmp_path):
+    from analysis.campaign import check_campaign, run_batch
+    from analysis.campaign.records import sidecar_path
+    from analysis.scene import Scene
+
+    scenes, root, manifest = _batch(tmp_path, 2)
+    run_batch(scenes, root, manifest, campaign="c", batch="b", repo=REPO)
+    target = root / scenes[0]["scene_id"] / "result.json"
+    sidecar_path(target).write_text("garbage\n")
+    objs = {s["scene_id"]: Scene.from_dict(s["scene"]) for s in scenes}
+    _, damaged = check_campaign([("reference-000000000000", list(objs))], objs, root)
+    assert [(d[0], d[1]) for d in damaged] == [(scenes[0]["scene_id"], "changed")]
+    assert "nothing readable" in damaged[0][2]
