@@ -56,7 +56,7 @@ def test_listing(config, capsys):
     assert code == 0 and err == ""
     lines = out.splitlines()
     camp = load_campaign(resolve_config([config]))
-    assert len(lines) == 4
+    assert len(lines) == 5
     assert lines[0].startswith("campaign u: 5 scenes 4 reference, 1 lammps; 0 trajectories; ")
     assert lines[0].endswith(" batches (local); map slices: N~6_e~0.95_e_wall~0.95")
     from analysis.campaign.batches import plan_batches
@@ -66,6 +66,9 @@ def test_listing(config, capsys):
     assert lines[1] == f"  grid {'maps1':12s} use={'maps,atlas':12s} 4 scenes"
     assert lines[2] == f"  grid {'lmp':12s} use={'-':12s} 1 scenes"
     assert lines[3] == f"  grid {'plain':12s} use={'-':12s} 1 scenes"
+    from analysis.campaign import cpu_estimate, duration_text
+
+    assert lines[4] == f"  estimated CPU time of all its scenes: {duration_text(cpu_estimate(camp.rows))} (the batch model)"
 
 
 def test_listing_without_map_slices(tmp_path, capsys):
@@ -160,7 +163,8 @@ def test_aggregate_default_results_folder(config, tmp_path, capsys, monkeypatch)
     code, out, _ = run(capsys, config, "--aggregate")
     assert code == 0 and out == "results/u/campaign.csv: 5 scenes, 4 missing, 1 ok\n"
     code, out, _ = run(capsys, config, "--status")
-    assert code == 0 and out == "campaign u: 1/5 scenes done (5 scenes, 4 missing, 1 ok)\n"
+    assert code == 0 and out.startswith("campaign u: 1/5 scenes done (5 scenes, 4 missing, 1 ok); ")
+    assert " of CPU time spent, " in out and out.count("\n") == 1  # and the estimate of the rest (issue 34)
 
 
 def test_aggregate_without_records_is_an_error_and_writes_nothing(config, tmp_path, capsys):
@@ -206,7 +210,7 @@ def test_status_counts_ok_and_failed_as_done(config, tmp_path, capsys):
     p.write_text("{")  # invalid: not done; the last scene is missing
     code, out, err = run(capsys, config, "--status", tmp_path)
     assert code == 0 and err == ""
-    assert out.startswith("campaign u: 3/5 scenes done (5 scenes, 2 ok, ") and out.endswith(")\n")
+    assert out.startswith("campaign u: 3/5 scenes done (5 scenes, 2 ok, ") and out.count("\n") == 1
     assert all(f", 1 {k}" in out for k in ("failed", "invalid", "missing"))
     assert not (tmp_path / "u" / "campaign.csv").exists()  # --status writes nothing
     json.loads(A.result_path(tmp_path, "u", camp.rows[0].scene_id).read_text())

@@ -160,3 +160,67 @@ def test_damaged_checksum_file_alone_reruns_its_record(tmp_path):
     _, damaged = check_campaign([("reference-000000000000", list(objs))], objs, root)
     assert [(d[0], d[1]) for d in damaged] == [(scenes[0]["scene_id"], "changed")]
     assert "nothing readable" in damaged[0][2]
+
+
+# --------------------------------------------------------------------------- 8: the CPU budget
+
+
+def test_campaign_over_its_confirmed_cpu_hours_is_refused_before_any_job(tmp_path):
+    """A real run of a campaign estimated above confirm_cpu_hours stops before its first job, in
+    one line with the estimate and the key to raise; a dry run says the estimate and runs."""
+    cfg = (REPO / "tests" / "configs" / "tiny.yaml").read_text() + "confirm_cpu_hours: 1.0e-5\n"
+    (tmp_path / "c.yaml").write_text(cfg)
+    smk = [str(Path(PY).parent / "snakemake"), "-s", str(REPO / "Snakefile"), "--configfile", "c.yaml",
+           "--cores", "1"]
+    dry = subprocess.run(smk + ["-n"], cwd=tmp_path, capture_output=True, text=True, timeout=300, env=_env())
+    assert dry.returncode == 0 and "13 to compute, estimated at" in dry.stderr, dry.stderr[-2000:]
+    p = subprocess.run(smk, cwd=tmp_path, capture_output=True, text=True, timeout=300, env=_env())
+    out = p.stdout + p.stderr
+    assert p.returncode != 0 and "above confirm_cpu_hours = 1e-05" in out and "--config confirm_cpu_hours=" in out
+    assert "Traceback" not in out and not (tmp_path / "results").exists()  # nothing ran
+    (tmp_path / "c.yaml").write_text(cfg.replace("confirm_cpu_hours: 1.0e-5", "confirm_cpu_hours: 1"))
+    cli = subprocess.run([PY, "-m", "analysis.campaign", "c.yaml"], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=120, env=_env())
+    assert cli.returncode == 0 and "estimated CPU time of all its scenes" in cli.stdout
+    assert "would be refused" not in cli.stdout
+
+
+def test_budget_refuses_a_campaign_of_years_naming_the_key():
+    from analysis.campaign import BudgetError, check_budget
+
+    check_budget("c", 23 * 3600.0, 24, 10)  # below: nothing said
+    with pytest.raises(BudgetError) as exc:
+        check_budget("c", 3 * 365.25 * 86400, 24, 10**6)
+    need = -(-3 * 365.25 * 24 * 11 // 10)  # the estimate in hours with a 10 % margin, rounded up
+    assert "3 years of CPU time" in str(exc.value) and f"confirm_cpu_hours={need:.0f}" in str(exc.value)
+
+
+def test_status_says_done_cpu_spent_and_an_estimated_end():
+    import pandas as pd
+
+    from analysis.campaign import cpu_estimate, load_campaign, resolve_config, status_line
+
+    camp = load_campaign(resolve_config([REPO / "tests" / "configs" / "tiny.yaml"]))
+    ids = [r.scene_id for r in camp.rows]
+    t0 = pd.Timestamp("2026-01-01T00:00:00Z")
+    scenes = pd.DataFrame({"scene_id": ids, "status": ["ok", "failed"] + ["missing"] * (len(ids) - 2),
+                           "cpu_seconds": [2.0, 3.0] + [None] * (len(ids) - 2),
+                           "finished_at": [str(t0), str(t0 + pd.Timedelta(seconds=10))] + [None] * (len(ids) - 2)})
+    now = (t0 + pd.Timedelta(seconds=10)).timestamp()
+    line = status_line("tiny", scenes, camp.rows, {}, now=now)
+    assert line.startswith(f"campaign tiny: 2/{len(ids)} scenes done; 5 s of CPU time spent")
+    left = cpu_estimate(camp.rows, {}, ids[:2])
+    rate = cpu_estimate(camp.rows[:2], {}) / 10.0
+    import time
+    assert time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(now + left / rate)) in line
+
+
+# --------------------------------------------------------------------------- 7: command lines
+
+
+@pytest.mark.parametrize("opts", [["--aggregate", "--status", "--csv"], ["--status", "--csv"], ["--csv", "--aggregate"]])
+def test_campaign_cli_refuses_conflicting_options(opts, tmp_path):
+    p = subprocess.run([PY, "-m", "analysis.campaign", str(REPO / "tests" / "configs" / "tiny.yaml"), *opts],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=120, env=_env())
+    assert p.returncode == 2 and "conflict" in p.stderr.splitlines()[-1] and p.stdout == ""
+    assert not (tmp_path / "results").exists()

@@ -11,11 +11,14 @@ One stage per module, no Snakemake anywhere (the workflow's rules call these thr
   damaged records moved aside;
 * :mod:`.execute` -- running one scene, one batch, one trajectory;
 * :mod:`.aggregate` -- campaign.csv and profiles.csv from the records;
-* :mod:`.cli` -- ``python -m analysis.campaign CONFIG [--csv | --aggregate [RESULTS]]``.
+* :mod:`.budget` -- the CPU estimate before a start (refused above ``confirm_cpu_hours``), and
+  the status while it runs;
+* :mod:`.cli` -- ``python -m analysis.campaign CONFIG [--csv | --aggregate [RESULTS] | --status [RESULTS]]``.
 """
 
 from ..io import write_csv_atomic, write_json_atomic, write_text_atomic  # noqa: F401  (re-exported)
 from .aggregate import RESULT_COLUMNS, aggregate, result_path, summary_line  # noqa: F401
+from .budget import BudgetError, check_budget, cpu_estimate, duration_text, status_line  # noqa: F401
 from .batches import Batch, batch_resources, calibration, estimate_seconds, plan_batches  # noqa: F401
 from .config import (SCHEMA, ConfigError, check_schema, load_schema, read_config_file,  # noqa: F401
                      resolve_config, resolve_data)

@@ -29,12 +29,19 @@ def _aggregate(camp, results: str) -> int:
     return 0
 
 
+def _factors(camp, results: str) -> dict:
+    from .batches import calibration, plan_batches
+
+    batches = plan_batches(camp.rows, camp.config["batching"])
+    return calibration(Path(results) / camp.name / "batches", {b.key: b.estimate for b in batches})
+
+
 def _status(camp, results: str) -> int:
     from .aggregate import aggregate, summary_line
+    from .budget import status_line
 
     scenes, _ = aggregate(camp, results)
-    done = int(scenes["status"].isin(["ok", "failed"]).sum())
-    print(f"campaign {camp.name}: {done}/{len(scenes)} scenes done ({summary_line(scenes)})")
+    print(status_line(camp.name, scenes, camp.rows, _factors(camp, results), counts=summary_line(scenes)))
     return 0
 
 
@@ -50,7 +57,8 @@ def build_parser():
                    help="write RESULTS/<campaign>/campaign.csv and profiles.csv from whatever records exist "
                         "(unfinished scenes are marked missing); for a campaign whose jobs crashed hard")
     p.add_argument("--status", metavar="RESULTS", nargs="?", const="results",
-                   help="print how many scenes are done (valid records under RESULTS/<campaign>/), of how many")
+                   help="print how many scenes are done (valid records under RESULTS/<campaign>/), of how many, "
+                        "the CPU time spent, the estimate of what remains and an estimated end")
     return p
 
 
@@ -59,7 +67,11 @@ def main(argv=None) -> int:
     records exist, or count the scenes done."""
     from ..yamlio import YamlError
 
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    given = [f"--{k}" for k in ("csv", "aggregate", "status") if getattr(args, k)]
+    if len(given) > 1:
+        parser.error(f"{' and '.join(given)} conflict: give one of --csv, --aggregate, --status")
     try:
         from .batches import plan_batches
         from .grid import load_campaign
@@ -98,4 +110,12 @@ def main(argv=None) -> int:
     for g, spec in camp.grids.items():
         print(f"  grid {g:12s} use={','.join(spec.get('use') or []) or '-':12s} "
               f"{len(camp.rows_of(g))} scenes")
+    from .budget import BudgetError, check_budget, cpu_estimate, duration_text
+
+    cpu = cpu_estimate(camp.rows, _factors(camp, "results"))
+    print(f"  estimated CPU time of all its scenes: {duration_text(cpu)} (the batch model)")
+    try:
+        check_budget(camp.name, cpu, float(camp.config["confirm_cpu_hours"]), len(camp.rows))
+    except BudgetError as exc:
+        print(f"  a start would be refused: {exc}")
     return 0

@@ -1,6 +1,7 @@
 # Helpers shared by the rules: the resolved config, the campaign table and its batches, the
 # record check before any job, resources, and the list of final targets.
 # No physics here: everything is in analysis/.
+import os
 import re
 import sys
 from pathlib import Path
@@ -67,8 +68,15 @@ BATCH_TOKENS, _DAMAGED = C.check_campaign(
     [(b.key, b.scene_ids) for b in BATCHES], {r.scene_id: r.scene for r in CAMPAIGN.rows},
     CDIR, retry_failed=RETRY, faults=_LISTING_FAULTS,
 )
+# What remains to compute (no valid record yet), in CPU time from the batch model calibrated by
+# this campaign's finished batches: said at every start, and a real run above confirm_cpu_hours is
+# refused before its first job (onstart, below; a dry run only says it).
+_BAD = {sid for sid, _, _ in _DAMAGED}
+_TODO = [r for r in CAMPAIGN.rows if r.scene_id in _BAD or not os.path.exists(f"{CDIR}/{r.scene_id}/result.json")]
+CPU_TO_GO = C.cpu_estimate(_TODO, _CALIBRATION)
 if workflow.is_main_process:
-    print(f"campaign {CNAME}: {len(CAMPAIGN.rows)} scenes in {len(BATCHES)} batch jobs"
+    print(f"campaign {CNAME}: {len(CAMPAIGN.rows)} scenes in {len(BATCHES)} batch jobs; {len(_TODO)} to "
+          f"compute, estimated at {C.duration_text(CPU_TO_GO)} of CPU time"
           + (f"; {len(_DAMAGED)} record(s) to be moved aside and recomputed by their batch jobs:"
              if _DAMAGED else ""), file=sys.stderr)
     for _sid, _problem, _detail in _DAMAGED:
@@ -225,3 +233,12 @@ localrules:
     fig_atlas,
     fig_crosscheck,
     comparison,
+
+
+# A real run (not a dry run, not --touch) of more than confirm_cpu_hours is refused before any job.
+onstart:
+    if not workflow.touch:
+        try:
+            C.check_budget(CNAME, CPU_TO_GO, float(config["confirm_cpu_hours"]), len(_TODO))
+        except C.BudgetError as _exc:
+            raise WorkflowError(str(_exc)) from None

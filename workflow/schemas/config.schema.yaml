@@ -207,6 +207,12 @@ properties:
     type: boolean
     description: "true or false: keep each LAMMPS scene's input, log and dump in its folder"
     default: false
+  confirm_cpu_hours:
+    type: number
+    exclusiveMinimum: 0
+    maximum: 1.0e+9
+    description: "a run whose scenes still to compute are estimated (the batch model) at more CPU hours than this is refused before it starts; raise it to confirm a bigger campaign (--config confirm_cpu_hours=N)"
+    default: 24
   resources:
     description: "per-job resources for the scheduler (minutes and MB); a batch job gets at least these, more when its cost estimate asks for it"
     type: object
