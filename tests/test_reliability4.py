@@ -224,3 +224,181 @@ def test_campaign_cli_refuses_conflicting_options(opts, tmp_path):
                        cwd=tmp_path, capture_output=True, text=True, timeout=120, env=_env())
     assert p.returncode == 2 and "conflict" in p.stderr.splitlines()[-1] and p.stdout == ""
     assert not (tmp_path / "results").exists()
+
+
+# --------------------------------------------------------------------------- 1: publishing a study cell
+
+STUB = '''import io, json, sys, zipfile
+from pathlib import Path
+target = Path(sys.argv[-1])
+runs = Path(__file__).with_name("runs.txt")
+runs.write_text(runs.read_text() + target.parent.name + "\\n" if runs.exists() else target.parent.name + "\\n")
+if "fail" in target.parent.name:
+    sys.exit(1)
+target.parent.mkdir(parents=True, exist_ok=True)
+buf = io.BytesIO()
+with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+    z.writestr("z.npy", bytes(range(256)) * 400)
+(target.parent / "heights.npz").write_bytes(buf.getvalue())
+target.write_text(json.dumps({"id": target.parent.name, "status": "ok"}))
+'''
+
+
+@pytest.fixture
+def study(tmp_path, monkeypatch):
+    """A worktree root (results/, a snakemake stub) and a checkout to publish into."""
+    root, checkout = tmp_path / "wt", tmp_path / "checkout"
+    for d in (root / "analysis", checkout):
+        d.mkdir(parents=True)
+    (root / "Snakefile").write_text("")
+    (root / "config.yaml").write_text("{}\n")
+    (root / "stub.py").write_text(STUB)
+    smk = root / "snakemake"
+    smk.write_text(f"#!/bin/sh\nexec {PY} {root / 'stub.py'} \"$@\"\n")
+    smk.chmod(0o755)
+    for args in (["init", "-q"], ["config", "user.email", "t@t"], ["config", "user.name", "t"],
+                 ["commit", "-q", "--allow-empty", "-m", "start"]):
+        subprocess.run(["git", "-C", str(checkout), *args], check=True, capture_output=True)
+    monkeypatch.chdir(root)
+    return root, checkout
+
+
+def _publish(study, *ids, **kw):
+    from analysis import publish
+
+    root, checkout = study
+    argv = ["--study", "quasi2d_dispersion2", "--publish", str(checkout), "--only", " ".join(ids),
+            "--snakemake", str(root / "snakemake")]
+    for k, v in kw.items():
+        argv += [f"--{k}", str(v)]
+    return publish.main(argv)
+
+
+def _runs(study) -> list[str]:
+    p = study[0] / "runs.txt"
+    return p.read_text().split() if p.exists() else []
+
+
+def _head(study, pid) -> dict:
+    from analysis.publish import committed
+
+    return committed(study[1], f"studies/quasi2d_dispersion2/points/{pid}")
+
+
+def test_publish_commits_a_point_and_a_rerun_runs_and_commits_nothing(study, capsys):
+    from analysis.publish import dirty
+
+    assert _publish(study, "p1") == 0
+    assert set(_head(study, "p1")) == {"summary.json", "heights.npz"} and _runs(study) == ["p1"]
+    n = subprocess.run(["git", "-C", str(study[1]), "rev-list", "--count", "HEAD"], capture_output=True, text=True).stdout
+    assert _publish(study, "p1") == 0 and _runs(study) == ["p1"]
+    assert subprocess.run(["git", "-C", str(study[1]), "rev-list", "--count", "HEAD"],
+                          capture_output=True, text=True).stdout == n
+    assert "p1 already published" in capsys.readouterr().out
+    assert dirty(study[1], "studies") == []
+
+
+def test_publish_on_a_full_disk_fails_in_one_line_and_commits_nothing(study, capsys, monkeypatch):
+    import errno
+
+    from analysis import io as aio
+    from analysis import publish
+    from analysis.publish import dirty
+
+    real = aio.write_bytes_atomic
+
+    def full(path, data, **kw):
+        if Path(path).name == "heights.npz":
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(path, data, **kw)
+
+    monkeypatch.setattr(publish, "write_bytes_atomic", full)
+    assert _publish(study, "p1") == 2
+    err = one_line(capsys.readouterr().err)
+    assert "No space left on device" in err and "p1" in err
+    assert _head(study, "p1") == {} and dirty(study[1], "studies") == []  # nothing committed, nothing left
+    monkeypatch.setattr(publish, "write_bytes_atomic", real)
+    assert _publish(study, "p1") == 0 and set(_head(study, "p1")) == {"summary.json", "heights.npz"}
+    assert _runs(study) == ["p1"]  # the cell ran once: its intact source was published the second time
+
+
+def test_publish_interrupted_between_copy_and_commit_is_finished_or_undone(study, capsys):
+    from analysis.publish import dirty
+
+    root, checkout = study
+    assert _publish(study, "p1") == 0
+    dest = checkout / "studies" / "quasi2d_dispersion2" / "points"
+    # killed after its copy, before its commit: the files are there, not committed
+    src = root / "results" / "quasi2d_dispersion2" / "points" / "p1"
+    (root / "results" / "quasi2d_dispersion2" / "points" / "p2").mkdir()
+    for f in src.iterdir():
+        (src.parent / "p2" / f.name).write_bytes(f.read_bytes())
+    (dest / "p2").mkdir()
+    (dest / "p2" / "summary.json").write_bytes((src / "summary.json").read_bytes())
+    assert _publish(study, "p2") == 0  # finished from its intact source, nothing run
+    assert set(_head(study, "p2")) == {"summary.json", "heights.npz"} and _runs(study) == ["p1"]
+    # a kill mid-copy of a point whose source is gone: undone
+    (dest / "fail3").mkdir()
+    (dest / "fail3" / ".heights.npz.1.ab.partial").write_bytes(b"PK\x03\x04")
+    (dest / "fail3" / "summary.json").write_text('{"id": "fail3"}')
+    assert _publish(study, "fail3") == 1  # its cell fails (the stub): nothing to publish
+    assert not (dest / "fail3").exists() and dirty(checkout, "studies") == []
+    assert "fail3: an interrupted publish undone" in capsys.readouterr().out
+
+
+def test_publish_of_a_damaged_commit_is_redone_from_its_intact_source(study):
+    root, checkout = study
+    assert _publish(study, "p1") == 0
+    heights = checkout / "studies" / "quasi2d_dispersion2" / "points" / "p1" / "heights.npz"
+    good = heights.read_bytes()
+    heights.write_bytes(good[: len(good) // 2])  # what `cp` left on a full disk, committed as published
+    subprocess.run(["git", "-C", str(checkout), "commit", "-qam", "partial"], check=True)
+    assert _publish(study, "p1") == 0 and heights.read_bytes() == good
+    assert _runs(study) == ["p1"]
+    heights.write_bytes(b"")  # a damaged working copy, source gone: restored from the commit
+    import shutil
+
+    shutil.rmtree(root / "results")
+    assert _publish(study, "p1") == 0 and heights.read_bytes() == good and _runs(study) == ["p1"]
+
+
+def test_publish_refuses_a_lock_it_cannot_take_and_a_commit_that_fails(study, capsys, monkeypatch):
+    import fcntl
+
+    from analysis import publish
+
+    lock = study[0] / "lock"
+    with open(lock, "w") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        monkeypatch.setattr(publish, "LOCK_WAIT", 0.2)
+        assert _publish(study, "p1", lock=lock) == 2
+    assert "could not take the lock" in one_line(capsys.readouterr().err) and _runs(study) == []
+    assert _publish(study, "p1", lock=study[0] / "no" / "lock") == 2
+    assert "cannot open the lock" in one_line(capsys.readouterr().err)
+    index_lock = study[1] / ".git" / "index.lock"
+    index_lock.write_text("")  # another git process, forever
+    monkeypatch.setattr(publish, "COMMIT_TRIES", 2)
+    monkeypatch.setattr(publish, "COMMIT_PAUSE", 0.0)
+    assert _publish(study, "p1") == 2
+    assert "could not commit" in one_line(capsys.readouterr().err) and _head(study, "p1") == {}
+    index_lock.unlink()
+    assert _publish(study, "p1") == 0 and set(_head(study, "p1")) == {"summary.json", "heights.npz"}
+
+
+@pytest.mark.parametrize("env, args, says", [
+    ({"STUDY": "quasi2d_dispersoin2"}, [], "unknown study 'quasi2d_dispersoin2'"),
+    ({}, ["a", "b"], "usage:"),
+    ({"STOP_AT": "25:00"}, [], "STOP_AT must be HH:MM"),
+    ({"LOCK": "/nonexistent/lock"}, ["."], "cannot open the lock"),
+    ({}, ["/"], "is not a git work tree"),
+])
+def test_run_sh_refuses_bad_settings_in_one_line_before_any_work(env, args, says, tmp_path):
+    p = subprocess.run([str(REPO / "studies" / "quasi2d_dispersion" / "run.sh"), *args], cwd=REPO,
+                       capture_output=True, text=True, timeout=120, env={**os.environ, "ONLY": "", **env})
+    assert p.returncode == 2 and says in one_line(p.stderr), p.stderr
+
+
+def test_run_sh_outside_the_repository_root_is_refused_in_one_line(tmp_path):
+    p = subprocess.run([str(REPO / "studies" / "quasi2d_dispersion2" / "run.sh")], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=120, env={**os.environ, "ONLY": ""})
+    assert p.returncode == 2 and "run from the root of a worktree" in one_line(p.stderr)
