@@ -402,3 +402,115 @@ def test_run_sh_outside_the_repository_root_is_refused_in_one_line(tmp_path):
     p = subprocess.run([str(REPO / "studies" / "quasi2d_dispersion2" / "run.sh")], cwd=tmp_path,
                        capture_output=True, text=True, timeout=120, env={**os.environ, "ONLY": ""})
     assert p.returncode == 2 and "run from the root of a worktree" in one_line(p.stderr)
+
+
+# --------------------------------------------------------------------------- 4, 5: stored study files
+
+CELL = REPO / "studies" / "quasi2d_dispersion2" / "points" / "N10_w0.8_G3_W470_s1"
+
+
+@pytest.fixture
+def cell(tmp_path):
+    import shutil
+
+    d = tmp_path / "points" / CELL.name
+    shutil.copytree(CELL, d)
+    return d
+
+
+def _zip_bomb(p: Path):
+    import zipfile
+
+    with zipfile.ZipFile(p, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("h_centi_d.npy", b"\0" * (1_500_000_000 // 1000))  # 1.5 MB of zeros
+    # declare 1.5 GB: the zip's directory, not the data, says how much it unpacks to
+    raw = bytearray(p.read_bytes())
+    import struct
+    cd = raw.rfind(b"PK\x01\x02")
+    struct.pack_into("<I", raw, cd + 24, 1_500_000_000)
+    p.write_bytes(bytes(raw))
+
+
+def _npz(p: Path, **arrays):
+    import numpy as np
+
+    np.savez(p, **arrays)
+
+
+def _mutate_summary(d: Path, fn):
+    s = json.loads((d / "summary.json").read_text())
+    s = fn(s)
+    (d / "summary.json").write_text(json.dumps(s))
+
+
+def _set(path, value):
+    def fn(s):
+        node = s
+        for k in path[:-1]:
+            node = node[k]
+        if value is KeyError:
+            del node[path[-1]]
+        else:
+            node[path[-1]] = value
+        return s
+    return fn
+
+
+DAMAGED_CELLS = {
+    "summary truncated": (lambda d: (d / "summary.json").write_bytes((d / "summary.json").read_bytes()[:100]), "not JSON"),
+    "summary empty": (lambda d: (d / "summary.json").write_bytes(b""), "empty"),
+    "summary a FIFO": (lambda d: ((d / "summary.json").unlink(), os.mkfifo(d / "summary.json")), "FIFO"),
+    "summary a list": (lambda d: (d / "summary.json").write_text("[1, 2]"), "JSON list, not a cell summary"),
+    "summary without params": (lambda d: _mutate_summary(d, _set(["params"], KeyError)), "no params"),
+    "string lambda": (lambda d: _mutate_summary(d, _set(["lambda_measured"], "46.5")), "lambda_measured = '46.5'"),
+    "negative width": (lambda d: _mutate_summary(d, _set(["params", "width"], -470.0)), "params.width = -470.0"),
+    "huge width": (lambda d: _mutate_summary(d, _set(["params", "width"], 1e300)), "params.width = 1e+300"),
+    "copied folder (id is not the folder)": (lambda d: _mutate_summary(d, _set(["id"], "N10_w0.8_G3_W470_s2")),
+                                             "is not its folder's name"),
+    "strobe truncated": (lambda d: (d / "strobe.npz").write_bytes((d / "strobe.npz").read_bytes()[:5000]),
+                         "not a whole npz"),
+    "strobe empty": (lambda d: (d / "strobe.npz").write_bytes(b""), "empty"),
+    "strobe a FIFO": (lambda d: ((d / "strobe.npz").unlink(), os.mkfifo(d / "strobe.npz")), "FIFO"),
+    "strobe a zip bomb": (lambda d: _zip_bomb(d / "strobe.npz"), "would unpack to 1.5 GB"),
+    "strobe a pickle": (lambda d: _npz(d / "strobe.npz", h_centi_d=__import__("numpy").array([{}], dtype=object)),
+                        "Python objects"),
+    "strobe of another width": (lambda d: _npz(d / "strobe.npz", h_centi_d=__import__("numpy").zeros((100, 200), "i2"),
+                                               scale=1.0, spp=20, t=__import__("numpy").zeros(100)),
+                                "200 columns, its summary's width is 470"),
+    "strobe of float heights": (lambda d: _npz(d / "strobe.npz", h_centi_d=__import__("numpy").zeros((100, 470)),
+                                               scale=1.0, spp=20, t=__import__("numpy").zeros(100)), "dtype float64"),
+    "heights with frames that disagree": (lambda d: _npz(d / "heights.npz",
+                                                         z_centi_d=__import__("numpy").zeros((4, 100, 470, 6), "i2"),
+                                                         scale=1.0, phases=__import__("numpy").arange(4), spp=20,
+                                                         t=__import__("numpy").zeros(99), width=470.0), "frames"),
+}
+
+
+@pytest.mark.parametrize("what", list(DAMAGED_CELLS))
+def test_damaged_cell_is_left_out_in_one_line_naming_it(what, cell):
+    from analysis.studyfiles import load_cells
+
+    damage, says = DAMAGED_CELLS[what]
+    cells, refused = load_cells([cell.parent], files=("strobe.npz", "heights.npz"))
+    assert len(cells) == 1 and refused == []  # the intact cell reads
+    damage(cell)
+    cells, refused = load_cells([cell.parent], files=("strobe.npz", "heights.npz"))
+    assert cells == [] and len(refused) == 1, refused
+    assert refused[0].startswith(f"cell {cell.name} left out: {cell}") and says in refused[0], refused[0]
+    assert "\n" not in refused[0]
+
+
+def test_duplicate_cell_ids_are_refused_and_the_readers_check_the_arrays(cell):
+    import shutil
+
+    from analysis.studyfiles import StudyFileError, load_cells, read_heights, read_strobe, read_summary
+
+    other = cell.parent.parent / "more" / cell.name
+    shutil.copytree(cell, other)
+    cells, refused = load_cells([cell.parent, other.parent])
+    assert [d for d, _ in cells] == [cell] and "given twice" in refused[0]
+    s = read_summary(cell / "summary.json", cell.name)
+    assert read_strobe(cell / "strobe.npz", s)["h_centi_d"].shape == (100, 470)
+    assert read_heights(cell / "heights.npz", s)["z_centi_d"].shape == (4, 100, 470, 6)
+    with pytest.raises(StudyFileError, match="no such file"):
+        read_summary(cell / "nothing.json")

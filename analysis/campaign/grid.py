@@ -64,6 +64,10 @@ USES = ("maps", "atlas", "crosscheck")
 
 #: Largest grid accepted (a guard against typos such as step: 1e-9).
 MAX_SCENES_PER_GRID = 200_000
+#: Most scenes of a whole campaign (its grids together), and most trajectories: bounded before
+#: the next grid is expanded, so a config of many big grids is refused, never built.
+MAX_SCENES = 1_000_000
+MAX_TRAJECTORIES = 1_000
 
 GRID_NAME = CAMPAIGN_NAME
 
@@ -418,6 +422,9 @@ def load_campaign(config: Mapping, schema: Mapping | str | Path | None = None, *
             if u not in USES:
                 raise ConfigError(f"grids[{i}].use", u, "one of " + ", ".join(USES))
         grids[gname] = dict(grid)
+        if len(seen) > MAX_SCENES:
+            raise ConfigError("grids", f"more than {len(seen)} scenes by grids[{i - 1}]",
+                              f"a campaign of at most {MAX_SCENES} scenes")
         for scene, _values in expand_grid(i, grid, base, base_scene):
             sid = scene_id(scene, base_scene)
             if sid in seen:
@@ -430,6 +437,11 @@ def load_campaign(config: Mapping, schema: Mapping | str | Path | None = None, *
             seen[sid] = Row(sid, scene, _scene_values(scene), (gname,))
             order.append(sid)
     rows = [seen[s] for s in order]
+    if len(rows) > MAX_SCENES:
+        raise ConfigError("grids", f"{len(rows)} scenes", f"a campaign of at most {MAX_SCENES} scenes")
+    if len(config.get("trajectories") or []) > MAX_TRAJECTORIES:
+        raise ConfigError("trajectories", f"{len(config['trajectories'])} trajectories",
+                          f"at most {MAX_TRAJECTORIES}")
     camp = Campaign(name, config, base_scene, rows, grids)
     camp.trajectories = _trajectories(config, base, base_scene)
     check = runnable_check(config) if check is None else check
