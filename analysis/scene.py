@@ -241,7 +241,7 @@ class Scene:
 
     @property
     def Gamma(self) -> float:
-        """Dimensionless peak plate acceleration a*omega^2/g (inf without gravity)."""
+        """Dimensionless peak plate acceleration Γ = aω²/g (inf without gravity)."""
         return self.a * self.omega**2 / self.g if self.g > 0 else math.inf
 
     @property

@@ -119,6 +119,49 @@ def test_figures_without_maxima_keep_their_ticks(tables, drawn, tmp_path):
     _assert_all_readable(drawn, ["la.png", "law.png", "mx.png"])
 
 
+def test_lambda_lines_span_their_own_points_and_the_axis_spans_the_data(tables, drawn, tmp_path):
+    """lambda_vs_aomega: a fitted line and its 1σ band stop at the x-range of the points behind
+    them (a band extrapolated to λ ≤ 0 filled half the log plot), the y-axis is set by the data
+    and the paper's line, and the legend has one entry per kind of thing drawn (it had nine)."""
+    from matplotlib.collections import PolyCollection
+
+    from analysis.paper import PAPER_AOMEGA_C, paper_lambda
+
+    t = tables
+    plots.lambda_fits(t["maxima"], t["fits"], t["cells"], tmp_path / "la.png", tmp_path / "law.png")
+    _assert_all_readable(drawn, ["la.png", "law.png"])
+    for name, xcol in (("la.png", "a"), ("law.png", "a_omega")):
+        ax = drawn.figures[name].axes[0]
+        sig = T.significant_cells(t["cells"])
+        xs = np.concatenate([t["maxima"][xcol].to_numpy(float), sig[xcol].to_numpy(float)])
+        polys = [c for c in ax.collections if isinstance(c, PolyCollection) and len(c.get_paths())]
+        assert polys, "no band drawn"
+        for c in polys:
+            vx = np.concatenate([p.vertices[:, 0] for p in c.get_paths()])
+            assert vx.min() >= xs.min() - 1e-9 and vx.max() <= xs.max() + 1e-9
+        lam = np.concatenate([t["maxima"]["lambda"].to_numpy(float), sig["lambda"].to_numpy(float)]
+                             + ([paper_lambda(np.array([PAPER_AOMEGA_C + 0.05]))] if xcol == "a_omega" else []))
+        lo, hi = ax.get_ylim()
+        assert lo >= np.nanmin(lam) / 10 and hi <= np.nanmax(lam) * 10
+        entries = ax.get_legend().get_texts()
+        assert len(entries) <= 6, [e.get_text() for e in entries]
+        assert sum(e.get_text().startswith("map cells with β > 2σ, N = ") for e in entries) == 1
+
+
+def test_trajectories_draw_each_bead_in_its_own_colour(drawn, tmp_path):
+    from matplotlib.colors import to_hex
+
+    paths = [trajectory_csv(tmp_path / f"traj{k}.csv", N=5) for k in range(2)]
+    plots.trajectories(paths, ["(a)", "(b)"], tmp_path / "trajectories.png")
+    _assert_all_readable(drawn, ["trajectories.png"])
+    fig = drawn.figures["trajectories.png"]
+    for ax in [a for a in fig.axes if a.lines]:
+        colours = [to_hex(ln.get_color()) for ln in ax.lines]
+        beads = [c for c in colours if c != "#000000"]  # the plate is black
+        assert len(beads) == 5 and len(set(beads)) == 5, colours
+    assert any("bead" in a.get_ylabel() for a in fig.axes if not a.lines)  # the colour bar says what
+
+
 def test_empty_tables_still_draw_labelled_axes(drawn, tmp_path):
     import pandas as pd
 

@@ -26,6 +26,10 @@ def _period(note):
         return None
 
 
+#: the beads' colours in the trajectories, from the lowest bead to the top one
+BEAD_CMAP = "viridis"
+
+
 def trajectories(paths, labels, out_png, titles=None):
     """z_i(t) of each point over a few periods, with the plate (paper Fig. 3)."""
     plt = mpl()
@@ -33,6 +37,7 @@ def trajectories(paths, labels, out_png, titles=None):
     cols = min(3, max(n, 1))
     rows = max(1, math.ceil(n / cols))
     fig, axes = plt.subplots(rows, cols, figsize=(4.4 * cols, 3.5 * rows), layout="constrained", squeeze=False)
+    cmap, n_max = plt.get_cmap(BEAD_CMAP), 0
     for k, (p, lab) in enumerate(zip(paths, labels)):
         ax = axes[k // cols][k % cols]
         note, df = read_trajectory(p)
@@ -45,14 +50,23 @@ def trajectories(paths, labels, out_png, titles=None):
             continue
         t = df["t"].to_numpy()
         tt = (t - t[0]) / period if period else t - t[0]
-        for c in [c for c in df.columns if c.startswith("z")]:
-            ax.plot(tt, df[c], lw=0.8, color="tab:blue")
+        beads = [c for c in df.columns if c.startswith("z")]
+        n_max = max(n_max, len(beads))
+        for i, c in enumerate(beads):  # one colour per bead, bottom (dark) to top (light)
+            ax.plot(tt, df[c], lw=0.8, color=cmap(i / max(len(beads) - 1, 1)))
         ax.plot(tt, df["plate"], lw=1.2, color="k")
         ax.set_xlabel(xlabel)
         ax.set_ylabel(r"height $z_i$ / d")
     for k in range(n, rows * cols):
         axes[k // cols][k % cols].axis("off")
-    fig.suptitle("Bead heights zᵢ(t) (blue) and the plate (black) at the paper's Fig. 3 points", fontsize=10)
+    if n_max:
+        from matplotlib.cm import ScalarMappable
+        from matplotlib.colors import Normalize
+
+        bar = fig.colorbar(ScalarMappable(Normalize(1, max(n_max, 2)), cmap), ax=axes, shrink=0.8, pad=0.01)
+        bar.set_label("bead i (1 = the lowest)")
+    fig.suptitle("Bead heights zᵢ(t), one colour per bead, and the plate (black) at the paper's Fig. 3 points",
+                 fontsize=10)
     save_png(fig, out_png)
 
 

@@ -196,10 +196,12 @@ def maxima(tables, counted, out_png):
 BRANCH_COLOURS = {"f/2": "tab:red", "f/4": "tab:purple", "all maxima": "k"}
 
 
-def _draw_line(ax, f, x, label, color, zorder=4, **kw):
+def _draw_line(ax, f, x, color, zorder=4, **kw):
+    """A fitted line and its 1σ band over ``x`` (the x-range of the points it was fitted to)."""
     y = f.predict(x)
-    ax.plot(x, y, color=color, lw=1.6, label=label, zorder=zorder, **kw)
+    (line,) = ax.plot(x, y, color=color, lw=1.6, zorder=zorder, **kw)
     ax.fill_between(x, y - f.band(x), y + f.band(x), color=color, alpha=0.15, lw=0, zorder=zorder - 0.5)
+    return line
 
 
 def _line_label(what, f, xname):
@@ -212,51 +214,85 @@ def _branch(name: str) -> str:
     return name.replace("branch ", "")
 
 
+def _span(values, n: int = 100):
+    v = np.asarray(values, dtype=float)
+    return np.linspace(float(v.min()), float(v.max()), n)
+
+
 def _lambda_panel(ax, xcol, pts, bg, fits):
     """One of Figs. 11/12: every significant cell per N (one colour per N) with the unweighted
     least-squares line through them (grey), the maxima per branch (stars, one colour per branch,
-    none an N's) and the weighted lines through the maxima, drawn above every marker."""
+    none an N's) and the weighted lines through the maxima, drawn above every marker.  Each line
+    and its 1σ band span the x-range of the points it was fitted to, no further.  Returns the
+    legend's (handle, label) pairs: one for the map cells of every N, one per branch for its
+    maxima with their line, one per other line."""
     rows = fits[fits["x"] == xcol] if len(fits) else fits
     xname = "a" if xcol == "a" else "aω"
+    legend = []
     if bg is not None and len(bg):
+        marks, counts = [], []
         for k, (N, g) in enumerate(bg.groupby("N")):
             st = n_style(k)
-            ax.errorbar(g[xcol], g["lambda"], yerr=g["lambda_err"], fmt=st["marker"], color=st["color"], ms=3,
-                        mfc="none", elinewidth=0.5, alpha=0.6, label=f"N = {N}: map cells with β > 2σ ({len(g)})",
-                        zorder=2)
+            marks.append(ax.errorbar(g[xcol], g["lambda"], yerr=g["lambda_err"], fmt=st["marker"], color=st["color"],
+                                     ms=3, mfc="none", elinewidth=0.5, alpha=0.6, zorder=2))
+            counts.append((N, len(g)))
+        legend.append((tuple(marks), "map cells with β > 2σ, N = " + ", ".join(f"{N:g}" for N, _ in counts)
+                       + " (" + ", ".join(str(c) for _, c in counts) + ")"))
         r = rows[rows["group"] == ALL_CELLS] if len(rows) else rows
         f = line_of(r.iloc[0]) if len(r) else None
         if f is not None:
-            xb = np.linspace(float(bg[xcol].min()), float(bg[xcol].max()), 100)
-            _draw_line(ax, f, xb, _line_label("all map cells, unweighted least squares", f, xname), "0.3", zorder=3)
-    if len(pts):
-        xerr = pts["a_step"] / 2 if xcol == "a" else np.hypot(pts["omega"] * pts["a_step"] / 2,
-                                                              pts["a"] * pts["omega_step"] / 2)
-        for br, g in pts.groupby("branch"):
-            ax.errorbar(g[xcol], g["lambda"], yerr=g["lambda_err"], xerr=xerr[g.index], fmt="*", ms=10,
-                        color=BRANCH_COLOURS.get(br, "tab:brown"), mec="k", capsize=2,
-                        label=f"maxima of β, branch {br}", zorder=5)
-        lo = min(float(pts[xcol].min()), PAPER_AOMEGA_C) if xcol == "a_omega" else float(pts[xcol].min())
-        xs = np.linspace(lo, float(pts[xcol].max()), 100)
-        n_all = None
-        for _, r in rows.iterrows():
-            if r["group"] == ALL_CELLS:
-                continue
-            f = line_of(r)
-            n_all = int(r["n"]) if r["group"] == "all maxima" else n_all
-            if f is None or (r["group"] != "all maxima" and int(r["n"]) == n_all):
-                continue  # a single branch: its line is the one through all maxima
-            br = _branch(r["group"])
-            which = "all branches" if r["group"] == "all maxima" else r["group"]
-            _draw_line(ax, f, xs, _line_label(f"maxima of β, {which}, weighted line", f, xname)
-                       + f"; x₀ = {F.pm(f.x_intercept, f.x_intercept_err)}",
-                       BRANCH_COLOURS.get(br, "tab:brown"), zorder=6, ls="-.")
+            legend.append((_draw_line(ax, f, _span(bg[xcol]), "0.3", zorder=3),
+                           _line_label("all map cells, unweighted least squares", f, xname)))
+    if not len(pts):
+        return legend
+    xerr = pts["a_step"] / 2 if xcol == "a" else np.hypot(pts["omega"] * pts["a_step"] / 2,
+                                                          pts["a"] * pts["omega_step"] / 2)
+    stars = {}
+    for br, g in pts.groupby("branch"):
+        stars[br] = ax.errorbar(g[xcol], g["lambda"], yerr=g["lambda_err"], xerr=xerr[g.index], fmt="*", ms=10,
+                                color=BRANCH_COLOURS.get(br, "tab:brown"), mec="k", capsize=2, zorder=5)
+    lines, n_all = {}, None
+    for _, r in rows.iterrows():
+        if r["group"] == ALL_CELLS:
+            continue
+        f = line_of(r)
+        n_all = int(r["n"]) if r["group"] == "all maxima" else n_all
+        if f is None or (r["group"] != "all maxima" and int(r["n"]) == n_all):
+            continue  # a single branch: its line is the one through all maxima
+        br = _branch(r["group"])
+        own = pts if r["group"] == "all maxima" else pts[pts["branch"] == br]
+        label = _line_label("weighted line", f, xname) + f"; x₀ = {F.pm(f.x_intercept, f.x_intercept_err)}"
+        lines[br] = (_draw_line(ax, f, _span(own[xcol]), BRANCH_COLOURS.get(br, "tab:brown"), zorder=6, ls="-."),
+                     label)
+    for br, h in stars.items():
+        if br in lines:
+            legend.append(((h, lines[br][0]), f"maxima of β, branch {br}, and their {lines[br][1]}"))
+        else:
+            legend.append((h, f"maxima of β, branch {br}"))
+    if "all maxima" in lines:
+        legend.append((lines["all maxima"][0], f"maxima of β, all branches: {lines['all maxima'][1]}"))
+    return legend
+
+
+def _data_ylim(ax, pts, bg, paper_y):
+    """y-limits (log axis) from what is measured and the paper's line, never from a band: a band
+    whose lower edge reaches λ ≤ 0 would otherwise fill the plot down to its floor."""
+    ys = [np.asarray(paper_y, float)]
+    for t in (pts, bg):
+        if t is not None and len(t):
+            lam, err = t["lambda"].to_numpy(float), np.nan_to_num(t["lambda_err"].to_numpy(float))
+            ys += [lam + err, np.where(lam - err > 0, lam - err, lam)]
+    y = np.concatenate(ys)
+    y = y[np.isfinite(y) & (y > 0)]
+    if len(y):
+        ax.set_ylim(float(y.min()) / 1.5, float(y.max()) * 1.5)
 
 
 def lambda_fits(maxima_df, fits, cells, out_png_a, out_png_aw):
     """λ = 2πd/β against a (Fig. 11) and aω (Fig. 12): the maxima of β with their lines when there
     are maxima, every map cell with β > 2σ per N with its line, and the paper's line."""
     import pandas as pd
+    from matplotlib.legend_handler import HandlerTuple
 
     plt = mpl()
     pts = maxima_df if maxima_df is not None and len(maxima_df) else pd.DataFrame(columns=MAP_COLUMNS)
@@ -266,13 +302,15 @@ def lambda_fits(maxima_df, fits, cells, out_png_a, out_png_aw):
     n_bg = 0 if bg is None else len(bg)
     for xcol, out_png, xlabel, fig_no in (("a", out_png_a, AMP, 11), ("a_omega", out_png_aw, AOMEGA, 12)):
         fig, ax = plt.subplots(figsize=(7.4, 7.4), layout="constrained")
-        _lambda_panel(ax, xcol, pts, bg, fits)
+        legend = _lambda_panel(ax, xcol, pts, bg, fits)
+        paper_y = []
         if xcol == "a_omega":
             xs_all = pd.concat([pts[xcol]] + ([bg[xcol]] if n_bg else [])).astype(float)
             lo = min(PAPER_AOMEGA_C, float(xs_all.min())) if len(xs_all) else PAPER_AOMEGA_C
             hi = max(float(xs_all.max()), lo + 0.5) if len(xs_all) else 3.5
             xx = np.linspace(max(lo, PAPER_AOMEGA_C + 0.05), hi, 50)  # where the paper's line is positive
-            ax.plot(xx, paper_lambda(xx), "k--", lw=1, label=paper_line_label())
+            paper_y = paper_lambda(xx)
+            legend.append((ax.plot(xx, paper_y, "k--", lw=1)[0], paper_line_label()))
         what = (f"{len(pts)} maxima of β and {n_bg} map cells with β > 2σ" if len(pts)
                 else f"all {n_bg} map cells with β > 2σ; no maximum of β stands above its error bars")
         if not len(pts) and not n_bg:
@@ -281,10 +319,12 @@ def lambda_fits(maxima_df, fits, cells, out_png_a, out_png_aw):
         ax.set_ylabel(LAMBDA + ", log scale")
         if len(pts) or n_bg:  # lambda > 0 wherever it is a number: log shows the paper's line and ours
             ax.set_yscale("log")
+            _data_ylim(ax, pts, bg, paper_y)
             log_ticks(ax.yaxis, *ax.get_ylim())
         ax.set_title(f"λ against {xlabel.split('  (')[0]} (cf. Sano 2014, Fig. {fig_no})\n{what}", fontsize=9)
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=1, frameon=False)
+        if legend:
+            ax.legend(*zip(*legend), fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=1,
+                      frameon=False, handler_map={tuple: HandlerTuple(ndivide=None)})
         save_png(fig, out_png)
 
 

@@ -67,7 +67,24 @@ def literal_if_unreadable(app, what, name, obj, options, lines) -> None:
     lines[:] = [escape_bars(ln) for ln in lines]
     text = "\n".join(lines)
     if text.strip() and docutils_complaints(text):
-        lines[:] = ["::", ""] + ["    " + ln.replace("\\|", "|") for ln in text.split("\n")] + [""]
+        lines[:] = ["::", ""] + ["    " + plain(ln) for ln in text.split("\n")] + [""]
+
+
+def plain(line: str) -> str:
+    """A docstring line as it reads in a literal block: no escapes, no ``literal`` quotes, a
+    role's target only (``:func:`~a.b``` -> ``b``).  One that ends a column (two spaces follow)
+    is padded to its old width, so that aligned columns stay aligned."""
+    def sub(pattern, short):
+        def one(m):
+            new = short(m)
+            gap = m.string[m.end():m.end() + 2] == "  "
+            return new + " " * (len(m.group(0)) - len(new)) if gap else new
+        return lambda text: re.sub(pattern, one, text)
+
+    line = sub(r":[A-Za-z][\w:.-]*:`(~?)([^`]+)`",
+               lambda m: m.group(2).rsplit(".", 1)[-1] if m.group(1) else m.group(2))(line)
+    line = sub(r"``([^`]+)``", lambda m: m.group(1))(line)
+    return line.replace("\\|", "|")
 
 
 class AnalysisApi(SphinxDirective):
