@@ -115,7 +115,8 @@ def beta_map(tab, slice_id, out_png):
     handles, labels = ax.get_legend_handles_labels()
     if n_bad:
         handles.append(Patch(fill=False, hatch="////", ec="0.35", lw=0))
-        labels.append(f"exp(βz) fitted and rejected by the χ² test (p < {M.EXP_P_MIN:g}): {n_bad} cells")
+        labels.append(f"exp(βz) fitted and rejected by the χ² test (p < {M.EXP_P_MIN:g}): {n_bad} "
+                      + ("cell" if n_bad == 1 else "cells"))
     if n_rigid:
         handles.append(Patch(fill=False, hatch=RIGID_HATCH, ec="0.55", lw=0))
         labels.append(f"rigid block (the same σᵢ for every bead, β ≈ 0): {n_rigid} cells, not tested")
