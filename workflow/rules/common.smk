@@ -1,6 +1,7 @@
 # Helpers shared by the rules: the resolved config, the campaign table and its batches, the
 # record check before any job, resources, and the list of final targets.
 # No physics here: everything is in analysis/.
+import os
 import re
 import sys
 from pathlib import Path
@@ -16,11 +17,13 @@ from analysis.errors import SceneError
 # `python -m analysis.campaign X`, wherever Snakemake runs (--directory included).
 try:
     if workflow.overwrite_configfiles:
-        # Snakemake has read them already, leniently (a key given twice keeps the last, 010 is 8):
-        # each is read again by the project's strict loader, which refuses those in one line.
+        # Snakemake has read them already, leniently (a key given twice keeps the last, 010 is 8,
+        # 1e5 is text): each is read again by the project's strict loader, which refuses those in
+        # one line, and its values (YAML 1.2: 1e5 is a number) are the ones used, --config on top.
+        _strict = {}
         for _f in workflow.overwrite_configfiles:
-            C.read_config_file(_f)
-        _resolved = C.resolve_data(config)
+            C.merge_config(_strict, C.read_config_file(_f))
+        _resolved = C.resolve_data(C.merge_config(_strict, dict(workflow.config_settings.config)))
     else:
         _resolved = C.resolve_data(
             C.merge_config(C.read_config_file(Path(workflow.basedir) / "config.yaml"), config)
@@ -60,16 +63,26 @@ _CALIBRATION = C.calibration(f"{CDIR}/batches", {b.key: b.estimate for b in BATC
 # gives its batch the token it will have once the batch's job has moved the record aside, so
 # Snakemake reruns that batch; the job moves it aside as its first step and recomputes only what
 # is missing or invalid (analysis.campaign.records.check_campaign, execute.run_batch).
+_LISTING_FAULTS = []
 BATCH_TOKENS, _DAMAGED = C.check_campaign(
     [(b.key, b.scene_ids) for b in BATCHES], {r.scene_id: r.scene for r in CAMPAIGN.rows},
-    CDIR, retry_failed=RETRY,
+    CDIR, retry_failed=RETRY, faults=_LISTING_FAULTS,
 )
+# What remains to compute (no valid record yet), in CPU time from the batch model calibrated by
+# this campaign's finished batches: said at every start, and a real run above confirm_cpu_hours is
+# refused before its first job (onstart, below; a dry run only says it).
+_BAD = {sid for sid, _, _ in _DAMAGED}
+_TODO = [r for r in CAMPAIGN.rows if r.scene_id in _BAD or not os.path.exists(f"{CDIR}/{r.scene_id}/result.json")]
+CPU_TO_GO = C.cpu_estimate(_TODO, _CALIBRATION)
 if workflow.is_main_process:
-    print(f"campaign {CNAME}: {len(CAMPAIGN.rows)} scenes in {len(BATCHES)} batch jobs"
+    print(f"campaign {CNAME}: {len(CAMPAIGN.rows)} scenes in {len(BATCHES)} batch jobs; {len(_TODO)} to "
+          f"compute, estimated at {C.duration_text(CPU_TO_GO)} of CPU time"
           + (f"; {len(_DAMAGED)} record(s) to be moved aside and recomputed by their batch jobs:"
              if _DAMAGED else ""), file=sys.stderr)
     for _sid, _problem, _detail in _DAMAGED:
         print(f"  {_sid}: {_problem}: {_detail}", file=sys.stderr)
+    for _key, _fault in _LISTING_FAULTS:  # its records are checked against their checksum files
+        print(f"  batch {_key}: {_fault}", file=sys.stderr)
 
 
 wildcard_constraints:
@@ -220,3 +233,12 @@ localrules:
     fig_atlas,
     fig_crosscheck,
     comparison,
+
+
+# A real run (not a dry run, not --touch) of more than confirm_cpu_hours is refused before any job.
+onstart:
+    if not workflow.touch:
+        try:
+            C.check_budget(CNAME, CPU_TO_GO, float(config["confirm_cpu_hours"]), len(_TODO))
+        except C.BudgetError as _exc:
+            raise WorkflowError(str(_exc)) from None
