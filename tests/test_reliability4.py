@@ -514,3 +514,23 @@ def test_duplicate_cell_ids_are_refused_and_the_readers_check_the_arrays(cell):
     assert read_heights(cell / "heights.npz", s)["z_centi_d"].shape == (4, 100, 470, 6)
     with pytest.raises(StudyFileError, match="no such file"):
         read_summary(cell / "nothing.json")
+
+
+# --------------------------------------------------------------------------- 3: parse-time bounds
+
+
+def test_campaign_of_too_many_scenes_or_trajectories_is_refused_naming_the_key(monkeypatch):
+    from analysis.campaign import ConfigError, grid, load_campaign, resolve_config
+
+    cfg = resolve_config([REPO / "tests" / "configs" / "tiny.yaml"])
+    built = []
+    real = grid.expand_grid
+    monkeypatch.setattr(grid, "expand_grid", lambda i, *a: built.append(i) or real(i, *a))
+    monkeypatch.setattr(grid, "MAX_SCENES", 10)  # grids of 9, 4 and 2 scenes
+    with pytest.raises(ConfigError, match=r"grids: .*a campaign of at most 10 scenes"):
+        load_campaign(cfg)
+    assert built == [0, 1]  # the grid after the one that went over is never built
+    monkeypatch.setattr(grid, "MAX_SCENES", 10**6)
+    monkeypatch.setattr(grid, "MAX_TRAJECTORIES", 0)
+    with pytest.raises(ConfigError, match=r"trajectories: got 1 trajectories; allowed: at most 0"):
+        load_campaign(cfg)
