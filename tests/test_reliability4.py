@@ -532,5 +532,5 @@ def test_campaign_of_too_many_scenes_or_trajectories_is_refused_naming_the_key(m
     assert built == [0, 1]  # the grid after the one that went over is never built
     monkeypatch.setattr(grid, "MAX_SCENES", 10**6)
     monkeypatch.setattr(grid, "MAX_TRAJECTORIES", 0)
-    with pytest.raises(ConfigError, match=r"trajectories: got 1 trajectories; allowed: at most 0"):
+    with pytest.raises(ConfigError, match=r"trajectories: got '1 trajectories'; allowed: at most 0"):
         load_campaign(cfg)
