@@ -5,7 +5,7 @@
 # Every cell starts from the benchmark's layer (analysis/cells/layer3d/cell.py default_scene:
 # 100 d × 100 d, 6 beads per d², 1 % polydispersity, e(v) with e = 0.7 at √(g d), μ = 0.5),
 # then `defaults`, then its own keys (analysis.cells.layer3d.cell.scene_from_entry).  The cell
-# below is a short look at case a, not a benchmark cell (those are the study's plan:
+# below is a short look at case a (16 periods: not settled, not a benchmark cell) (those are the study's plan:
 # analysis/studies/bizon3d/plan.py, `snakemake bizon3d`).
 layer3d:
   name: layer3d
@@ -14,4 +14,4 @@ layer3d:
   segment_periods: 5         # a restart file every 5 periods: a stopped cell resumes from it
   defaults: {nprocs: 2}
   cells:
-    - {id: bizon_a_look, omega: 0.7287, a: 5.65, measure: 10}
+    - {id: bizon_a_look, omega: 0.7287, a: 5.65, measure: 16}   # 16: the detector needs 2 windows of 8 periods
