@@ -252,3 +252,30 @@ def test_missing_restart_is_a_clear_error(tmp_path):
     (wd / "layer3d.restart.1").unlink(missing_ok=True)
     with pytest.raises(SimulationError, match="restart.1 is missing"):
         runner.run_cell(s, wd, progress=False, segment_periods=2, check_box=False)
+
+
+def test_study_plan_block_is_the_computed_one():
+    from pathlib import Path
+
+    from analysis.studies.bizon3d import plan
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "layer3d" / "study.md").read_text()
+    block = page.split("<!-- bizon3d-plan:begin -->\n")[1].split("\n<!-- bizon3d-plan:end -->")[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", cell.SmallBoxWarning)
+        assert block == plan.table_markdown()
+
+
+def test_study_plan_cells_are_valid_scenes():
+    from analysis.studies.bizon3d import benchmark, plan
+
+    cells = plan.layer_cells()
+    assert len({c["id"] for c in cells}) == len(cells)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", cell.SmallBoxWarning)
+        for c in cells:
+            s = cell.scene_from_entry(c)
+            cell.check_supported(s)
+            assert s.Gamma == pytest.approx(c["a"] * c["omega"] ** 2, rel=1e-9)
+    a = [c for c in cells if c["id"] == "a_s1"][0]
+    assert a["omega"] == pytest.approx(benchmark.case("a").omega, abs=1e-6)

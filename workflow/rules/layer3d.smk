@@ -8,38 +8,57 @@
 # that is stopped (a time limit, a kill) and started again continues from the last restart file
 # in the cell's folder and keeps the surfaces already taken.  The physics is in
 # analysis/cells/layer3d/; the pattern analysis in analysis/patterns/.
+#
+# `snakemake bizon3d` runs the 3D study's plan (analysis/studies/bizon3d/plan.py: Bizon et al.'s
+# cases, seeds, the friction control and the dispersion, in order of value) the same way, into
+# results/bizon3d/cells/<id>/; on a cluster: snakemake --executor slurm --profile
+# workflow/profiles/slurm bizon3d (one job per cell, plan.NPROCS ranks each).
+from analysis.studies.bizon3d import plan as BIZON3D_PLAN
+
 L3D_CFG = config.get("layer3d") or {}
-L3D_DIR = f"{RESULTS}/{L3D_CFG.get('name', 'layer3d')}"
+L3D_NAME = L3D_CFG.get("name", "layer3d")
+L3D_DIR = f"{RESULTS}/{L3D_NAME}"
 L3D_DEFAULTS = L3D_CFG.get("defaults") or {}
-L3D_CELLS = {c["id"]: c for c in (L3D_CFG.get("cells") or [])}
-if len(L3D_CELLS) != len(L3D_CFG.get("cells") or []):
+# cell sets: the config's cells, and the study's plan (a fixed table of a dozen cells)
+L3D_SETS = {L3D_NAME: ({c["id"]: c for c in (L3D_CFG.get("cells") or [])}, L3D_DEFAULTS),
+            "bizon3d": ({c["id"]: c for c in BIZON3D_PLAN.layer_cells()}, {})}
+if len(L3D_SETS[L3D_NAME][0]) != len(L3D_CFG.get("cells") or []):
     raise WorkflowError("layer3d.cells: each id at most once")
+if L3D_NAME == "bizon3d":
+    raise WorkflowError("layer3d.name: bizon3d is the study's own folder; choose another name")
+
+
+def _l3d_entry(wildcards):
+    cells, defaults = L3D_SETS[wildcards.l3d_set]
+    return {**defaults, **cells[wildcards.l3d_cell]}
 
 
 def _l3d_nprocs(wildcards):
-    return int({**L3D_DEFAULTS, **L3D_CELLS[wildcards.l3d_cell]}.get("nprocs", 1))
+    return int(_l3d_entry(wildcards).get("nprocs", 1))
 
 
 wildcard_constraints:
     l3d_cell=r"[A-Za-z0-9][A-Za-z0-9_.-]*",
+    l3d_set="|".join(re.escape(k) for k in L3D_SETS),
 
 
 localrules:
     layer3d,
+    bizon3d,
 
 
 rule layer3d_cell:
     output:
-        summary=f"{L3D_DIR}/cells/{{l3d_cell}}/summary.json",
-        surface=f"{L3D_DIR}/cells/{{l3d_cell}}/surface.npz",
-        pictures=multiext(f"{L3D_DIR}/cells/{{l3d_cell}}/", "surface.png", "spectrum.png"),
+        summary=f"{RESULTS}/{{l3d_set}}/cells/{{l3d_cell}}/summary.json",
+        surface=f"{RESULTS}/{{l3d_set}}/cells/{{l3d_cell}}/surface.npz",
+        pictures=multiext(f"{RESULTS}/{{l3d_set}}/cells/{{l3d_cell}}/", "surface.png", "spectrum.png"),
     log:
-        f"{L3D_DIR}/logs/{{l3d_cell}}.log",
+        f"{RESULTS}/{{l3d_set}}/logs/{{l3d_cell}}.log",
     benchmark:
-        f"{L3D_DIR}/benchmarks/{{l3d_cell}}.tsv"
+        f"{RESULTS}/{{l3d_set}}/benchmarks/{{l3d_cell}}.tsv"
     params:
-        entry=lambda w: L3D_CELLS[w.l3d_cell],
-        defaults=L3D_DEFAULTS,
+        entry=_l3d_entry,
+        defaults={},
         segment_periods=int(L3D_CFG.get("segment_periods", 10)),
     threads: lambda w: _l3d_nprocs(w)
     resources:
@@ -56,4 +75,9 @@ rule layer3d_cell:
 
 rule layer3d:
     input:
-        [f"{L3D_DIR}/cells/{cid}/summary.json" for cid in L3D_CELLS],
+        [f"{L3D_DIR}/cells/{cid}/summary.json" for cid in L3D_SETS[L3D_NAME][0]],
+
+
+rule bizon3d:
+    input:
+        [f"{RESULTS}/bizon3d/cells/{cid}/summary.json" for cid in L3D_SETS["bizon3d"][0]],

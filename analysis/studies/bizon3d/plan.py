@@ -29,7 +29,7 @@ from . import benchmark
 #: CPU nanoseconds per bead-step of a 60 000-bead layer at the benchmark's contact law on one
 #: core of this machine (plate running; benchmarks/layer3d_cost.py and the 60 000-bead probe of
 #: docs/layer3d/cost.md)
-NS_PER_BEAD_STEP = 200.0
+NS_PER_BEAD_STEP = 160.0
 #: periods of a benchmark cell
 PERIODS = 300
 #: MPI ranks per cell in the plan (the 2-rank speed-up is on docs/layer3d/cost.md)
