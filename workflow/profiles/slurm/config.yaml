@@ -87,3 +87,7 @@ set-resources:
     slurm_partition: ?repr(site["mpi_partition"] or site["partition"])
     cpus_per_task: 1
     nodes: 1
+  layer3d_cell:                  # the 3D layer (snakemake layer3d, bizon3d): hours per cell,
+    slurm_partition: ?repr(site["mpi_partition"] or site["partition"])
+    cpus_per_task: 1             # restartable: a job stopped by its time limit resumes
+    nodes: 1
