@@ -40,7 +40,7 @@ import pandas as pd
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from analysis import accuracy as A  # noqa: E402
+from analysis.studies import accuracy as A  # noqa: E402
 
 P_MIN = 50.0
 

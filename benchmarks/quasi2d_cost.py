@@ -34,10 +34,10 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from analysis.quasi2d import cost  # noqa: E402
-from analysis.quasi2d.cell import PERFORMANCE  # noqa: E402
-from analysis.quasi2d.cost_profile import side_by_side, short_run  # noqa: E402
-from analysis.quasi2d.dispersion import PHYSICS  # noqa: E402
+from analysis.studies.quasi2d_cost import plan as cost  # noqa: E402
+from analysis.cells.quasi2d.cell import PERFORMANCE  # noqa: E402
+from analysis.studies.quasi2d_cost.profile import side_by_side, short_run  # noqa: E402
+from analysis.studies.dispersion1.plan import PHYSICS  # noqa: E402
 
 FULL_PERIODS = PHYSICS["transient"] + PHYSICS["measure"]
 

@@ -21,7 +21,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from analysis import accuracy as A
+from analysis.studies import accuracy as A
 from analysis.errors import SceneError
 from analysis.io import write_csv_atomic
 from analysis.scene import Scene

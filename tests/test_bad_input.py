@@ -407,7 +407,7 @@ def test_quasi2d_dispersion_report_with_a_bad_readme_is_refused_before_writing(t
 
 def test_quasi2d_resummarize_with_a_missing_cell_or_a_garbled_summary_is_refused(tmp_path, capsys):
     from analysis.quasi2d.cli import _section
-    from analysis.quasi2d.dispersion import plan
+    from analysis.studies.dispersion1.plan import plan
 
     point = plan(_section(str(REPO / "config.yaml")))[0].id
     out = tmp_path / "out"

@@ -9,7 +9,7 @@ import pytest
 
 from analysis import quasi2d as q
 from analysis.errors import SceneError, SimulationError, UnsupportedEffect
-from analysis.surface import surface_heights
+from analysis.cells.quasi2d.surface import surface_heights
 
 
 def tiny(**kw):

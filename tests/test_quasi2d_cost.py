@@ -11,8 +11,9 @@ import pytest
 from analysis import lammps_driver
 from analysis import quasi2d as q
 from analysis.errors import SceneError, SimulationError
-from analysis.quasi2d import cell, cost, cost_profile, runner
-from analysis.quasi2d.dispersion import Point
+from analysis.cells.quasi2d import cell, runner
+from analysis.studies.quasi2d_cost import plan as cost, profile as cost_profile
+from analysis.studies.dispersion1.plan import Point
 
 
 def scene(**lammps):
@@ -256,7 +257,7 @@ def _fake_rung(tmp_path, base: str, physics: dict, shift: float = 0.0, status="o
 
 
 def test_ladder_table_marks_a_copy_of_the_reference_accurate_and_a_shifted_one_not(tmp_path):
-    from analysis.quasi2d import cost_report as CR
+    from analysis.studies.quasi2d_cost import report as CR
     from figure_checks import assert_readable
 
     for base in cost.RIPPLE_POINTS:
@@ -288,7 +289,7 @@ def test_ladder_table_marks_a_copy_of_the_reference_accurate_and_a_shifted_one_n
 
 
 def test_the_new_default_is_the_cheap_contact_and_the_first_study_keeps_its_settings():
-    from analysis.quasi2d import dispersion as D
+    from analysis.studies.dispersion1 import plan as D
 
     assert q.default_scene().lammps.dt_fraction == cell.DEFAULT_CONTACT["dt_fraction"] == 15
     assert D.PHYSICS["dt_fraction"] == 15 and D.PHYSICS["kn"] == cell.DEFAULT_CONTACT["kn"]
@@ -316,8 +317,8 @@ def test_fix_ladder_adds_the_fixes_back_one_per_segment():
 
 
 def test_every_summary_records_its_settings_and_a_mixed_table_says_so():
-    from analysis.quasi2d import collect
-    from analysis.quasi2d.dispersion import summarize_point
+    from analysis.studies.dispersion1 import rules as collect
+    from analysis.studies.dispersion1.plan import summarize_point
 
     p = tiny_point(dt_fraction=15.0)
     s, _ = summarize_point(p, None, None, None, error="SimulationError: boom", wall=1.0)
@@ -341,7 +342,7 @@ def test_the_rung_command_refuses_a_bad_knob_in_one_line(monkeypatch, capsys, tm
 
 
 def test_seed_pooled_means_carry_the_seed_scatter():
-    from analysis.quasi2d import cost_report as CR
+    from analysis.studies.quasi2d_cost import report as CR
 
     def row(base, setting, lam, power, ref=False):
         return {"base": base, "setting": setting, "status": "ok", "is_reference": ref,

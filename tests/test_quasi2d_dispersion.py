@@ -12,12 +12,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis import surface as surf
+from analysis.cells.quasi2d import surface as surf
 from analysis.errors import SceneError, SimulationError
-from analysis.quasi2d import check_supported, collect, default_scene, dispersion as D
-from analysis.quasi2d import dispersion_figures as DF
-from analysis.quasi2d import experiment as X
-from analysis.quasi2d import figures as F
+from analysis.quasi2d import check_supported, default_scene
+from analysis.studies.dispersion1 import rules as collect, plan as D
+from analysis.studies.dispersion1 import figures as DF
+from analysis.cells.quasi2d import experiment as X
+from analysis.plots import quasi2d as F
 from figure_checks import ascii_problems, assert_readable
 
 REPO = Path(__file__).resolve().parents[1]
@@ -140,7 +141,7 @@ def test_point_scene_carries_seed_knobs_and_friction_choice():
 
 
 def test_a_cell_that_blows_up_is_a_failed_point_with_its_reason(tmp_path, monkeypatch):
-    from analysis.quasi2d import runner
+    from analysis.cells.quasi2d import runner
 
     def boom(scene, workdir=None, progress=False):
         raise SimulationError(scene.label, "step 1234", "lost atoms: 2398 of 2400")
@@ -326,7 +327,7 @@ def test_compare_cli_refuses_bad_input_naming_the_parameter(tmp_path, args, name
 
 # ----------------------------------------------------------------------------- robustness verdicts
 
-from analysis.quasi2d import robustness as R  # noqa: E402
+from analysis.studies.dispersion1 import robustness as R  # noqa: E402
 
 
 def _robust_section():
@@ -467,7 +468,7 @@ def test_a_peak_below_mode_5_is_flagged_and_a_second_collapse_leaves_it_out():
 
 def test_the_study_text_is_unicode():
     """table.md, verdicts.md and the generated blocks say ±, χ², ×, aω and f√(H/g), never ASCII."""
-    from analysis.quasi2d import study_report as SR
+    from analysis.studies.dispersion1 import report as SR
 
     pts = ((0.8, 3.0, 10), (1.0, 3.0, 10), (1.2, 3.0, 10), (1.0, 3.0, 5), (1.0, 2.0, 10))
     ss = [_fake_summary(1, 10.0 + 5.0 * G / w, 0.5, omega=w, gamma=G, N=N) for w, G, N in pts]

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from analysis.quasi2d import hysteresis as HY
+from analysis.studies.dispersion2 import hysteresis as HY
 
 W, NS, MODE = 120.0, 120, 6
 
@@ -106,7 +106,7 @@ RAMP_ROW = {"row": "hysteresis", "omega": 1.0, "gamma_ramp": [2.0, 3.2, 0.1],
 
 
 def test_ramp_row_plans_one_cell():
-    from analysis.quasi2d import study2 as S2
+    from analysis.studies.dispersion2 import plan as S2
 
     (p,) = S2.plan({"rows": [RAMP_ROW]})
     assert p.id == f"N10_w1_G2to3.2by0.1_W{p.width:g}_s1_ramp24"
@@ -133,8 +133,8 @@ def test_ramp_row_plans_one_cell():
     ({"transient": 50.5}, "transient"),
 ])
 def test_bad_ramp_rows_refused_by_name(change, match):
-    from analysis.quasi2d import study2 as S2
-    from analysis.quasi2d.dispersion import StudyError
+    from analysis.studies.dispersion2 import plan as S2
+    from analysis.studies.dispersion1.plan import StudyError
 
     with pytest.raises(StudyError, match=rf"rows\[0\].*{match}"):
         S2.plan({"rows": [{**RAMP_ROW, **change}]})
@@ -151,8 +151,8 @@ def _tiny_ramp_scene(**kw):
 def test_input_without_ramp_is_the_input_before_ramps(tmp_path, monkeypatch):
     """Without a ramp the `# @ramp` lines vanish: the composed input is the one of quasi2d.lmp
     without them, i.e. the input every cell had before the ramp existed."""
-    from analysis.quasi2d import cell
-    from analysis.quasi2d import study2 as S2
+    from analysis.cells.quasi2d import cell
+    from analysis.studies.dispersion2 import plan as S2
 
     sc = S2.plan({"rows": [{"row": "f", "omega": 1.0, "gamma": 3.0, "width": 40}]})[0].scene()
     now = cell.compose_input(sc)
@@ -178,7 +178,7 @@ def test_input_without_ramp_is_the_input_before_ramps(tmp_path, monkeypatch):
 ])
 def test_ramp_input_refusals(change, ramp, name):
     from analysis.errors import SceneError
-    from analysis.quasi2d import cell
+    from analysis.cells.quasi2d import cell
 
     with pytest.raises(SceneError, match=rf"\b{name}\b"):
         cell.compose_input(_tiny_ramp_scene(**change),
@@ -237,7 +237,7 @@ def test_lammps_refuses_amplitudes_that_do_not_fill_measure(tmp_path):
     import subprocess
 
     from analysis.lammps_env import lmp_executable
-    from analysis.quasi2d import cell
+    from analysis.cells.quasi2d import cell
 
     v = {"use_ramp": 1, "plate_law": "one_minus_cos", "width": 12, "N": 2, "a": 0.35,
          "transient": 1, "measure": 4, "samples_per_period": 8, "kn": 10000, "dt_fraction": 30,
@@ -262,8 +262,8 @@ def test_heights_store_gamma_and_run_point_reads_the_ramp(tmp_path, monkeypatch)
     heights.npz holds Γ of every stored frame; the summary holds the per-segment analysis."""
     import json
 
-    from analysis.quasi2d import runner
-    from analysis.quasi2d import study2 as S2
+    from analysis.cells.quasi2d import runner
+    from analysis.studies.dispersion2 import plan as S2
 
     rng = np.random.default_rng(5)
     Wc, spp, pps = 60.0, 4, 24

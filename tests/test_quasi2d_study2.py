@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from analysis.quasi2d import detector as D
-from analysis.quasi2d import reclassify as RC
-from analysis.quasi2d import study2 as S2
-from analysis.quasi2d.dispersion import StudyError
-from analysis.quasi2d.experiment import experimental_lambda
+from analysis.studies.dispersion2 import reclassify as RC
+from analysis.studies.dispersion2 import plan as S2
+from analysis.studies.dispersion1.plan import StudyError
+from analysis.cells.quasi2d.experiment import experimental_lambda
 
 
 def test_top_heights_per_slice():
@@ -115,7 +115,7 @@ def test_cost_estimate_and_table(tmp_path):
     (tmp_path / "failed" / "summary.json").write_text(json.dumps({"cost": {}}))
     assert S2.seconds_per_bead_step(tmp_path) == pytest.approx(2e-7)
     p = S2.plan(SECTION)[0]
-    from analysis.quasi2d.cell import timing
+    from analysis.cells.quasi2d.cell import timing
 
     tm = timing(p.scene())
     assert S2.estimate_seconds(p, 2e-7) == pytest.approx(tm.nbeads * tm.steps * 2e-7)
@@ -212,7 +212,7 @@ def test_surface_figure_is_readable(tmp_path):
 @pytest.mark.parametrize("status", ["ok", "failed"])
 def test_run_point_stores_heights_and_detector(tmp_path, monkeypatch, status):
     """run_point without LAMMPS: the first study's run replaced by a stub, the dump by frames."""
-    from analysis.quasi2d import runner
+    from analysis.cells.quasi2d import runner
 
     rng = np.random.default_rng(2)
     W, spp, K = 60.0, 4, 32
@@ -256,8 +256,8 @@ def _config_section():
 @pytest.mark.parametrize("knob,value,suffix", [("e", 0.8, "_e0.8"), ("e_wall", 0.9, "_e_wall0.9"),
                                                ("e", 1, "_e1")])
 def test_restitution_knob_changes_id_cell_and_predictions(knob, value, suffix):
-    from analysis.quasi2d import cell
-    from analysis.quasi2d.dispersion import PHYSICS
+    from analysis.cells.quasi2d import cell
+    from analysis.studies.dispersion1.plan import PHYSICS
 
     row = {"row": "robust", "omega": 1.2, "gamma": 3.0, "width": 40.0, "seeds": [1]}
     base = S2.plan({"rows": [row]})[0]
@@ -289,8 +289,8 @@ def test_restitution_knob_out_of_range_refused_by_name(knob, value):
 def test_rows_without_restitution_knobs_unchanged():
     """A row without e/e_wall plans exactly the point of the same row with the knobs set to the
     study's physics: same id (no _e suffix), parameters, scene and LAMMPS input."""
-    from analysis.quasi2d import cell
-    from analysis.quasi2d.dispersion import PHYSICS
+    from analysis.cells.quasi2d import cell
+    from analysis.studies.dispersion1.plan import PHYSICS
 
     sec = _config_section()
     phys = {**PHYSICS, **(sec.get("physics") or {})}
@@ -313,7 +313,7 @@ def test_committed_cells_keep_their_ids_and_parameters(study, folder):
     import yaml
     from pathlib import Path
 
-    from analysis.quasi2d import dispersion as DISP
+    from analysis.studies.dispersion1 import plan as DISP
 
     root = Path(__file__).resolve().parents[1]
     sec = yaml.safe_load((root / "config.yaml").read_text())[study]

@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis.quasi2d import experiment as xp
-from analysis.quasi2d import study2
-from analysis.quasi2d import verdicts2 as v2
-from analysis.quasi2d import verdicts2_report as rep
+from analysis.cells.quasi2d import experiment as xp
+from analysis.studies.dispersion2 import plan as study2
+from analysis.studies.dispersion2 import rules as v2
+from analysis.studies.dispersion2 import report as rep
 
 ROOT = Path(__file__).resolve().parents[1]
 

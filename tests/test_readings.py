@@ -9,8 +9,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis import readings as RD
-from analysis import readings_score as RS
+from analysis.studies.readings import plan as RD
+from analysis.studies.readings import rules as RS
 from analysis.beta import fit_beta
 from analysis.errors import SceneError
 from analysis.reference.engine import Column, integrate_stepped
@@ -298,7 +298,7 @@ def test_an_e_reading_is_judged_at_the_papers_points():
 
 
 def test_the_block_names_every_reading_and_the_check_finds_a_stale_page(tmp_path):
-    from analysis import readings_doc as DOC
+    from analysis.studies.readings import report as DOC
     from analysis.report import BEGIN, END
 
     good_rows, good_prof = _rows("default", _paper_regime, lambda lab: lab in ("(b)", "(c)"))

@@ -5,7 +5,7 @@ all on synthetic surfaces whose answers are known exactly."""
 import numpy as np
 import pytest
 
-from analysis.surface import (analyse_surface, band_pass, best_phase, classify_pattern,
+from analysis.cells.quasi2d.surface import (analyse_surface, band_pass, best_phase, classify_pattern,
                               classify_pattern_band, fill_empty, n_slices, saturation,
                               rest_amplitude,
                               slice_centres, slice_index, structure_factor, surface_heights,
@@ -256,7 +256,7 @@ def test_both_pattern_rules_on_synthetic_surfaces(case, rule1, rule2):
 
 def test_second_rule_on_the_stored_quantized_stroboscope(tmp_path):
     """The committed strobe.npz (0.01 d, int16, one phase) is what rule 2 reads."""
-    from analysis.quasi2d import dispersion as D
+    from analysis.studies.dispersion1 import plan as D
 
     spp = 4
     full = np.repeat(_saltating(_strobe((1, -1), K=60)), spp, axis=0)  # spp samples per period
@@ -302,7 +302,7 @@ def test_saturation_false_alarms_on_stationary_cells(monkeypatch):
     saltating beads, 100 periods, W = 190 d).  A 2-sigma test alone flagged 34 of them, with the
     tolerance none (the README quotes these counts; -s prints them).  A 4x growth is still caught
     (above)."""
-    from analysis import surface
+    from analysis.cells.quasi2d import surface
 
     xs = (np.arange(190) + 0.5)
 

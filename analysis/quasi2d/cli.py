@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import SceneError, SimulationError
-from .compare import compare
+from analysis.studies.dispersion1.compare import compare
 
 
 def _parser_class():
@@ -169,7 +169,7 @@ def _section(config: str) -> dict:
     """The quasi2d_dispersion section of a config, read strictly (analysis.yamlio); SceneError
     (a YamlError) or StudyError for a file that is not a mapping."""
     from ..yamlio import read_yaml_mapping
-    from .dispersion import StudyError
+    from analysis.studies.dispersion1.plan import StudyError
 
     data = read_yaml_mapping(config, "a mapping of config keys")
     section = data.get("quasi2d_dispersion")
@@ -183,8 +183,8 @@ def _dispersion_report(args, prog: str) -> int:
     written; then the tables and figures, then the README block."""
     import sys
 
-    from .dispersion import StudyError, plan
-    from .study_report import BLOCK_MARKERS, update_pages, write_all
+    from analysis.studies.dispersion1.plan import StudyError, plan
+    from analysis.studies.dispersion1.report import BLOCK_MARKERS, update_pages, write_all
 
     try:
         planned = None
@@ -239,7 +239,7 @@ def _page_text(page: str) -> str:
 def _plan(args, prog: str) -> int:
     import sys
 
-    from .dispersion import StudyError, plan
+    from analysis.studies.dispersion1.plan import StudyError, plan
 
     try:
         points = plan(_section(args.config))
@@ -258,7 +258,7 @@ def _resummarize(args, prog: str) -> int:
     import sys
 
     from ..io import read_bytes_bounded
-    from .dispersion import StudyError, points_by_id, resummarize
+    from analysis.studies.dispersion1.plan import StudyError, points_by_id, resummarize
 
     try:
         point = points_by_id(_section(args.config))[args.point]

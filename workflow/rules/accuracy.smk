@@ -15,7 +15,7 @@
 #   accuracy_summary   all scenes: the README table and one line per scene                  summary.md
 #   accuracy_cost      the target: all of the above (does no work itself)
 # The physics and the bookkeeping are in analysis/accuracy/.
-from analysis import accuracy as ACCURACY
+from analysis.studies import accuracy as ACCURACY
 
 ACC_CFG = ACCURACY.load_config(config.get("accuracy"))
 ACC_DIR = f"{RESULTS}/accuracy/{ACC_CFG.mode}"

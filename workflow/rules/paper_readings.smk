@@ -11,7 +11,7 @@
 #                          statements.csv, block.md (the generated block of docs/paper/readings.md)
 #   paper_readings         the target (does no work itself)
 # The page is refreshed (or checked, --check) from the tables by `python -m analysis.readings_doc`.
-from analysis import readings as PR
+from analysis.studies.readings import plan as PR
 
 PR_CFG = config.get("paper_readings")
 try:  # an unknown reading, a phase outside [0, 2 pi) or a fit range of < 3 beads stops here, named

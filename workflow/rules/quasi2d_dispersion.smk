@@ -11,7 +11,7 @@
 # the figures.  `quasi2d_dispersion_committed` rebuilds the same from the committed summaries
 # alone, without running anything.  Physics and bookkeeping: analysis/quasi2d/dispersion.py,
 # collect.py, dispersion_figures.py.
-from analysis.quasi2d import dispersion as DISP
+from analysis.studies.dispersion1 import plan as DISP
 
 DISP_CFG = config.get("quasi2d_dispersion") or {}
 DISP_DIR = f"{RESULTS}/{DISP_CFG.get('name', 'quasi2d_dispersion')}"

@@ -10,7 +10,7 @@
 # runs its cell (a failed cell is a summary with its reason).  Code: analysis/quasi2d/study2.py.
 import glob
 
-from analysis.quasi2d import study2 as STUDY2
+from analysis.studies.dispersion2 import plan as STUDY2
 
 DISP2_CFG = config.get("quasi2d_dispersion2") or {}
 DISP2_DIR = f"{RESULTS}/{DISP2_CFG.get('name', 'quasi2d_dispersion2')}"

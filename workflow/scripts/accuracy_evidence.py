@@ -1,5 +1,5 @@
 """Snakemake script of rule accuracy_evidence: the column-drop experiment for one scene."""
-from analysis import accuracy as A
+from analysis.studies import accuracy as A
 from analysis.campaign import redirect_output
 from analysis.io import write_json_atomic
 

@@ -1,7 +1,7 @@
 """Snakemake script of rule accuracy_ladder: the measurements of one (scene, method) ladder."""
 import sys
 
-from analysis import accuracy as A
+from analysis.studies import accuracy as A
 from analysis.campaign import redirect_output
 from analysis.io import write_json_atomic
 

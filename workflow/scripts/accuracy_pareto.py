@@ -3,7 +3,7 @@ import sys
 
 import pandas as pd
 
-from analysis import accuracy as A
+from analysis.studies import accuracy as A
 from analysis.campaign import redirect_output
 
 sm = snakemake  # noqa: F821 -- injected by Snakemake

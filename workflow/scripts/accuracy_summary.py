@@ -1,7 +1,7 @@
 """Snakemake script of rule accuracy_summary: summary.md (the README table, one line per scene)."""
 import pandas as pd
 
-from analysis import accuracy as A
+from analysis.studies import accuracy as A
 from analysis.campaign import redirect_output
 from analysis.io import write_text_atomic
 

@@ -1,7 +1,7 @@
 """Snakemake script of rule accuracy_table: accuracy.csv and profiles.csv over all scenes."""
 import sys
 
-from analysis import accuracy as A
+from analysis.studies import accuracy as A
 from analysis.campaign import redirect_output
 from analysis.io import write_csv_atomic
 

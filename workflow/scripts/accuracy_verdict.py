@@ -1,7 +1,7 @@
 """Snakemake script of rule accuracy_verdict: the verdict of one scene (markdown)."""
 import pandas as pd
 
-from analysis import accuracy as A
+from analysis.studies import accuracy as A
 from analysis.campaign import redirect_output
 from analysis.io import write_text_atomic
 

@@ -1,7 +1,7 @@
 """Snakemake script of rule paper_readings_batch: one batch of the readings study's runs, in one process."""
 import sys
 
-from analysis import readings as PR
+from analysis.studies.readings import plan as PR
 from analysis.campaign import redirect_output
 from analysis.io import write_csv_atomic
 

@@ -3,9 +3,9 @@ import sys
 
 import pandas as pd
 
-from analysis import readings as PR
-from analysis import readings_doc as DOC
-from analysis import readings_score as RS
+from analysis.studies.readings import plan as PR
+from analysis.studies.readings import report as DOC
+from analysis.studies.readings import rules as RS
 from analysis.campaign import redirect_output
 from analysis.io import write_csv_atomic, write_text_atomic
 from analysis.map_tables import read_table

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from analysis.campaign import redirect_output
 from analysis.io import write_json_atomic
-from analysis.quasi2d import dispersion as DISP
+from analysis.studies.dispersion1 import plan as DISP
 
 sm = snakemake  # noqa: F821 -- injected by Snakemake
 
@@ -23,7 +23,7 @@ with redirect_output(sm.log[0]):
             s = DISP.run_point(p, out, sm.params.cell, predictions=pred, progress=True)
             print(f"point {p.id}: {s['status']} {s.get('reason') or ''}")
     else:
-        from analysis.quasi2d.study_report import write_all
+        from analysis.studies.dispersion1.report import write_all
 
         write_all([Path(f).parent for f in sm.input.summaries], Path(sm.output.csv).parent,
                   planned=DISP.plan(dict(sm.config.get("quasi2d_dispersion") or {})))

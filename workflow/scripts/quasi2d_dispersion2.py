@@ -8,8 +8,8 @@ from pathlib import Path
 
 from analysis.campaign import redirect_output
 from analysis.io import write_json_atomic
-from analysis.quasi2d import dispersion as DISP
-from analysis.quasi2d import study2 as STUDY2
+from analysis.studies.dispersion1 import plan as DISP
+from analysis.studies.dispersion2 import plan as STUDY2
 
 sm = snakemake  # noqa: F821 -- injected by Snakemake
 
@@ -27,7 +27,7 @@ def run_cell():
 
 
 def report():
-    from analysis.quasi2d import verdicts2_report as REPORT
+    from analysis.studies.dispersion2 import report as REPORT
 
     pts = REPORT.write_report(Path(sm.output.md).parent, sm.params.points, sm.input.reclassify,
                               sm.params.first)

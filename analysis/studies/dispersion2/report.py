@@ -1,0 +1,575 @@
+r"""The second quasi-2D study's dispersion section, generated from the committed cells by the
+rules of :mod:`analysis.quasi2d.verdicts2` (nothing runs):
+
+* ``verdicts.md``: the dispersion table (one line per point, seeds pooled: λ ± error, the
+  experimental relation at both depths, every 2πd/β prediction, the verdicts) and the verdicts
+  V4-V9 in words;
+* ``dispersion.csv``: one row per cell (both studies);
+* ``lambda_over_H.png``, ``lambda_vs_N.png``, ``onsets.png``: the figures.
+
+    python -m analysis.quasi2d.verdicts2_report --out studies/quasi2d_dispersion2/report
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+
+from analysis.io import save_figure, write_csv_atomic, write_text_atomic
+from analysis.studies.dispersion2 import rules as v2
+from analysis.studies.dispersion1.figures import PRED_COLOURS, PRED_MARKERS, PRED_LABELS
+from analysis.cells.quasi2d.experiment import drive_frequency
+from analysis.plots.quasi2d import _plt, log_ticks
+
+DEPTH_WORDS = {"Nd": "H = N d", "packed": "H = packed depth"}
+BETA_WORDS = {"lammps_1d": "1D LAMMPS", "ref_tc": "1D reference (TC)", "layers": "the cell's layers"}
+
+
+def _pm(v, e, fmt=".3g") -> str:
+    if v is None:
+        return "–"
+    return f"{v:{fmt}} ± {e:.2g}" if e is not None else f"{v:{fmt}}"
+
+
+def _yes(a) -> str:
+    return "–" if a is None else ("agrees" if a else "differs")
+
+
+def short_reason(r: str, n: int = 140) -> str:
+    """A failure's reason cut to its first clause (the summary keeps it whole)."""
+    r = r.split(" (log: ", 1)[0]
+    return r if len(r) <= n else r[: n - 1] + "…"
+
+
+def _ratio(g, key) -> str:
+    lp = g.get(key)
+    if g["lambda_"] is None or lp is None:
+        return "–"
+    return f"{lp / g['lambda_']:.2g}×"
+
+
+def points_table(points: list[dict]) -> str:
+    head = ["study", "point", "N", "ω", "Γ", "W (d)", "seeds (rows)", "λ (d)", "modes",
+            "λ_exp, H = N d", "V3", "λ_exp, packed (H)", "V3", "1D LAMMPS", "1D ref. TC",
+            "layers"]
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for g in points:
+        name = g["ids"][0].rsplit("_s", 1)[0] if "_s" in g["ids"][0] else g["ids"][0]
+        knobs = f" ({g['changed']})" if g["changed"] else ""
+        lam = _pm(g["lambda_"], g["err"]) + (" (one phase)" if g["lambda_"] and g["one_phase"] else "")
+        cells = [str(g["study"]), f"`{name}`{knobs}", f"{g['N']}", f"{g['omega']:g}",
+                 f"{g['gamma']:g}", f"{g['width']:g}", f"{g['seeds']} ({g['seeds_row']})", lam,
+                 ",".join(str(m) for m in g["modes"]) or "–",
+                 _pm(g["exp_Nd"], g["exp_Nd_err"]), _yes(g["agree_exp_Nd"]),
+                 (_pm(g["exp_packed"], g["exp_packed_err"]) + f" ({g['H_packed']:.3g})"
+                  if g["exp_packed"] else "–"), _yes(g["agree_exp_packed"])]
+        cells += [_ratio(g, k) for k in ("lammps_1d", "ref_tc", "layers")]
+        if not g["seeds_ok"]:
+            cells[7] = "failed: " + "; ".join(short_reason(r.split(": ", 1)[1]) for r in g["reasons"])
+        elif g["lambda_"] is None:
+            cells[7] = "no row: " + ", ".join(sorted({str(x) for x in g["verdicts"]}))
+        out.append("| " + " | ".join(cells) + " |")
+    return "\n".join(out) + "\n"
+
+
+def _readings(fn, points, per: str, lines: list[str], extra: tuple = ()):
+    """(result, tag) of the rule's reading of ``fn`` (V5 or V6) and, when they pick other
+    cells, of the post hoc ones: the widest cell *with* a row, and the ``extra`` readings
+    ((keyword arguments, words) pairs); else a line saying they pick the same cells."""
+    first = fn(points)
+    yield first, ""
+    for kw, words in (({"need_row": True}, f"the widest cell *with* a row {per}"),) + extra:
+        other = fn(points, **kw)
+        if other["cells"] == first["cells"]:
+            lines.append(f"  Another reading (post hoc: {words}) picks the same cells.")
+        else:
+            yield other, f" Another reading (post hoc): {words}."
+
+
+def verdict_lines(cells, points) -> list[str]:
+    rows = [c for c in cells if v2.is_row(c)]
+    n1 = sum(c["study"] == 1 for c in rows)
+    und = [c["id"] for c in cells if v2.undetermined(c)]
+    lines = [f"- **Rows (V2): {len(rows)} cells with an f/2 verdict at mode ≥ {v2.MIN_MODE}** "
+             f"({n1} of the first study, reclassified; {len(rows) - n1} new), in "
+             f"{sum(g['lambda_'] is not None for g in points)} points with seeds pooled."
+             + (f" Left out (post hoc), f/2 at mode ≥ {v2.MIN_MODE} with an undetermined λ "
+                f"(σ ≥ {v2.PHASE_REL_ERR:g} λ): " + ", ".join(f"`{i}`" for i in und) + "."
+                if und else "")]
+    nr = sorted({round(c["n_rest"], 3) for c in cells if c.get("n_rest_from") == "measured"})
+    if nr:
+        lines.append(f"- **Rest packing (V3):** n_rest = {min(nr):.3g}–{max(nr):.3g} beads per d² "
+                     "in the new cells, so the packed depth is "
+                     f"{1 / max(nr):.2f}–{1 / min(nr):.2f} N d.")
+    fo = v2.follows(points)
+    seen = f"{fo['seen'][0]} of these {fo['seen'][1]} points rest only on cells seen before the rules"
+    for w in v2.DEPTHS:
+        r = fo[w]
+        lines.append(f"- **V4, {DEPTH_WORDS[w]}: {r['verdict']}.** The experimental relation "
+                     f"agrees at {r['agree']} of {r['of']} points ({fo['robust']} of them "
+                     f"robustness repeats or changed knobs; {seen}).")
+    beta = "; ".join(f"{BETA_WORDS[k]} at {a} of {n}" for k, (a, n) in fo["beta"].items())
+    lines.append(f"- **V4, 2πd/β:** {fo['beta_verdict']} ({beta}).")
+    for ex, tag in _readings(v2.exponent, points, "of each ω", lines):
+        mix = (" Cells of both studies (dt = t_c/50 and t_c/15, top-bead and half-density "
+               "surfaces) are mixed." if len(ex["studies"]) > 1 else "")
+        for w in v2.DEPTHS:
+            r = ex[w]
+            head = f"- **V5, the exponent, {DEPTH_WORDS[w]}: {r['verdict']}.**{tag}"
+            if "p" in r:
+                lines.append(f"{head} p = {r['p']:.3g} ± {r['p_err']:.2g} against 1.32 ± 0.03 "
+                             f"({r['points']} frequencies, ω = {', '.join(f'{o:g}' for o in ex['omegas'])}; "
+                             f"χ²/dof = {r['chi2_dof']:.2g}; {r['left_out']} left out with λ ≤ H; "
+                             f"{ex['seen'][0]} of {ex['seen'][1]} points seen before the rules). "
+                             f"With the error scaled by √(χ²/dof) (post hoc): ± "
+                             f"{r['p_err_scaled']:.2g}, {r['verdict_scaled']}. The pure power law "
+                             f"λ ∝ f^−p′ gives p′ = {r['pure_p']:.3g} ± {r['pure_p_err']:.2g}.{mix}")
+            else:
+                lines.append(f"{head} (ω with a cell: {', '.join(f'{o:g}' for o in ex['omegas'])}.)")
+    for sa, tag in _readings(v2.saturation, points, "per N", lines,
+                             (({"need_row": True, "with_2w": True},
+                               "the widest cell with a row per N, the 2W cells included"),)):
+        ns = ", ".join(f"N = {n}: {_pm(l, e)} (study {st})"
+                       for n, l, e, st in zip(sa["N"], sa["lambda"], sa["err"], sa["studies"]))
+        for w in v2.DEPTHS:
+            extra = (f" r = λ({sa['N2']})/λ({sa['N1']}) = {sa['r']:.3g} ± {sa['r_err']:.2g}; "
+                     f"experiment {sa.get(f'r_exp_{w}', math.nan):.3g}; {sa['seen'][0]} of these 2 "
+                     "points seen before the rules." if "r" in sa else "")
+            lines.append(f"- **V6, λ(N) saturation, {DEPTH_WORDS[w]}: {sa['verdict'][w]}.**{tag}{extra}")
+        lines.append(f"  λ at ω = 1, Γ = 3 ({ns or 'no N with a row'}).")
+    for r in v2.undulation(points):
+        det = (f" λ = {_pm(r.get('lambda_W'), None)} at W = {r.get('W', 0):g} and "
+               f"{_pm(r.get('lambda_2W'), None)} at 2W; largest S(q) at modes "
+               f"{r.get('modes_W')} and {r.get('modes_2W')}." if "W" in r else "")
+        lines.append(f"- **V7, N = {r['N']}: {r['verdict']}.**{det}")
+    f4 = v2.f4_onset(points, cells)
+    lo, hi = f4["range"]
+    for om in (1.0, 1.2):
+        r = f4[om]
+        seq = ", ".join(f"Γ = {g:g}: {vv}" for g, vv in zip(r["gammas"], r["verdicts"])) or "no cell yet"
+        conv = ""
+        if r.get("convergence"):
+            conv = f" kn = 10⁵ against 3 × 10⁵ at Γ = 6: {r['convergence'][0]} / {r['convergence'][1]}."
+        reasons = (" Failed: " + "; ".join(short_reason(x) for x in r["reasons"]) + ".") if r["reasons"] else ""
+        lines.append(f"- **V8, the f/4 onset at ω = {om:g}: {r['verdict']}** (range "
+                     f"{lo:g}–{hi:g}; {seq}).{conv}{reasons}")
+    sc = v2.scaling(points)
+    if "verdict" in sc:
+        lines.append(f"- **V9, scaling: {sc['verdict']}.**")
+    for w in v2.DEPTHS:
+        if w not in sc:
+            continue
+        r = sc[w]
+        parts = "; ".join(f"{k}: χ²/dof = {c:.3g}" for k, (c, d) in r["lines"].items())
+        txt = (f"- **V9, scaling, {DEPTH_WORDS[w]} ({sc['points']} points, {sc['seen'][0]} seen "
+               f"before the rules):** straight lines: {parts}. "
+               f"Smallest: {r['best_line']}{r['decides']}.")
+        if not r["line_fits"]:
+            pw = "; ".join(f"{k}: χ²/dof = {c:.3g}" for k, (c, d) in r["powers"].items())
+            txt += (f" No straight line fits. Power laws: {pw}; best {r['best_power']}"
+                    f"{r['power_decides']}" + ("." if r["power_fits"] else
+                    "; no power law fits either, so the standard errors √(2/dof) understate how "
+                    "uncertain the ranking is."))
+        lines.append(txt)
+    for c in cells:
+        if c.get("row") != "hysteresis":
+            continue
+        if c.get("status") != "ok" or not isinstance(c.get("hysteresis"), dict) \
+                or "onset_up" not in c["hysteresis"]:
+            why = c.get("reason") or (c.get("hysteresis") or {}).get("reason") or "no analysis"
+            lines.append(f"- **Hysteresis (`{c['id']}`): not analysable**: {short_reason(why, 300)}")
+            continue
+        from analysis.studies.dispersion2.hysteresis import summary_lines
+
+        h = summary_lines(c["hysteresis"])
+        segs = "; ".join(x.strip() for x in h[1:])
+        lines.append(f"- **Hysteresis of the f/2 onset (`{c['id']}`, rules of "
+                     f"docs/quasi2d/hysteresis.md): {h[0]}.** Experiment: about 2.6 up, 2.2 down. "
+                     f"Segments: {segs}.")
+    grow = [(c["id"], c["growth"]) for c in cells if c.get("growth")]
+    if grow:
+        lines.append("- **Stationarity (a diagnostic added after cells were seen; no verdict "
+                     "rests on it):** A₂ power at the ripple's mode, last third of the run over "
+                     "its first third: " + ", ".join(f"`{i}` {r:.2g}" for i, r in grow) + ".")
+    failed = [c for c in cells if c.get("status") not in ("ok", None)]
+    for c in failed:
+        lines.append(f"- **{c['status']}: `{c['id']}`**: {short_reason(c['reason'], 400)}")
+    return lines
+
+
+HEADLINE = ("<!-- quasi2d2-headline: generated by `python -m analysis.quasi2d.verdicts2_report "
+            "--readme README.md`; do not edit by hand -->", "<!-- end of quasi2d2-headline -->")
+
+
+V4_WORDS = {"holds": "the cells follow it (V4)",
+            "partly": "the rule V4 finds them following it only in part",
+            "fails for experiment": "the cells do not follow it by the rule V4",
+            "inconclusive: no point": "nothing is decided"}
+
+
+def _span(vals, fmt=".2g") -> str:
+    vals = sorted(vals)
+    return f"{vals[0]:{fmt}}" if len(vals) == 1 or f"{vals[0]:{fmt}}" == f"{vals[-1]:{fmt}}" else \
+        f"{vals[0]:{fmt}}–{vals[-1]:{fmt}}"
+
+
+def headline(cells, points) -> str:
+    """The README's lines on the second study: its rows, V4, V6 and V8, from the rules' code."""
+    rows = [c for c in cells if v2.is_row(c)]
+    pts = [g for g in points if g["lambda_"] is not None]
+    if not pts:
+        return "- The second study has no cell with a ripple yet.\n"
+    res = [c["err"] / c["lambda_"] * 100 for c in rows]
+    ratio = [g["lambda_"] / g["exp_Nd"] for g in pts]
+    fo, sa, f4 = v2.follows(points), v2.saturation(points), v2.f4_onset(points, cells)
+    n_new = sum(c["study"] == 2 for c in rows)
+    beta = []
+    for k in v2.BETA_KEYS:
+        r = [g[k] / g["lambda_"] for g in pts if g[k]]
+        if r:
+            beta.append(f"{BETA_WORDS[k]} {_span(r)}×")
+    after = sum(not c.get("seen_before") for c in rows)
+    out = [f"- Second study: {len(rows)} cells with an f/2 ripple at mode ≥ {v2.MIN_MODE} "
+           f"({len(rows) - n_new} of the first study re-read, {n_new} new), λ resolved to "
+           f"{_span(res)} %, in {len(pts)} points. The detector was fixed before any new cell ran; "
+           f"the verdict rules were written after {len(rows) - after} of these cells had been seen, "
+           f"so only {after} of them {'was' if after == 1 else 'were'} judged blind.",
+           f"- Against experiment at H = N d: λ is {_span(ratio)} × the experimental relation, "
+           f"which agrees (2σ) at {fo['Nd']['agree']} of {fo['Nd']['of']} points, so "
+           f"{V4_WORDS[fo['Nd']['verdict']]} (the packed depth: {fo['packed']['agree']} of "
+           f"{fo['packed']['of']}).",
+           f"- Against 2πd/β: {fo['beta_verdict']} (at the same points: {'; '.join(beta)} the "
+           "measured λ).",
+           f"- λ(N) saturation at ω = 1, Γ = 3: {sa['verdict']['Nd']}; the f/4 onset: "
+           f"{f4[1.0]['verdict']} at ω = 1, {f4[1.2]['verdict']} at ω = 1.2."]
+    return "\n".join(out) + "\n"
+
+
+def update_readme(path, cells, points, check: bool = False) -> bool:
+    """Splice the headline between its markers in ``path``; True when the text differs."""
+    from analysis.report import update_blocks
+
+    return bool(update_blocks([path], {"quasi2d2-headline": (*HEADLINE, headline(cells, points))},
+                              check=check))
+
+
+def cost_markdown(new_points, config: str | Path | None) -> str:
+    """The new cells with their detector verdicts and measured against estimated CPU time
+    (:func:`analysis.quasi2d.study2.collect_table`), and the study's total."""
+    from analysis.studies.dispersion2 import plan as study2
+
+    section = study2._section(str(config)) if config and Path(config).is_file() else None
+    rows = study2.collect_rows(new_points, section)
+    cpu = [r["cpu_seconds"] for r in rows if r.get("cpu_seconds")]
+    est = [(r["cpu_seconds"], r["estimated_seconds"]) for r in rows
+           if r.get("cpu_seconds") and r.get("estimated_seconds")]
+    wall = [r.get("total_wall_seconds") or r.get("wall_seconds") or 0.0 for r in rows]
+    line = (f"**Cost.** {len(rows)} new cells, {sum(cpu) / 3600:.2f} CPU hours measured "
+            f"({len(cpu)} cells with a CPU count) and {sum(wall) / 3600:.2f} hours of wall time")
+    if est:
+        line += (f"; measured / estimated CPU: median {np.median([a / b for a, b in est]):.2f} "
+                 f"(range {min(a / b for a, b in est):.2f}–{max(a / b for a, b in est):.2f})")
+    return line + ".\n\n" + study2.collect_table(rows)
+
+
+def report_markdown(cells, points, cost: str = "") -> str:
+    return ("\n".join(verdict_lines(cells, points)) + "\n\n" + points_table(points)
+            + ("\n" + cost if cost else ""))
+
+
+# --------------------------------------------------------------------------- figures
+
+
+def fig_lambda_over_H(points: list[dict]):
+    """λ/H against f√(H/g), one panel per depth: the experimental relation with its exponent's
+    ±0.03 band, every point with a row, and every 2πd/β of those points, all with 1σ bars."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.8), sharey=True)
+    rows = [g for g in points if g["lambda_"] is not None]
+    xs = [drive_frequency(g["omega"]) * math.sqrt(g[f"H_{w}"]) for g in rows for w in v2.DEPTHS
+          if g[f"H_{w}"]] or [0.3, 1.0]
+    lo, hi = min(xs) / 1.4, max(xs) * 1.4
+    ys = [1.0]
+    for ax, w in zip(axes, v2.DEPTHS):
+        x = np.geomspace(lo, hi, 100)
+        ys += list(1 + 1.1 * x ** -1.32)
+        for p, ls in ((1.32, "-"), (1.29, ":"), (1.35, ":")):
+            ax.plot(x, 1 + 1.1 * x ** -p, "k", ls=ls, lw=1.2 if ls == "-" else 0.8,
+                    label=("experiment, λ/H = 1 + 1.1 (f√(H/g))^−1.32" if ls == "-" else
+                           ("exponent ± 0.03" if p == 1.29 else None)))
+        for key in ("lammps_1d", "ref_tc", "layers"):
+            pts = [(drive_frequency(g["omega"]) * math.sqrt(g[f"H_{w}"]), g[key] / g[f"H_{w}"],
+                    (g[f"{key}_err"] or 0) / g[f"H_{w}"]) for g in rows if g[key] and g[f"H_{w}"]]
+            if pts:
+                px, py, pe = zip(*pts)
+                ys += [a + b for a, b in zip(py, pe)]
+                ax.errorbar(px, py, yerr=pe, fmt=PRED_MARKERS[key], mfc="none", ms=5, capsize=2,
+                            color=PRED_COLOURS[key], elinewidth=0.8, label=PRED_LABELS[key])
+        for study, mk, col in ((1, "o", "0.45"), (2, "o", "C0")):
+            s = [g for g in rows if g["study"] == study and g[f"H_{w}"]]
+            if s:
+                ax.errorbar([drive_frequency(g["omega"]) * math.sqrt(g[f"H_{w}"]) for g in s],
+                            [g["lambda_"] / g[f"H_{w}"] for g in s],
+                            yerr=[g["err"] / g[f"H_{w}"] for g in s], fmt=mk, color=col, ms=6,
+                            capsize=3, zorder=5,
+                            label=("first study's cells, reclassified (top bead)" if study == 1
+                                   else "new cells (half-density surface)"))
+        ys += [g["lambda_"] / g[f"H_{w}"] for g in rows if g[f"H_{w}"]]
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlim(lo, hi)
+        log_ticks(ax.xaxis, lo, hi)
+        ax.set_xlabel(f"f√(H/g), {DEPTH_WORDS[w]}")
+        ax.set_title(f"λ/H against the reduced frequency, {DEPTH_WORDS[w]}", fontsize=9)
+    ylo, yhi = min(y for y in ys if y > 0) / 1.3, max(ys) * 1.3
+    axes[0].set_ylim(ylo, yhi)
+    log_ticks(axes[0].yaxis, ylo, yhi)
+    axes[0].set_ylabel("λ / H")
+    axes[1].legend(fontsize=6.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+def fig_lambda_vs_N(points: list[dict]):
+    """λ against N at ω = 1, Γ = 3 (all widths), with the experimental λ at both depths."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7.5, 4.6))
+    pts = [g for g in points if g["omega"] == 1.0 and g["gamma"] == 3.0 and v2._default_knobs(g)]
+    N = np.linspace(3, 32, 100)
+    ax.plot(N, [v2.experimental(1.0, n)[0] for n in N], "k-", lw=1.2, label="experiment, H = N d")
+    nr = [g["n_rest"] for g in pts if g.get("n_rest")]
+    if nr:
+        n0 = float(np.median(nr))
+        ax.plot(N, [v2.experimental(1.0, n / n0)[0] for n in N], "k--", lw=1.0,
+                label=f"experiment, packed depth (n_rest = {n0:.3g} per d²)")
+    for study, col in ((1, "0.45"), (2, "C0")):
+        for robust, mk in ((False, "o"), (True, "s")):
+            s = [g for g in pts if g["study"] == study and (g["row"] == "robust") == robust
+                 and g["lambda_"] is not None]
+            if s:
+                ax.errorbar([g["N"] + (0.25 if robust else 0) for g in s], [g["lambda_"] for g in s],
+                            yerr=[g["err"] for g in s], fmt=mk, color=col, capsize=3, ms=6,
+                            label=("first study" if study == 1 else "new cells")
+                            + (", robustness widths (2W)" if robust else ""))
+    none = {(g["N"], g["width"]): g for g in pts if g["lambda_"] is None}.values()
+    for g in none:
+        ax.annotate(f"N = {g['N']}, W = {g['width']:g}: no row", (g["N"], 5), fontsize=7,
+                    rotation=90, va="bottom", color="C3")
+    ax.set_xlabel("N (layers)")
+    ax.set_ylabel("λ (d)")
+    ax.set_title("λ against the depth at ω = 1, Γ = 3 (1σ error bars)", fontsize=9)
+    ax.legend(fontsize=7, frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+VERDICT_STYLE = {"f/2": ("s", "C0"), "f/4": ("D", "C3"), "f": ("^", "C2"),
+                 "incoherent": ("x", "k"), "none": ("o", "0.6")}
+
+
+def fig_onsets(cells: list[dict]):
+    """Every new cell's verdict in the (Γ, ω) plane, with the experimental onsets."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7.5, 3.8))
+    new = [c for c in cells if c.get("study") == 2 and c.get("N") == 10]
+    seen = set()
+    for c in new:
+        vv = c.get("verdict") if c.get("status") == "ok" else "failed"
+        mk, col = VERDICT_STYLE.get(vv, ("X", "m"))
+        off = {1e4: 0.0, 1e5: 0.012, 3e5: 0.024}.get(c.get("kn"), 0.0)
+        ax.plot(c["gamma"], c["omega"] + off, mk, color=col, ms=7, mfc="none" if vv == "none" else col,
+                label=None if vv in seen else vv)
+        seen.add(vv)
+    ax.axvspan(2.4, 2.5, color="C0", alpha=0.15, label="experiment: f/2 onset")
+    ax.axvspan(5.7, 6.0, color="C3", alpha=0.15, label="experiment: f/4 onset")
+    ax.set_xlabel("Γ")
+    ax.set_ylabel("ω (kn = 10⁵ and 3 × 10⁵ drawn slightly higher)")
+    ax.set_title("Detector verdicts of the new cells, N = 10", fontsize=9)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+def _cell_spectra(point_dir: Path, phase) -> dict:
+    """The detector's spectra (P and its continuum C per component) of one new cell at the
+    phase of its verdict, recomputed from heights.npz (the summary keeps no spectra)."""
+    from analysis.quasi2d import detector as det
+    from analysis.cells.quasi2d.surface import fill_empty
+
+    h, width, phases = v2.half_density(point_dir / "heights.npz", phase)
+    if not np.all(np.isfinite(h)):
+        h, _ = fill_empty(h)
+    return det.detect(np.array(h), width, n_tests=phases)["spectra"]
+
+
+def fig_spectra(cells: list[dict], new_points: str | Path):
+    """One panel per new cell: the A₂ spectrum and its fitted continuum (the detector's test),
+    S(q) of the frames, the mode of the verdict and W/λ_exp (H = N d)."""
+    plt = _plt()
+    new = [c for c in cells if c.get("study") == 2 and c.get("status") == "ok"
+           and c.get("row") != "hysteresis" and c.get("phase") is not None]
+    if not new:
+        fig, ax = plt.subplots(figsize=(4, 2))
+        ax.text(0.5, 0.5, "no new cell yet", ha="center", va="center")
+        ax.set_axis_off()
+        return fig
+    cols = 4
+    rows = math.ceil(len(new) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.3 * cols, 2.6 * rows), squeeze=False)
+    for ax, c in zip(axes.flat, new):
+        try:
+            sp = _cell_spectra(Path(new_points) / c["id"], c["phase"])
+        except (OSError, ValueError, KeyError) as exc:
+            ax.text(0.5, 0.5, f"{c['id']}\nno spectra: {type(exc).__name__}", ha="center",
+                    va="center", fontsize=7, transform=ax.transAxes)
+            continue
+        n = np.arange(1, len(sp["f2"]["P"]) + 1)
+        ax.plot(n, sp["S"]["P"], color="0.7", lw=0.8, label="S(q) of the frames")
+        ax.plot(n, sp["f2"]["P"], color="C0", lw=1.0, label="A₂ (f/2 field)")
+        ax.plot(n, sp["f2"]["C"], color="C0", ls="--", lw=0.8, label="A₂ continuum")
+        ax.plot(n, sp["f4"]["P"], color="C3", lw=0.7, alpha=0.7, label="A₄ (f/4 field)")
+        ax.axvline(c["width"] / v2.experimental(c["omega"], c["N"])[0], color="k", lw=0.8,
+                   ls=":", label="W/λ_exp")
+        if c.get("mode") and c.get("verdict") in ("f/2", "f/4"):
+            ax.axvline(c["mode"], color="r", lw=0.8, alpha=0.6, label="mode of the verdict")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_title(f"{c['id']}\n{c.get('verdict')}"
+                     + (f", λ = {c['lambda_']:.3g} ± {c['err']:.2g} d" if c.get("lambda_") else ""),
+                     fontsize=7)
+        ax.tick_params(labelsize=6)
+    for ax in list(axes.flat)[len(new):]:
+        ax.set_axis_off()
+    axes.flat[0].legend(fontsize=5.5, loc="lower left", frameon=False)
+    fig.supxlabel("mode n (λ = W/n)", fontsize=8)
+    fig.supylabel("power (d²)", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def fig_hysteresis(cells: list[dict]):
+    """The ramp cell(s): the f/2 field's power against Γ going up and going down, each segment's
+    verdict (filled: f/2), the onsets by the rules and the experimental ones."""
+    plt = _plt()
+    ramps = [c for c in cells if c.get("row") == "hysteresis" and c.get("status") == "ok"
+             and isinstance(c.get("hysteresis"), dict) and c["hysteresis"].get("segments")]
+    fig, ax = plt.subplots(figsize=(7.2, 4.2))
+    if not ramps:
+        ax.text(0.5, 0.5, "no ramp cell yet", ha="center", va="center", transform=ax.transAxes)
+        ax.set_axis_off()
+        return fig
+    h = ramps[0]["hysteresis"]
+    for d, col, mk, words in (("up", "C0", ">", "Γ going up"), ("down", "C3", "<", "Γ going down")):
+        seg = [x for x in h["segments"] if x["direction"] == d and x.get("f2_power") is not None]
+        if d == "down":  # the top segment belongs to both branches
+            seg = [x for x in h["segments"] if x["direction"] == "up"][-1:] + seg
+        g = [x["gamma"] for x in seg]
+        pw = [x["f2_power"] for x in seg]
+        ax.plot(g, pw, "-", color=col, lw=1, label=words)
+        for x in seg:
+            f2 = x.get("verdict") == "f/2"
+            ax.plot(x["gamma"], x["f2_power"], mk, color=col, ms=7, mfc=col if f2 else "white")
+    for v, ls, words in ((h.get("onset_up"), "-", "onset going up (rules)"),
+                         (h.get("onset_down"), "--", "onset going down (rules)")):
+        if v is not None:
+            ax.axvline(v, color="0.3", ls=ls, lw=0.9, label=f"{words}: Γ = {v:g}")
+    ax.axvspan(2.55, 2.65, color="C0", alpha=0.12, label="experiment: onset up ≈ 2.6")
+    ax.axvspan(2.15, 2.25, color="C3", alpha=0.12, label="experiment: waves persist down to ≈ 2.2")
+    ax.plot([], [], "o", color="0.4", label="filled: the segment's verdict is f/2")
+    ax.set_yscale("log")
+    ax.set_xlabel(f"Γ (stepped every {ramps[0].get('periods_per_step') or '?'} periods)")
+    ax.set_ylabel("A₂ power, summed over the band (d²)")
+    ax.set_title(f"Hysteresis ramp {ramps[0]['id']}: {h.get('hysteresis')}", fontsize=9)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+def cells_frame(cells: list[dict]):
+    import pandas as pd
+
+    keep = ("id", "study", "row", "status", "reason", "N", "omega", "gamma", "width", "seed", "kn",
+            "dt_fraction", "mu", "changed", "surface", "verdict", "mode", "lambda_", "fisher",
+            "s_phi", "phases_used", "err", "n_rest", "n_rest_from", "cell_scale", "max_S_mode", "growth",
+            "cpu_seconds", "wall_seconds")
+    return pd.DataFrame([{k: c.get(k) for k in keep} for c in cells]).rename(
+        columns={"lambda_": "lambda"})
+
+
+def write_report(out: str | Path, new_points, reclassify_json, first_points, readme=None,
+                 check: bool = False, config: str | Path | None = "config.yaml") -> list[dict]:
+    """Write the report into ``out``; with ``readme``, also its headline block (``check``: only
+    compare it, and write nothing at all; the points' ``readme_differs`` says the answer)."""
+    out = Path(out)
+    cells = v2.load_cells(new_points, reclassify_json, first_points)
+    points = v2.pool(cells)
+    if readme:
+        differs = update_readme(readme, cells, points, check=check)
+        for g in points:
+            g["readme_differs"] = differs
+        if check:
+            return points
+    write_text_atomic(out / "verdicts.md", report_markdown(cells, points,
+                                                          cost_markdown(new_points, config)))
+    write_csv_atomic(out / "dispersion.csv", cells_frame(cells),
+                     comment="one row per cell of both quasi-2D studies; rules V1-V10 of "
+                             "docs/quasi2d/second_study.md (analysis/quasi2d/verdicts2.py)")
+    save_figure(out / "lambda_over_H.png", fig_lambda_over_H(points))
+    save_figure(out / "lambda_vs_N.png", fig_lambda_vs_N(points))
+    save_figure(out / "onsets.png", fig_onsets(cells))
+    save_figure(out / "spectra.png", fig_spectra(cells, new_points), dpi=100)
+    save_figure(out / "hysteresis.png", fig_hysteresis(cells))
+    return points
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command line (also rendered on docs/cli.md)."""
+    ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m analysis.quasi2d.verdicts2_report",
+                                 description=__doc__.splitlines()[0])
+    ap.add_argument("--points", default="studies/quasi2d_dispersion2/points",
+                    help="the new cells' folders (summary.json, heights.npz)")
+    ap.add_argument("--reclassify", default="studies/quasi2d_dispersion2/reclassify/reclassify.json",
+                    help="the first study's cells reclassified by the detector")
+    ap.add_argument("--first", default="studies/quasi2d_dispersion/points",
+                    help="the first study's cells (their predictions)")
+    ap.add_argument("--out", default="studies/quasi2d_dispersion2/report",
+                    help="where verdicts.md, dispersion.csv and the figures go")
+    ap.add_argument("--config", default="config.yaml",
+                    help="the config whose section quasi2d_dispersion2 gives the cost estimates")
+    ap.add_argument("--readme", help="also write the headline block into this file (README.md)")
+    ap.add_argument("--check", action="store_true",
+                    help="with --readme: write nothing, exit 1 when the block differs")
+    return ap
+
+
+def main(argv=None) -> int:
+    ap = build_parser()
+    a = ap.parse_args(argv)
+    if a.check and not a.readme:
+        ap.error("--check needs --readme")
+    if a.readme and not Path(a.readme).is_file():
+        ap.error(f"--readme: {a.readme} is not a file")
+    for name in ("points", "first"):
+        if not Path(getattr(a, name)).is_dir():
+            ap.error(f"--{name}: {getattr(a, name)} is not a folder")
+    if not Path(a.reclassify).is_file():
+        ap.error(f"--reclassify: {a.reclassify} is not a file")
+    try:
+        pts = write_report(a.out, a.points, a.reclassify, a.first, readme=a.readme, check=a.check,
+                           config=a.config)
+    except ValueError as exc:
+        ap.error(str(exc))
+    if a.check:
+        differs = bool(pts) and pts[0].get("readme_differs")
+        print(f"{a.readme}: the quasi2d2-headline block " + ("differs" if differs else "matches"))
+        return 1 if differs else 0
+    print(f"{sum(g['lambda_'] is not None for g in pts)} points with a row; wrote {a.out}/"
+          "verdicts.md, dispersion.csv and 5 figures")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,149 @@
+"""The generated block of docs/paper/readings.md ("Why our β differs from the paper's", issue 25).
+
+    python -m analysis.readings_doc [--results results/paper_readings] [--doc docs/paper/readings.md] [--check]
+
+writes (or, with --check, only compares: exit 1 when the page differs) the block between the page's
+``readings`` markers (analysis.report.splice) from the tables of `snakemake paper_readings`.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from analysis import fmt as F
+from analysis.paper import paper_lambda
+
+MARK = {"agrees": "✓", "differs": "✗", "inconclusive": "?"}
+BLOCK = "readings"
+
+
+def _num(x, digits=3) -> str:
+    return F.num(float(x), digits) if x is not None and np.isfinite(float(x)) else "—"
+
+
+def _pm(v, e, digits=2) -> str:
+    if v is None or not np.isfinite(float(v)):
+        return "—"
+    if e is None or not np.isfinite(float(e)):
+        return F.num(float(v), digits)
+    return F.pm(float(v), float(e))
+
+
+def _point(rows, reading, N, w, a) -> str:
+    r = rows[(rows["reading"] == reading) & (rows["N"] == N) & (np.abs(rows["omega"] - w) < 1e-9)
+             & (np.abs(rows["a"] - a) < 1e-9)]
+    if r.empty or r["status"].iloc[0] != "ok":
+        return "—"
+    r = r.iloc[0]
+    lam = _pm(r["lambda"], r["lambda_err"]) if np.isfinite(float(r["lambda"])) else "no λ"
+    return f"{_pm(r['beta'], r['beta_total_err'])}; {lam}"
+
+
+def _phase_lines(curves, rows, st) -> list[str]:
+    out = []
+    for name, N, w, a in st.points:
+        cv = curves.astype({k: float for k in ("N", "omega", "a", "phase", "beta", "impact_phase")})
+        c = cv[(cv["N"] == N) & (np.abs(cv["omega"] - w) < 1e-9) & (np.abs(cv["a"] - a) < 1e-9)]
+        if c.empty or not np.isfinite(c["beta"].to_numpy(float)).any():
+            continue
+        k = int(np.nanargmax(c["beta"].to_numpy(float)))
+        imp = float(c["impact_phase"].iloc[0])
+        at = c.iloc[int(np.argmin(np.abs(c["phase"].to_numpy(float) - imp)))]
+        d = rows[(rows["reading"] == "default") & (rows["N"] == N) & (np.abs(rows["omega"] - w) < 1e-9)
+                 & (np.abs(rows["a"] - a) < 1e-9)]
+        allb = _num(d["beta"].iloc[0]) if len(d) else "—"
+        out.append(f"- {name} ({F.scene_name(N, omega=w, a=a)}): β over all phases {allb} / d; β(φ) ranges "
+                   f"{_num(np.nanmin(c['beta']))} … {_num(c['beta'].iloc[k])} / d over the period, largest at "
+                   f"φ = {_num(c['phase'].iloc[k])}; the plate–layer impact is at φ = {_num(imp)}, where "
+                   f"β = {_num(at['beta'])} / d (λ_paper = {_num(paper_lambda(w * a))} d there)")
+    return out
+
+
+def block(rows, scores, curves, st) -> str:
+    """The Markdown of the generated block: the headline, the table (one row per reading, one column
+    per statement, β and λ at the two named points), β(φ) at the named points, the half-column factor."""
+    from analysis.studies.readings.plan import READINGS
+    from analysis.studies.readings.rules import N_STATEMENTS, STATEMENTS, closest
+
+    best = closest(scores)
+    sc = scores.set_index("reading")
+    d = sc.loc["default"]
+    b = sc.loc[best]
+    lines = [f"Closest reading: **{best}** ({READINGS[best].label}): {int(b['score'])} of {N_STATEMENTS} statements "
+             f"agree (today's default: {int(d['score'])}); median λ / λ_paper over the map cells with β > 2σ "
+             f"{_num(b['median_ratio'])} (default {_num(d['median_ratio'])}).", ""]
+    pts = list(st.points)[:2]
+    head = ["reading", "Fig. 3 (of 7)", "T & 2T (N = 10, 12, 14)", "λ at maxima", "slope", "(aω)_c", "score",
+            "median λ / λ_paper", "β_lower / β_upper"] + [f"β; λ at {p[0]}" for p in pts]
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in scores["reading"]:
+        s = sc.loc[r]
+        fig3 = [s[k] for k, _ in STATEMENTS if k.startswith("fig3")]
+        reg = "".join(MARK[s[f"regular_N{N}"]] for N in (10, 12, 14))
+        cells = [f"`{r}`", f"{fig3.count('agrees')} {''.join(MARK[v] for v in fig3)}", reg,
+                 f"{MARK[s['lambda_scale']]} {_num(s['maxima_ratio'])}",
+                 f"{MARK[s['lambda_line']]} {_pm(s['slope'], s['slope_err'])}",
+                 f"{MARK[s['aomega_c']]} {_pm(s['aomega_c_value'], s['aomega_c_err'])}",
+                 f"**{int(s['score'])}**", _num(s["median_ratio"]), _num(s["half_ratio"])]
+        cells += [_point(rows, r, N, w, a) for _, N, w, a in pts]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", f"✓ agrees, ✗ differs, ? inconclusive (the rules of comparison.html); the paper: slope 17.378, "
+              "(aω)_c ≈ 1.75, λ / λ_paper = 1.  β in units 1/d, λ in d; β ± its published 1σ error.", ""]
+    lines += _phase_lines(curves, rows, st)
+    h = float(d["half_ratio"])
+    if math.isfinite(h):
+        lines += [f"- λ depends on which beads are fitted: today's default gives β from the lower half of beads "
+                  f"3..N−2 {_num(h)} times β from the upper half (median over its map cells with β > 2σ), so λ "
+                  f"from the upper half is {_num(h)} times λ from the lower half."]
+    n_fail = int((rows["status"] != "ok").sum())
+    lines += [f"- {len(rows)} rows from {rows['scene_id'].nunique()} runs; {n_fail} rows of failed runs."]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    from analysis.campaign import read_config_file, resolve_data
+    from analysis.io import write_text_atomic
+    from analysis.map_tables import read_table
+    from analysis.studies.readings.plan import settings
+    from analysis.report import splice
+
+    ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m analysis.readings_doc", description=__doc__.splitlines()[0])
+    ap.add_argument("--results", default=None, help="the study's results folder (default: results/<paper_readings.name>)")
+    ap.add_argument("--doc", default="docs/paper/readings.md", help="the page (default: %(default)s)")
+    ap.add_argument("--config", default="config.yaml", help="the config (default: %(default)s)")
+    ap.add_argument("--check", action="store_true", help="only check; exit 1 when the page differs")
+    args = ap.parse_args(argv)
+    cfg = resolve_data(read_config_file(Path(args.config)))
+    st = settings(cfg["paper_readings"], cfg["base"])
+    root = Path(args.results or f"results/{cfg['paper_readings']['name']}")
+    need = [root / f for f in ("rows.csv", "scores.csv", "curves.csv")]
+    missing = [str(p) for p in need if not p.exists()]
+    if missing:
+        print(f"analysis.readings_doc: no {missing[0]}: run `snakemake paper_readings` first", file=sys.stderr)
+        return 2
+    rows, scores, curves = (read_table(p) for p in need)
+    doc = Path(args.doc)
+    text = doc.read_text(encoding="utf-8")
+    try:
+        new = splice(text, BLOCK, block(rows, scores, curves, st))
+    except ValueError as exc:
+        print(f"analysis.readings_doc: {doc}: {exc}", file=sys.stderr)
+        return 2
+    if args.check:
+        if new != text:
+            print(f"{doc}: its generated block differs from {root}; refresh it with `python -m analysis.readings_doc`")
+            return 1
+        print(f"{doc}: generated block agrees with {root}")
+        return 0
+    if new != text:
+        write_text_atomic(doc, new)
+    print(f"{doc}: generated block {'updated' if new != text else 'unchanged'} from {root}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
