@@ -40,7 +40,7 @@ def _once(action_class):
     return Once
 
 
-class _Parser(argparse.ArgumentParser):
+class OneLineParser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs):
         kwargs.setdefault("allow_abbrev", False)  # `--dt 60` is --dt, never --dt-fraction
         super().__init__(*args, **kwargs)
@@ -63,7 +63,7 @@ def _positive(text: str) -> float:
     return value
 
 
-def _scene_flags(p: argparse.ArgumentParser) -> None:
+def scene_flags(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("scene")
     g.add_argument("--scene", metavar="YAML", help="load the scene from a YAML file; flags override it")
     g.add_argument("--N", type=int, help="number of beads (>= 6)")
@@ -92,13 +92,13 @@ def _scene_flags(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m analysis", description=__doc__,
+    p = OneLineParser(prog="python -m analysis", description=__doc__,
                 formatter_class=argparse.RawTextHelpFormatter)
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub = p.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
 
     r = sub.add_parser("reference", help="run the event-driven hard-sphere reference solver",
                        formatter_class=argparse.RawTextHelpFormatter)
-    _scene_flags(r)
+    scene_flags(r)
     r.add_argument("--method", choices=["exact", "stepped"])
     r.add_argument("--regularization", choices=["tc", "cluster", "none"])
     r.add_argument("--tc", type=float, help="TC-model time")
@@ -107,7 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     lp = sub.add_parser("lammps", help="run the soft-sphere LAMMPS solver",
                         formatter_class=argparse.RawTextHelpFormatter)
-    _scene_flags(lp)
+    scene_flags(lp)
     lp.add_argument("--kn", type=float, help="normal stiffness")
     lp.add_argument("--dt-fraction", dest="dt_fraction", type=float, help="dt = t_c / dt_fraction")
     lp.add_argument("--normal", choices=["hooke", "hertz"])

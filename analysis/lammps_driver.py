@@ -61,7 +61,7 @@ CHUNK_SECONDS = 1.0
 # =========================================================================== input
 
 
-def _lmp_value(v) -> str:
+def lmp_value(v) -> str:
     """A value as LAMMPS input text: shortest exact float text, plain ints and strings."""
     if isinstance(v, bool):
         return "1" if v else "0"
@@ -127,14 +127,14 @@ def lammps_values(scene: Scene, dumpfile: str = "column1d.dump") -> dict[str, st
     for eff in scene.effects:
         for key, v in eff.params:
             vals[f"{eff.name}_{key}"] = v
-    return {k: _lmp_value(v) for k, v in vals.items()}
+    return {k: lmp_value(v) for k, v in vals.items()}
 
 
 _VAR_INDEX = re.compile(r"^(\s*variable\s+)(\w+)(\s+index\s+)(\S+)(.*)$")
 _EFFECT_LINE = re.compile(r"#\s*@effect\s+(\w+)")
 
 
-def _fill(lines, values: dict[str, str]) -> list[str]:
+def fill_index_defaults(lines, values: dict[str, str]) -> list[str]:
     out = []
     for line in lines:
         m = _VAR_INDEX.match(line)
@@ -156,11 +156,11 @@ def compose(base: Path, scene: Scene, values: dict[str, str], fragments: Path) -
             if scene.has(name):
                 frag = fragments / f"{name}.lmp"
                 out.append(f"# ==== effect {name} (lammps_inputs/effects/{name}.lmp) ====")
-                out.extend(_fill(frag.read_text().splitlines(), values))
+                out.extend(fill_index_defaults(frag.read_text().splitlines(), values))
                 out.append(f"# ==== end of effect {name} ====")
             continue
         out.append(line)
-    out = _fill(out, values)
+    out = fill_index_defaults(out, values)
     return "\n".join(out) + "\n"
 
 

@@ -282,7 +282,7 @@ def lambda_point_claims(mx) -> list[dict]:
                   "figures/beta_maxima.csv, figures/lambda_vs_aomega.png")]
 
 
-def _pick_line(fits):
+def pick_line(fits):
     fa = fits[fits["x"] == "a_omega"] if len(fits) else fits
     for grp in ("branch f/2", "all maxima"):
         c = fa[(fa["group"] == grp) & fa["slope"].notna()] if len(fa) else fa
@@ -313,7 +313,7 @@ def _flat_line_claims(pick, text_line, text_c, m, me, b, be) -> list[dict]:
 
 def lambda_line_claims(fits) -> list[dict]:
     """The paper's line through the maxima: slope, intercept and (aω)_c."""
-    fa, pick = _pick_line(fits)
+    fa, pick = pick_line(fits)
     text_line = f"{LINE} at the maxima (f/2 ripples)"
     text_c = "Critical (aω)_c ≈ 1.75 for the emergence of ripples"
     if pick is None:

@@ -5,6 +5,9 @@
 - No function is over 150 lines, except the numba kernels (200).
 - One atomic JSON writer: ``analysis.io.write_json_atomic``; no ``tempfile.mkstemp`` (0600 files).
 - The Snakefile includes its rule files by an explicit list, and every rule file is included.
+- No private name (``_x``) is imported from another module of ``analysis/``.
+- No cell imports a study; a study imports another study's modules only if listed in its ``FACES``.
+- ARCHITECTURE.md's module index names every module of ``analysis/``.
 """
 from __future__ import annotations
 
@@ -154,11 +157,132 @@ def test_snakefile_includes_every_rule_file_explicitly():
     assert included[0] == "workflow/rules/common.smk"
 
 
-def test_architecture_doc_names_every_top_level_module():
+# --------------------------------------------------------------------------- import rules (issue 37)
+
+#: private names that still cross a module, each with the change that removes it (the test fails
+#: when an entry is no longer needed, so the list only shrinks)
+PENDING_PRIVATE = {
+    # the detector moves to analysis/patterns/ with a public bulk density (helper "pat", issue 37)
+    ("analysis.studies.dispersion2.rules", "analysis.quasi2d.detector._bulk_density"),
+}
+
+
+def private_imports(modules: dict[str, Path]) -> set[tuple[str, str]]:
+    """(module, name) for every private name (``_x``, not dunder) one analysis module takes from
+    another: ``from m import _x`` and ``m._x`` on a module bound by an import."""
+    out = set()
+    for name, path in modules.items():
+        tree = ast.parse(path.read_text())
+        package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+        aliases = {}
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = package.split(".")
+                    base = base[: len(base) - (node.level - 1)]
+                    target = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    target = node.module or ""
+                if target.split(".")[0] != "analysis":
+                    continue
+                for a in node.names:
+                    full = f"{target}.{a.name}"
+                    if full in modules:
+                        aliases[a.asname or a.name] = full
+                    elif a.name.startswith("_") and not a.name.startswith("__"):
+                        out.add((name, full))
+            elif isinstance(node, ast.Import):
+                for a in node.names:
+                    if a.name.split(".")[0] == "analysis":
+                        aliases[a.asname or a.name] = a.name
+        for node in ast.walk(tree):
+            if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                    and node.value.id in aliases and node.attr.startswith("_")
+                    and not node.attr.startswith("__")):
+                out.add((name, f"{aliases[node.value.id]}.{node.attr}"))
+    return {(m, n) for m, n in out if n.rsplit(".", 1)[0] != m}
+
+
+def _faces(modules: dict[str, Path], study: str) -> tuple[str, ...]:
+    """The modules a study lists in its ``FACES`` (what other studies may import)."""
+    path = modules.get(study)
+    if path is None:
+        return ()
+    for node in ast.parse(path.read_text()).body:
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "FACES" for t in node.targets):
+            return tuple(ast.literal_eval(node.value))
+    return ()
+
+
+def layer_violations(modules: dict[str, Path]) -> list[str]:
+    """A cell importing a study, or a study importing another study's module not in its FACES."""
+    graph, bad = import_graph(modules), []
+    for name, deps in sorted(graph.items()):
+        for d in sorted(deps):
+            if name.startswith("analysis.cells.") and d.startswith("analysis.studies."):
+                bad.append(f"{name} (a cell) imports the study module {d}")
+            if name.startswith("analysis.studies.") and d.startswith("analysis.studies."):
+                mine, theirs = name.split(".")[2], d.split(".")[2]
+                if mine == theirs or d == f"analysis.studies.{theirs}":
+                    continue
+                if d.split(".")[3] not in _faces(modules, f"analysis.studies.{theirs}"):
+                    bad.append(f"{name} imports {d}, not among the FACES of analysis.studies.{theirs}")
+    return bad
+
+
+def _tree(tmp_path, files: dict[str, str]) -> dict[str, Path]:
+    mods = {}
+    for rel, text in files.items():
+        p = tmp_path / rel
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(text)
+        parts = list(Path(rel).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        mods[".".join(parts)] = p
+    return mods
+
+
+def test_import_rule_checkers_find_planted_faults(tmp_path):
+    mods = _tree(tmp_path, {
+        "analysis/__init__.py": "", "analysis/a.py": "def _h(): pass\n",
+        "analysis/b.py": "from .a import _h\nfrom . import a as A\nx = A._h\n",
+        "analysis/cells/__init__.py": "", "analysis/cells/c.py": "from analysis.studies.s1 import plan\n",
+        "analysis/studies/__init__.py": "",
+        "analysis/studies/s1/__init__.py": "FACES = ('plan',)\n", "analysis/studies/s1/plan.py": "",
+        "analysis/studies/s1/own.py": "def _p(): pass\n",
+        "analysis/studies/s2/__init__.py": "",
+        "analysis/studies/s2/plan.py": "from analysis.studies.s1 import plan, own\nfrom ..s1.own import _p\n",
+    })
+    assert private_imports(mods) == {("analysis.b", "analysis.a._h"),
+                                     ("analysis.studies.s2.plan", "analysis.studies.s1.own._p")}
+    bad = layer_violations(mods)
+    assert len(bad) == 2 and "analysis.cells.c (a cell)" in bad[0] and "analysis.studies.s1.own" in bad[1]
+
+
+def test_no_private_name_crosses_a_module():
+    found = private_imports(_modules())
+    new = sorted(found - PENDING_PRIVATE)
+    assert not new, "private names imported from another module:\n  " + "\n  ".join(f"{m}: {n}" for m, n in new)
+    stale = sorted(PENDING_PRIVATE - found)
+    assert not stale, f"no longer needed in PENDING_PRIVATE (remove them): {stale}"
+
+
+def test_no_cell_imports_a_study_and_no_study_another_studys_internals():
+    bad = layer_violations(_modules())
+    assert not bad, "\n  ".join(["layer rules broken:"] + bad)
+
+
+def test_architecture_doc_describes_every_module():
+    """Every module of analysis/ (``analysis/<path>.py``, a package as ``analysis/<path>/``) is named
+    in ARCHITECTURE.md's module index."""
     doc = (ROOT / "ARCHITECTURE.md").read_text()
-    missing = [p.stem if p.is_file() else p.name
-               for p in sorted(PKG.iterdir())
-               if (p.suffix == ".py" and p.stem != "__init__" and p.stem != "__main__")
-               or (p.is_dir() and (p / "__init__.py").exists())]
-    missing = [m for m in missing if m not in doc]
-    assert not missing, f"ARCHITECTURE.md does not mention: {missing}"
+    missing = []
+    for path in sorted(PKG.rglob("*.py")):
+        rel = path.relative_to(ROOT)
+        if path.name == "__main__.py":
+            continue
+        key = f"{rel.parent}/" if path.name == "__init__.py" else str(rel)
+        if not re.search(re.escape(key) + r"(?![\w/])" if key.endswith(".py") else re.escape(key), doc):
+            missing.append(key)
+    assert not missing, "ARCHITECTURE.md does not describe: " + ", ".join(missing)

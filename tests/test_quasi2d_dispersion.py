@@ -180,9 +180,9 @@ def test_verdict_rule():
 
 
 def test_prediction_is_finite_only_where_beta_exceeds_two_sigma():
-    assert collect._finite_beta({"beta": 1e-15, "beta_err": 1e-3})[0] is None
-    assert collect._finite_beta({"beta": -0.02, "beta_err": 1e-3})[0] is None
-    lam, err, _ = collect._finite_beta({"beta": 0.05, "beta_total_err": 0.005})
+    assert collect.finite_beta({"beta": 1e-15, "beta_err": 1e-3})[0] is None
+    assert collect.finite_beta({"beta": -0.02, "beta_err": 1e-3})[0] is None
+    lam, err, _ = collect.finite_beta({"beta": 0.05, "beta_total_err": 0.005})
     assert lam == pytest.approx(2 * math.pi / 0.05) and err == pytest.approx(lam * 0.1)
 
 

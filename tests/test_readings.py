@@ -299,7 +299,7 @@ def test_an_e_reading_is_judged_at_the_papers_points():
 
 def test_the_block_names_every_reading_and_the_check_finds_a_stale_page(tmp_path):
     from analysis.studies.readings import report as DOC
-    from analysis.report import BEGIN, END
+    from analysis.blocks import BEGIN, END
 
     good_rows, good_prof = _rows("default", _paper_regime, lambda lab: lab in ("(b)", "(c)"))
     scores, _ = RS.score_table(good_rows, good_prof, ["default"])

@@ -107,7 +107,20 @@ def plot_comparison(rows, path: str | Path, title: str | None = None) -> Path:
     return Path(path)
 
 
-def _plt():
+#: each 2 pi d / beta prediction's marker and colour (one colour per meaning in every figure of
+#: both dispersion studies)
+PRED_MARKERS = {"ref_cluster": "s", "ref_tc": "D", "lammps_1d": "v", "layers": "^", "paper": "x"}
+PRED_COLOURS = {"ref_cluster": "C1", "ref_tc": "C2", "lammps_1d": "C3", "layers": "C4", "paper": "C5"}
+#: the labels of the figures: what each prediction is, with the TC model spelled out
+PRED_LABELS = {"ref_cluster": "2πd/β, 1D hard spheres, cluster regularization",
+               "ref_tc": "2πd/β, 1D hard spheres, TC model (a collision within t_c of\n"
+                         "the last one is elastic)",
+               "lammps_1d": "2πd/β, 1D soft spheres (LAMMPS)",
+               "layers": "2πd/β of the cell's own layers",
+               "paper": "the paper's line −30.4 + 17.4 aω"}
+
+def pyplot():
+    """matplotlib's pyplot on the Agg backend (imported on first use)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -145,7 +158,7 @@ def fig_spacetime(strobe: np.ndarray, width: float, title: str | None = None, t0
     With ``mode`` (the S(q) peak mode n*), a second panel shows the same relief band-passed to
     the modes n* - 1 .. n* + 1 (:func:`analysis.surface.band_pass`, what pattern rule 2 reads):
     the ripple of wavelength W/n*, which saltating beads hide in the raw relief."""
-    plt = _plt()
+    plt = pyplot()
     g = surf.relief(np.asarray(strobe, dtype=float))
     panels = [(g, "free surface h(x, t) − ⟨h⟩ₓ (topmost bead of each slice)")]
     if mode and mode >= 1 and g.size:
@@ -196,7 +209,7 @@ def fig_structure_factor(lam, S, median: float, peak: float | None, significant:
     as a vertical line where it falls inside the plotted range, and listed as off the axis
     otherwise.
     """
-    plt = _plt()
+    plt = pyplot()
     lam = np.asarray(lam, dtype=float)
     S = np.asarray(S, dtype=float)
     fig, ax = plt.subplots(figsize=(6.4, 5.2))

@@ -80,11 +80,11 @@ def _row(method, dt, res, ex, wall):
 
 
 def main(argv=None) -> int:
-    from ..cli import SCENE_KEYS, _Parser, _scene_flags, scene_from_args
+    from ..cli import SCENE_KEYS, OneLineParser, scene_flags, scene_from_args
 
-    p = _Parser(prog="python -m analysis.reference.convergence", description=__doc__,
+    p = OneLineParser(prog="python -m analysis.reference.convergence", description=__doc__,
                 formatter_class=argparse.RawTextHelpFormatter)
-    _scene_flags(p)
+    scene_flags(p)
     p.add_argument("--regularization", choices=["tc", "cluster", "none"])
     p.add_argument("--tc", type=float)
     p.add_argument("--v-stick", dest="v_stick", type=float)

@@ -32,6 +32,7 @@ below sqrt(2 ke_settle)).  The settled packing is written
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from dataclasses import dataclass, field
@@ -186,9 +187,9 @@ def timing(scene: Scene) -> Q2DTiming:
 
 def _value(v) -> str:
     """A value as LAMMPS input text, exactly as the 1D driver writes it."""
-    from analysis.lammps_driver import _lmp_value
+    from analysis.lammps_driver import lmp_value
 
-    return _lmp_value(v)
+    return lmp_value(v)
 
 
 def lammps_values(scene: Scene, dumpfile: str = DUMP, settledfile: str = SETTLED) -> dict[str, str]:
@@ -246,6 +247,25 @@ def performance_settings(performance: dict | None = None) -> dict:
         raise SceneError("performance.threads", out["threads"],
                          f"at most the machine's {cores} cores (OpenMP threads per rank)")
     return out
+
+
+class RampError(ValueError):
+    """A bad ramp; the message names the parameter."""
+
+
+def ramp_gammas(lo: float, hi: float, step: float) -> list[float]:
+    """Γ of every segment: lo .. hi by step, then back down to lo (hi appears once)."""
+    for name, v in (("gamma_ramp[0]", lo), ("gamma_ramp[1]", hi), ("gamma_ramp[2]", step)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+                or not v > 0:
+            raise RampError(f"{name} must be a number > 0, got {v!r}")
+    if not hi > lo:
+        raise RampError(f"gamma_ramp: the top {hi!r} must be above the start {lo!r}")
+    n = (hi - lo) / step
+    if abs(n - round(n)) > 1e-9:
+        raise RampError(f"gamma_ramp: (top - start)/step = {n:.6g} must be a whole number")
+    up = [round(lo + i * step, 10) for i in range(int(round(n)) + 1)]
+    return up + up[-2::-1]
 
 
 def check_ramp(scene: Scene, ramp: dict) -> dict:
@@ -327,9 +347,9 @@ def compose_input(scene: Scene, dumpfile: str = DUMP, settledfile: str = SETTLED
     head = [f"# composed by analysis.quasi2d for scene {scene.label} (width {canon(scene.width)})",
             f"# effects: {', '.join(scene.effect_names)}",
             f"# run by hand: [mpirun -np K] lmp -in <this file>"]
-    from analysis.lammps_driver import _fill  # the one filler of `variable X index` defaults
+    from analysis.lammps_driver import fill_index_defaults  # the one filler of `variable X index` defaults
 
-    return "\n".join(head + _fill(out, values)) + "\n"
+    return "\n".join(head + fill_index_defaults(out, values)) + "\n"
 
 
 #: environment variable with another MPI launcher, a template with {n} for the ranks,

@@ -48,12 +48,12 @@ from analysis.cells.quasi2d.layers import analyse_dcd, packing_overlaps, read_te
 
 # =========================================================================== running
 
-_ERROR = re.compile(r"^(ERROR.*|.*quasi2d: ERROR.*|.*Fix halt condition.*)$")
+ERROR_LINE = re.compile(r"^(ERROR.*|.*quasi2d: ERROR.*|.*Fix halt condition.*)$")
 _ON_STEP = re.compile(r"(?:on|at) step (\d+)")
 _THERMO = re.compile(r"^\s*(\d+)\s+(-?[\d.eE+-]+)\s+([\d.eE+-]+|nan|inf|-nan)\s+(\d+)\s*$")
 
 
-def _children_cpu() -> float:
+def children_cpu() -> float:
     """CPU seconds (user + system) of the finished children of this process (mpirun and lmp)."""
     import resource
 
@@ -76,7 +76,7 @@ def _run_lammps(scene: Scene, tm: Q2DTiming, wd: Path, infile: Path, progress: b
     settle_step = None
     version = None
     dangerous = 0
-    t0, cpu0 = time.perf_counter(), _children_cpu()
+    t0, cpu0 = time.perf_counter(), children_cpu()
     proc = subprocess.Popen(cmd, cwd=wd, env=child_env(threads), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, bufsize=1)
     assert proc.stdout is not None
@@ -85,7 +85,7 @@ def _run_lammps(scene: Scene, tm: Q2DTiming, wd: Path, infile: Path, progress: b
         tail.append(line)
         if version is None and line.startswith("LAMMPS ("):
             version = line.strip()
-        if _ERROR.match(line):
+        if ERROR_LINE.match(line):
             errors.append(line.strip())
         if line.startswith("Dangerous builds ="):
             dangerous += int(line.split("=")[1])
@@ -97,7 +97,7 @@ def _run_lammps(scene: Scene, tm: Q2DTiming, wd: Path, infile: Path, progress: b
             if last_step >= tm.origin and settle_step is not None:
                 prog(max(0.0, (last_step - tm.M) / tm.M))
     rc = proc.wait()
-    seconds, cpu_seconds = time.perf_counter() - t0, _children_cpu() - cpu0
+    seconds, cpu_seconds = time.perf_counter() - t0, children_cpu() - cpu0
     if rc != 0 or errors:
         what = errors[-1] if errors else f"lmp exited with code {rc}"
         m = _ON_STEP.search(" ".join(errors))

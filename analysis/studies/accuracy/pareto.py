@@ -36,7 +36,7 @@ _OFFSETS = [(8, 1), (8, -8), (-8, 1), (-8, -8), (0, 8), (0, -16)] + [
     for r in (16, 26, 38, 52, 68) for a in (0, 180, 30, 150, -30, -150, 60, 120, -60, -120, 90, -90)]
 
 
-def _decades(lo: float, hi: float) -> tuple[float, float]:
+def decades(lo: float, hi: float) -> tuple[float, float]:
     """(10^floor(log10 lo), 10^ceil(log10 hi)), at least one decade apart."""
     a = 10.0 ** math.floor(math.log10(lo))
     b = 10.0 ** math.ceil(math.log10(hi))
@@ -71,7 +71,7 @@ def log_axes(ax, xlim, lo: float, hi: float, zero: float) -> None:
     _log_ticks(ax, "y", lo, hi, zero=zero)
 
 
-def _label(ax, renderer, x, y, text, color, avoid, placed, fontsize=6.5):
+def place_label(ax, renderer, x, y, text, color, avoid, placed, fontsize=6.5):
     """Annotate (x, y) at the first offset where the label overlaps no box of ``avoid``/``placed``
     and stays inside the axes; else where it overlaps least.  Appends the label's box to ``placed``."""
     axbox = ax.get_window_extent(renderer)
@@ -128,7 +128,7 @@ def _panel(ax, d, y: str, ylab: str, resolved: bool, criteria: Mapping, xlim):
     pos = vals[(vals > 0) & np.isfinite(vals)]
     lo_c = [x for x in (pos.min() if len(pos) else math.nan, floor, tol) if math.isfinite(x) and x > 0]
     hi_c = [x for x in (pos.max() if len(pos) else math.nan, floor, tol) if math.isfinite(x) and x > 0]
-    lo, hi = _decades(min(lo_c), max(hi_c)) if lo_c else (1e-3, 1.0)
+    lo, hi = decades(min(lo_c), max(hi_c)) if lo_c else (1e-3, 1.0)
     zero_y = lo / 5.0
     yplot = vals.where(vals > 0, zero_y)
     cost = d["cpu_seconds"].astype(float).clip(lower=1e-6)
@@ -180,7 +180,7 @@ def _label_all(ax, d, cost, yplot) -> None:
         txt = _PREFIX.get(m, "") + str(d.at[i, "setting"]).split(" [best")[0]
         if bool(d.at[i, "is_best"]):
             txt = "BEST " + txt
-        _label(ax, r, float(cost[i]), float(yplot[i]), txt, _MSTYLE.get(m, ("o", "k"))[1], avoid, placed)
+        place_label(ax, r, float(cost[i]), float(yplot[i]), txt, _MSTYLE.get(m, ("o", "k"))[1], avoid, placed)
 
 
 def pareto_figure(d, title: str, criteria: Mapping):
@@ -207,7 +207,7 @@ def pareto_figure(d, title: str, criteria: Mapping):
         ylab0 = "|beta - beta_best|  (absolute; beta_best = 0)"
     d["y1"], d["f1"] = d["sigma_rms"], d["sigma_floor"]
     cost = d["cpu_seconds"].astype(float).clip(lower=1e-6)
-    xlim = _decades(float(cost.min()), float(cost.max())) if len(d) else (1e-3, 1.0)
+    xlim = decades(float(cost.min()), float(cost.max())) if len(d) else (1e-3, 1.0)
     fig, axes = plt.subplots(1, 2, figsize=(15, 6.5), constrained_layout=True)
     f0, y0 = _panel(axes[0], d, "y0", ylab0, resolved, criteria, xlim)
     f1, y1 = _panel(axes[1], d, "y1", "RMS_i (sigma_i / sigma_best,i - 1)  (relative)", resolved, criteria, xlim)

@@ -18,7 +18,7 @@ import numpy as np
 
 from analysis.io import write_json_atomic, write_text_atomic
 from analysis.scene import Scene, canon
-from analysis.studies.dispersion1.rules import _finite_beta
+from analysis.studies.dispersion1.rules import finite_beta
 from analysis.cells.quasi2d.cell import DEFAULT_CONTACT, SURFACE_RANK, check_supported, default_scene, paper_lambda
 
 
@@ -212,10 +212,10 @@ def compare(points, outdir: str | Path, N: int = 10, width: float = 160.0, trans
         plot_spacetime(s["h"], width, samples_per_period, out / "figures" / f"spacetime_{tag}.png",
                        phase=ph, title=f"h(x,t) - <h>: omega={canon(omega)}, a={canon(a)}, N={N}, "
                        f"{r['surface']['pattern']}")
-        preds = {"quasi-2D layers": _finite_beta(r)[0], "paper's line": paper_lambda(a, omega)}
+        preds = {"quasi-2D layers": finite_beta(r)[0], "paper's line": paper_lambda(a, omega)}
         if partners is not None:
-            preds["1D reference (cluster)"] = _finite_beta(ref_res[-1])[0]
-            preds["1D LAMMPS"] = _finite_beta(lmp_res[-1])[0]
+            preds["1D reference (cluster)"] = finite_beta(ref_res[-1])[0]
+            preds["1D LAMMPS"] = finite_beta(lmp_res[-1])[0]
         plot_structure_factor(s["h"], width, samples_per_period, out / "figures" / f"sq_{tag}.png",
                               phase=ph, title=f"S(q): omega={canon(omega)}, a={canon(a)}, N={N}",
                               predictions=preds)

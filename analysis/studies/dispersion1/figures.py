@@ -22,18 +22,9 @@ import numpy as np
 from analysis.io import save_figure
 from analysis.studies.dispersion1.rules import PATTERN_RULES, PREDICTIONS, predictions
 from analysis.cells.quasi2d.experiment import MIN_WAVELENGTHS, ONSET_F2, ONSET_F4, experimental_lambda
-from analysis.plots.quasi2d import _plt, fig_spacetime, fig_structure_factor, log_ticks
+from analysis.plots.quasi2d import (PRED_COLOURS, PRED_LABELS, PRED_MARKERS, fig_spacetime,
+                                    fig_structure_factor, log_ticks, pyplot)
 
-#: each prediction's marker and colour (one colour per meaning in every figure of the study)
-PRED_MARKERS = {"ref_cluster": "s", "ref_tc": "D", "lammps_1d": "v", "layers": "^", "paper": "x"}
-PRED_COLOURS = {"ref_cluster": "C1", "ref_tc": "C2", "lammps_1d": "C3", "layers": "C4", "paper": "C5"}
-#: the labels of the figures: what each prediction is, with the TC model spelled out
-PRED_LABELS = {"ref_cluster": "2πd/β, 1D hard spheres, cluster regularization",
-               "ref_tc": "2πd/β, 1D hard spheres, TC model (a collision within t_c of\n"
-                         "the last one is elastic)",
-               "lammps_1d": "2πd/β, 1D soft spheres (LAMMPS)",
-               "layers": "2πd/β of the cell's own layers",
-               "paper": "the paper's line −30.4 + 17.4 aω"}
 #: colours of the measured points, by N (none of them is a prediction's colour)
 N_COLOURS = {5: "C0", 10: "k", 15: "C8", 20: "C9"}
 PATTERN_STYLE = {"flat": ("o", "0.6"), "f/2": ("s", "C0"), "f/4": ("D", "C3"), "f": ("^", "C2"),
@@ -74,7 +65,7 @@ def _by_n_and_resolution(rip: list[dict]) -> dict:
 def fig_lambda_over_H(groups: list[dict]):
     """λ/H against f√(H/g): the experimental curve, every measured ripple with its error bar and
     its Γ, and every finite 2πd/β of the same points with its error bar."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8.2, 5.0))
     xs = [g["f_sqrt_H"] for g in groups] or [0.4, 0.8]
     lo, hi = min(xs + [0.3]) / 1.3, max(xs + [0.9]) * 1.3
@@ -137,7 +128,7 @@ def _no_ripple_reason(g: dict) -> str:
 
 
 def fig_lambda_vs_N(groups: list[dict], omega: float = 1.0, gamma: float = 3.0):
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8.0, 4.8))
     gs = sorted((g for g in groups if g["omega"] == omega and g["gamma"] == gamma
                  and not g["changed"] and g["width"] == min(
@@ -179,7 +170,7 @@ def fig_lambda_vs_N(groups: list[dict], omega: float = 1.0, gamma: float = 3.0):
 def fig_pattern_diagram(groups: list[dict]):
     """Two panels, one per pattern rule (:data:`~analysis.quasi2d.collect.PATTERN_RULES`): the
     pattern of every N = 10 point in the (Gamma, omega) plane with the experimental onsets."""
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(7.4, 6.8))
     cells = [g for g in groups if not g["changed"] and g["N"] == 10 and g["row"] != "robust"]
     om = [g["omega"] for g in cells] or [1.0]
@@ -251,7 +242,7 @@ def fig_saturation(h: np.ndarray, width: float, t0: float, title: str, block: in
     the window past saturation?  (The dump starts after the transient, so it is not shown.)"""
     from analysis.cells.quasi2d import surface as surf
 
-    plt = _plt()
+    plt = pyplot()
     h = np.asarray(h, dtype=float)
     h = h[np.all(np.isfinite(h), axis=1)]
     sat = surf.saturation(h, width, mode=mode, block=block)

@@ -112,7 +112,7 @@ class Point:
 
     def ramp_gammas(self) -> list[float]:
         """Gamma of every segment of the ramp (empty without a ramp)."""
-        from analysis.studies.dispersion2.hysteresis import ramp_gammas
+        from analysis.cells.quasi2d.cell import ramp_gammas
 
         return ramp_gammas(*self.gamma_ramp) if self.gamma_ramp else []
 

@@ -128,7 +128,7 @@ def update_pages(paths, out: dict, planned: list[str], check: bool = False) -> l
     """Write (or, with ``check``, only compare) the study's two generated blocks into the pages
     that hold their markers: the headline (README) and the results (the study's docs page).
     Returns the pages whose text differs; ValueError when a block has no page."""
-    from analysis.report import update_blocks
+    from analysis.blocks import update_blocks
 
     bodies = {"quasi2d-headline": headline_block(out), "quasi2d-dispersion-results": readme_block(out, planned)}
     blocks = {name: (*BLOCK_MARKERS[name], body) for name, body in bodies.items()}

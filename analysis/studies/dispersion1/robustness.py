@@ -206,12 +206,12 @@ def robustness_rows(cells: list[dict], planned=None) -> list[dict]:
             row["status"] = f"failed: `{bad['id']}`: {bad['reason']}"
         else:
             row["status"] = "ok"
-            row.update(_compare(r, rb, cell_size=not _changed(p)))
+            row.update(compare_to_base(r, rb, cell_size=not _changed(p)))
         out.append(row)
     return out
 
 
-def _compare(r: dict, b: dict, cell_size: bool) -> dict:
+def compare_to_base(r: dict, b: dict, cell_size: bool) -> dict:
     out = {"lambda": r["lambda_measured"], "lambda_err": r["lambda_measured_err"],
            "lambda_base": b["lambda_measured"], "lambda_base_err": b["lambda_measured_err"],
            "mode": r["mode"], "mode_base": b["mode"], "peak": r.get("peak_power"),

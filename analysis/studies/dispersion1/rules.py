@@ -78,7 +78,7 @@ def load_summaries(dirs) -> list[dict]:
     return out
 
 
-def _finite_beta(entry: dict | None) -> tuple[float | None, float | None, str]:
+def finite_beta(entry: dict | None) -> tuple[float | None, float | None, str]:
     """(lambda, err, note) of a 2 pi/beta prediction: finite only where beta > 2 sigma."""
     if not entry:
         return None, None, "not run"
@@ -102,10 +102,10 @@ def predictions(s: dict) -> dict[str, tuple[float | None, float | None, str]]:
     paper = _paper.paper_lambda(p["a"] * p["omega"])
     return {
         "exp": (p["lambda_exp"], 0.0, "ok"),
-        "ref_cluster": _finite_beta(pred.get("reference_cluster")),
-        "ref_tc": _finite_beta(pred.get("reference_tc")),
-        "lammps_1d": _finite_beta(pred.get("lammps_1d")),
-        "layers": _finite_beta(s.get("layers")) if s.get("status") == "ok" else (None, None, "failed"),
+        "ref_cluster": finite_beta(pred.get("reference_cluster")),
+        "ref_tc": finite_beta(pred.get("reference_tc")),
+        "lammps_1d": finite_beta(pred.get("lammps_1d")),
+        "layers": finite_beta(s.get("layers")) if s.get("status") == "ok" else (None, None, "failed"),
         "paper": (paper, 0.0, "ok") if paper > 0 else (None, None, "line <= 0"),
     }
 
@@ -252,7 +252,7 @@ _ROW_ORDER = {"f": 0, "N": 1, "pattern": 2, "robust": 3}
 # --------------------------------------------------------------------------- claims
 
 
-def _fit_chi2(x, y, e) -> tuple[float, int]:
+def fit_chi2(x, y, e) -> tuple[float, int]:
     """Reduced chi^2 and dof of a weighted line (or mean, for one distinct x) through (x, y +- e)."""
     x, y, e = (np.asarray(v, dtype=float) for v in (x, y, e))
     w = 1.0 / np.maximum(e, 1e-9) ** 2
@@ -267,7 +267,7 @@ def _fit_chi2(x, y, e) -> tuple[float, int]:
     return (chi2 / dof if dof > 0 else math.nan), dof
 
 
-def _decides(res: dict, best: str) -> str:
+def decides(res: dict, best: str) -> str:
     """Does the smallest chi^2/dof beat the next one by more than the sum of their standard
     errors sqrt(2/dof) (the rule of the module docstring)?"""
     others = sorted((c, d, k) for k, (c, d) in res.items() if k != best and math.isfinite(c))
@@ -300,12 +300,12 @@ def _collapse(rip: list[dict], what: str) -> str:
          "f√(H/g)": [g["f_sqrt_H"] for g in rip]}
     y = [g["lambda_measured"] for g in rip]
     e = [g["lambda_measured_err"] or 1.0 for g in rip]
-    res = {k: _fit_chi2(v, y, e) for k, v in x.items()}
+    res = {k: fit_chi2(v, y, e) for k, v in x.items()}
     parts = [f"{k}: χ²/dof = {c:.3g} ± {math.sqrt(2 / d) if d > 0 else math.nan:.2g} "
              f"({d} dof)" for k, (c, d) in res.items()]
     best = min(res, key=lambda k: res[k][0] if math.isfinite(res[k][0]) else math.inf)
     return (f"Collapse of λ over {len(rip)} {what}: " + "; ".join(parts)
-            + f". Smallest: {best}" + _decides(res, best) + "." + _no_line_fits(res, best))
+            + f". Smallest: {best}" + decides(res, best) + "." + _no_line_fits(res, best))
 
 
 def scaling_claims(groups: list[dict]) -> list[str]:

@@ -40,6 +40,7 @@ import math
 
 import numpy as np
 
+from analysis.cells.quasi2d.cell import RampError, ramp_gammas  # noqa: F401  (the ramp is a cell input)
 from analysis.quasi2d import detector as det
 
 #: periods skipped at the start of every segment (transient after the amplitude step)
@@ -48,25 +49,6 @@ SKIP = 8
 WINDOW = det.WINDOW
 #: the fewest periods per step that leave two windows after the skipped transient
 MIN_PERIODS_PER_STEP = SKIP + 2 * WINDOW
-
-
-class RampError(ValueError):
-    """A bad ramp; the message names the parameter."""
-
-
-def ramp_gammas(lo: float, hi: float, step: float) -> list[float]:
-    """Γ of every segment: lo .. hi by step, then back down to lo (hi appears once)."""
-    for name, v in (("gamma_ramp[0]", lo), ("gamma_ramp[1]", hi), ("gamma_ramp[2]", step)):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
-                or not v > 0:
-            raise RampError(f"{name} must be a number > 0, got {v!r}")
-    if not hi > lo:
-        raise RampError(f"gamma_ramp: the top {hi!r} must be above the start {lo!r}")
-    n = (hi - lo) / step
-    if abs(n - round(n)) > 1e-9:
-        raise RampError(f"gamma_ramp: (top - start)/step = {n:.6g} must be a whole number")
-    up = [round(lo + i * step, 10) for i in range(int(round(n)) + 1)]
-    return up + up[-2::-1]
 
 
 def period_gammas(gamma: np.ndarray) -> np.ndarray:

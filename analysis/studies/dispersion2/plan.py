@@ -417,7 +417,7 @@ def collect_table(rows: list[dict]) -> str:
 # --------------------------------------------------------------------------- command line
 
 
-def _section(config: str) -> dict:
+def read_section(config: str) -> dict:
     from analysis.yamlio import read_yaml_mapping  # strict: duplicate keys, YAML 1.1 numbers, alias bombs refused
 
     return dict(read_yaml_mapping(config, "a mapping of config keys").get(SECTION) or {})
@@ -444,7 +444,7 @@ def main(argv=None) -> int:
     a.add_argument("--config", default="config.yaml")
     a.add_argument("--results", default=f"results/{SECTION}")
     args = ap.parse_args(argv)
-    section = _section(args.config)
+    section = read_section(args.config)
     if args.cmd == "plan":
         print("\n".join(p.id for p in plan(section)))
     elif args.cmd == "collect":

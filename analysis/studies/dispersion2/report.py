@@ -20,9 +20,8 @@ import numpy as np
 
 from analysis.io import save_figure, write_csv_atomic, write_text_atomic
 from analysis.studies.dispersion2 import rules as v2
-from analysis.studies.dispersion1.figures import PRED_COLOURS, PRED_MARKERS, PRED_LABELS
 from analysis.cells.quasi2d.experiment import drive_frequency
-from analysis.plots.quasi2d import _plt, log_ticks
+from analysis.plots.quasi2d import PRED_COLOURS, PRED_LABELS, PRED_MARKERS, log_ticks, pyplot
 
 DEPTH_WORDS = {"Nd": "H = N d", "packed": "H = packed depth"}
 BETA_WORDS = {"lammps_1d": "1D LAMMPS", "ref_tc": "1D reference (TC)", "layers": "the cell's layers"}
@@ -250,7 +249,7 @@ def headline(cells, points) -> str:
 
 def update_readme(path, cells, points, check: bool = False) -> bool:
     """Splice the headline between its markers in ``path``; True when the text differs."""
-    from analysis.report import update_blocks
+    from analysis.blocks import update_blocks
 
     return bool(update_blocks([path], {"quasi2d2-headline": (*HEADLINE, headline(cells, points))},
                               check=check))
@@ -261,7 +260,7 @@ def cost_markdown(new_points, config: str | Path | None) -> str:
     (:func:`analysis.quasi2d.study2.collect_table`), and the study's total."""
     from analysis.studies.dispersion2 import plan as study2
 
-    section = study2._section(str(config)) if config and Path(config).is_file() else None
+    section = study2.read_section(str(config)) if config and Path(config).is_file() else None
     rows = study2.collect_rows(new_points, section)
     cpu = [r["cpu_seconds"] for r in rows if r.get("cpu_seconds")]
     est = [(r["cpu_seconds"], r["estimated_seconds"]) for r in rows
@@ -286,7 +285,7 @@ def report_markdown(cells, points, cost: str = "") -> str:
 def fig_lambda_over_H(points: list[dict]):
     """λ/H against f√(H/g), one panel per depth: the experimental relation with its exponent's
     ±0.03 band, every point with a row, and every 2πd/β of those points, all with 1σ bars."""
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.8), sharey=True)
     rows = [g for g in points if g["lambda_"] is not None]
     xs = [drive_frequency(g["omega"]) * math.sqrt(g[f"H_{w}"]) for g in rows for w in v2.DEPTHS
@@ -335,9 +334,9 @@ def fig_lambda_over_H(points: list[dict]):
 
 def fig_lambda_vs_N(points: list[dict]):
     """λ against N at ω = 1, Γ = 3 (all widths), with the experimental λ at both depths."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 4.6))
-    pts = [g for g in points if g["omega"] == 1.0 and g["gamma"] == 3.0 and v2._default_knobs(g)]
+    pts = [g for g in points if g["omega"] == 1.0 and g["gamma"] == 3.0 and v2.default_knobs(g)]
     N = np.linspace(3, 32, 100)
     ax.plot(N, [v2.experimental(1.0, n)[0] for n in N], "k-", lw=1.2, label="experiment, H = N d")
     nr = [g["n_rest"] for g in pts if g.get("n_rest")]
@@ -372,7 +371,7 @@ VERDICT_STYLE = {"f/2": ("s", "C0"), "f/4": ("D", "C3"), "f": ("^", "C2"),
 
 def fig_onsets(cells: list[dict]):
     """Every new cell's verdict in the (Γ, ω) plane, with the experimental onsets."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 3.8))
     new = [c for c in cells if c.get("study") == 2 and c.get("N") == 10]
     seen = set()
@@ -408,7 +407,7 @@ def _cell_spectra(point_dir: Path, phase) -> dict:
 def fig_spectra(cells: list[dict], new_points: str | Path):
     """One panel per new cell: the A₂ spectrum and its fitted continuum (the detector's test),
     S(q) of the frames, the mode of the verdict and W/λ_exp (H = N d)."""
-    plt = _plt()
+    plt = pyplot()
     new = [c for c in cells if c.get("study") == 2 and c.get("status") == "ok"
            and c.get("row") != "hysteresis" and c.get("phase") is not None]
     if not new:
@@ -453,7 +452,7 @@ def fig_spectra(cells: list[dict], new_points: str | Path):
 def fig_hysteresis(cells: list[dict]):
     """The ramp cell(s): the f/2 field's power against Γ going up and going down, each segment's
     verdict (filled: f/2), the onsets by the rules and the experimental ones."""
-    plt = _plt()
+    plt = pyplot()
     ramps = [c for c in cells if c.get("row") == "hysteresis" and c.get("status") == "ok"
              and isinstance(c.get("hysteresis"), dict) and c["hysteresis"].get("segments")]
     fig, ax = plt.subplots(figsize=(7.2, 4.2))

@@ -404,7 +404,7 @@ def _widest(points: list[dict], pred, need_row: bool = False, with_2w: bool = Fa
     return best
 
 
-def _default_knobs(g: dict) -> bool:
+def default_knobs(g: dict) -> bool:
     return not g["changed"] and (g["kn"] or 1e4) == 1e4 and g.get("mu", 0.5) == 0.5
 
 
@@ -413,7 +413,7 @@ def exponent(points: list[dict], need_row: bool = False) -> dict:
     verdict uses the fit's own standard error (the weights from sigma_m, the rule's reading);
     ``p_err_scaled`` (x sqrt(chi2/dof) when > 1) and its verdict are reported beside it, post
     hoc.  ``need_row``: the widest cell *with* a row of each omega (the other reading, post hoc)."""
-    best = _widest(points, lambda g: g["N"] == 10 and g["gamma"] == 3.0 and _default_knobs(g),
+    best = _widest(points, lambda g: g["N"] == 10 and g["gamma"] == 3.0 and default_knobs(g),
                    need_row)
     pts = sorted((g for g in best.values() if g["lambda_"] is not None), key=lambda g: g["omega"])
     out = {"omegas": [g["omega"] for g in pts], "cells": [g["ids"] for g in pts],
@@ -461,7 +461,7 @@ def _wline(x, y, e):
 def saturation(points: list[dict], need_row: bool = False, with_2w: bool = False) -> dict:
     """V6 at each depth (omega = 1, Gamma = 3); ``need_row`` as in :func:`exponent`;
     ``with_2w``: the 2W robustness cells count too (a third reading, post hoc)."""
-    best = _widest(points, lambda g: g["omega"] == 1.0 and g["gamma"] == 3.0 and _default_knobs(g),
+    best = _widest(points, lambda g: g["omega"] == 1.0 and g["gamma"] == 3.0 and default_knobs(g),
                    need_row, with_2w)
     byN = {}
     for (N, _w), g in best.items():
@@ -496,10 +496,10 @@ def undulation(points: list[dict]) -> list[dict]:
     """V7 for N >= 15 at omega = 1, Gamma = 3: the W cell against the 2W robustness cell."""
     out = []
     base = [g for g in points if g["study"] == 2 and g["N"] >= 15 and g["omega"] == 1.0
-            and g["gamma"] == 3.0 and g["row"] == "N" and _default_knobs(g)]
+            and g["gamma"] == 3.0 and g["row"] == "N" and default_knobs(g)]
     for g in base:
         wide = [h for h in points if h["study"] == 2 and h["row"] == "robust" and h["N"] == g["N"]
-                and h["omega"] == 1.0 and h["gamma"] == 3.0 and _default_knobs(h)
+                and h["omega"] == 1.0 and h["gamma"] == 3.0 and default_knobs(h)
                 and abs(h["width"] - 2 * g["width"]) < 0.5 * g["width"]]
         if not wide:
             out.append({"N": g["N"], "verdict": "inconclusive: the 2W cell has not run"})
@@ -574,18 +574,18 @@ def scaling(points: list[dict]) -> dict:
         xs = {"aω": [g["a_omega"] for g in pts], "Γ": [g["gamma"] for g in pts],
               "f√(H/g)": [drive_frequency(g["omega"]) * math.sqrt(g[f"H_{which}"] or math.nan)
                           for g in pts]}
-        lines = {k: col._fit_chi2(v, y, e) for k, v in xs.items()}
+        lines = {k: col.fit_chi2(v, y, e) for k, v in xs.items()}
         best = min(lines, key=lambda k: lines[k][0] if math.isfinite(lines[k][0]) else math.inf)
         c, d = lines[best]
         fits = d > 0 and c <= 1 + 2 * math.sqrt(2 / d)
         r = {"lines": lines, "best_line": best, "line_fits": fits,
-             "decides": col._decides(lines, best)}
+             "decides": col.decides(lines, best)}
         if not fits:
-            logs = {k: col._fit_chi2(np.log(v), np.log(y), e / y) for k, v in xs.items()
+            logs = {k: col.fit_chi2(np.log(v), np.log(y), e / y) for k, v in xs.items()
                     if np.all(np.asarray(v) > 0)}
             bp = min(logs, key=lambda k: logs[k][0] if math.isfinite(logs[k][0]) else math.inf)
             cp, dp = logs[bp]
-            r.update(powers=logs, best_power=bp, power_decides=col._decides(logs, bp),
+            r.update(powers=logs, best_power=bp, power_decides=col.decides(logs, bp),
                      power_fits=dp > 0 and cp <= 1 + 2 * math.sqrt(2 / dp))
         out[which] = r
     return out

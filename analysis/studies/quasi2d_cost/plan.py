@@ -101,11 +101,11 @@ def run_rung(base: Point, physics: dict, outdir: str | Path, cell_dir: str | Pat
     from analysis.studies.dispersion1.plan import summarize_point
     from analysis.cells.quasi2d.runner import load_surface, run
 
-    from analysis.cells.quasi2d.runner import _children_cpu
+    from analysis.cells.quasi2d.runner import children_cpu
 
     outdir, cell_dir = Path(outdir), Path(cell_dir)
     p = rung_point(base, physics)
-    load0, t0, cpu0 = loadavg(), time.perf_counter(), _children_cpu()
+    load0, t0, cpu0 = loadavg(), time.perf_counter(), children_cpu()
     res, blob = None, None
     try:
         perf = performance_settings(performance)
@@ -122,7 +122,7 @@ def run_rung(base: Point, physics: dict, outdir: str | Path, cell_dir: str | Pat
     summary["command"] = rung_command(base.id, physics, performance)
     cost = summary.setdefault("cost", {})
     # a failed cell's CPU too (this process's finished children: LAMMPS, up to the failure)
-    cost["cpu_seconds"] = (res or {}).get("cpu_seconds", _children_cpu() - cpu0)
+    cost["cpu_seconds"] = (res or {}).get("cpu_seconds", children_cpu() - cpu0)
     cost["load_before"], cost["load_after"] = load0, loadavg()
     if blob is not None:
         write_bytes_atomic(outdir / "strobe.npz", blob)
@@ -168,11 +168,11 @@ def load_cell(d: str | Path) -> dict | None:
 
 def accuracy(rung: dict, ref: dict) -> dict:
     """The rung against its reference (module docstring): verdicts and ``accurate``."""
-    from analysis.studies.dispersion1.robustness import _compare
+    from analysis.studies.dispersion1.robustness import compare_to_base
 
     if rung.get("status") != "ok":
         return {"accurate": False, "why": f"failed: {rung.get('reason')}"}
-    c = _compare(rung, ref, cell_size=False)
+    c = compare_to_base(rung, ref, cell_size=False)
     if rung.get("lambda_measured") is None and ref.get("lambda_measured") is None:
         c["lambda_verdict"] = "agrees"  # no ripple in either: the same answer
     same_pattern = (rung.get("pattern") == ref.get("pattern")

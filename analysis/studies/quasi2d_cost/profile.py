@@ -198,15 +198,15 @@ def fix_ladder(scene: Scene, steps: int | None = None, workdir: str | Path | Non
 
 def _run(scene: Scene, text: str, wd: Path, threads: int = 1) -> dict:
     """Run an input text in ``wd``; return wall and CPU seconds and the parsed timings."""
-    from analysis.cells.quasi2d.runner import _ERROR, _children_cpu
+    from analysis.cells.quasi2d.runner import ERROR_LINE, children_cpu
 
     (wd / "in.lmp").write_text(text)
     cmd = lmp_command(scene, "in.lmp", "log.lammps", threads=threads)
-    t0, c0 = time.perf_counter(), _children_cpu()
+    t0, c0 = time.perf_counter(), children_cpu()
     proc = subprocess.run(cmd, cwd=wd, env=child_env(threads), capture_output=True, text=True)
-    wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
+    wall, cpu = time.perf_counter() - t0, children_cpu() - c0
     log = (wd / "log.lammps").read_text() if (wd / "log.lammps").exists() else ""
-    err = [ln for ln in proc.stdout.splitlines() if _ERROR.match(ln)]  # screen: no input echo
+    err = [ln for ln in proc.stdout.splitlines() if ERROR_LINE.match(ln)]  # screen: no input echo
     if proc.returncode != 0 or err:
         err = err or [proc.stdout[-300:] + proc.stderr[-300:]]
         raise RuntimeError(f"LAMMPS failed in {wd}: {err[-1]}")
@@ -374,13 +374,13 @@ def side_by_side(scenes: list[Scene], periods: float, performance: dict | None =
     """Independent cells at the same time, one process each: wall and CPU of the batch."""
     import concurrent.futures as cf
 
-    from analysis.cells.quasi2d.runner import _children_cpu
+    from analysis.cells.quasi2d.runner import children_cpu
 
-    t0, c0 = time.perf_counter(), _children_cpu()
+    t0, c0 = time.perf_counter(), children_cpu()
     with cf.ThreadPoolExecutor(len(scenes)) as ex:
         res = list(ex.map(lambda s: short_run(s, periods, performance), scenes))
     return {"cells": len(scenes), "wall_seconds": time.perf_counter() - t0,
-            "cpu_seconds": _children_cpu() - c0, "runs": res}
+            "cpu_seconds": children_cpu() - c0, "runs": res}
 
 
 def _public(r: dict) -> dict:

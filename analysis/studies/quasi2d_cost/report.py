@@ -213,19 +213,19 @@ def build_pareto(rows: list[dict]):
     import numpy as np
 
     from analysis.studies.accuracy.convergence import pareto_front
-    from analysis.studies.accuracy.pareto import _decades, _label, log_axes
+    from analysis.studies.accuracy.pareto import decades, place_label, log_axes
 
     fig, axes = plt.subplots(1, len(RIPPLE_POINTS), figsize=(11, 4.6))
     ok = [r for r in rows if r["status"] == "ok" and r["cpu_seconds"] and r["base"] in RIPPLE_POINTS]
     failed = [r for r in rows if r["status"] != "ok" and r["cpu_seconds"]
               and r["base"] in RIPPLE_POINTS]
     costs = [r["cpu_seconds"] for r in ok + failed]
-    xlim = _decades(min(costs) / 1.5, max(costs) * 1.5) if costs else (10.0, 1e4)
+    xlim = decades(min(costs) / 1.5, max(costs) * 1.5) if costs else (10.0, 1e4)
     for ax, base in zip(np.atleast_1d(axes), RIPPLE_POINTS):
         sel = [r for r in ok if r["base"] == base]
         errs = [r["lambda_rel_err"] for r in sel if r["lambda_rel_err"]]
         tols = [r["tolerance"] for r in sel if r["tolerance"]]
-        lo, hi = _decades(min(errs + tols + [0.01]), max(errs + tols + [0.1]))
+        lo, hi = decades(min(errs + tols + [0.01]), max(errs + tols + [0.1]))
         zero = lo / 5.0
         y = [r["lambda_rel_err"] if r["lambda_rel_err"] else zero for r in sel]
         x = [r["cpu_seconds"] for r in sel]
@@ -266,7 +266,7 @@ def build_pareto(rows: list[dict]):
             avoid.append((px - 5, py - 5, px + 5, py + 5))
         for r, xi, yi in zip(sel, x, y):
             txt = "reference (wall s)" if r["is_reference"] else r["setting"]
-            _label(ax, r_, xi, yi, txt, "k", avoid, placed)
+            place_label(ax, r_, xi, yi, txt, "k", avoid, placed)
     from matplotlib.lines import Line2D
 
     handles = [Line2D([], [], marker="*", ls="", color="tab:blue", markersize=11,

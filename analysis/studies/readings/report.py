@@ -109,7 +109,7 @@ def main(argv=None) -> int:
     from analysis.io import write_text_atomic
     from analysis.map_tables import read_table
     from analysis.studies.readings.plan import settings
-    from analysis.report import splice
+    from analysis.blocks import splice
 
     ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m analysis.readings_doc", description=__doc__.splitlines()[0])
     ap.add_argument("--results", default=None, help="the study's results folder (default: results/<paper_readings.name>)")

@@ -139,13 +139,13 @@ SCORE_COLUMNS = ["reading", "score", "n_agrees", "n_differs", "n_inconclusive", 
 
 def _line_numbers(fits) -> dict:
     """Slope and x-intercept (with errors) of the line the verdicts judge (NaN where there is none)."""
-    from analysis.verdicts import _pick_line
+    from analysis.verdicts import pick_line
 
     nan = math.nan
     out = dict(slope=nan, slope_err=nan, aomega_c_value=nan, aomega_c_err=nan)
     if fits is None or not len(fits):
         return out
-    _, pick = _pick_line(fits)
+    _, pick = pick_line(fits)
     if pick is None:
         return out
     return dict(slope=float(pick["slope"]), slope_err=float(pick["slope_err"]),
