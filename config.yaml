@@ -175,7 +175,7 @@ batching:
 limits:
   memory_gb: 16              # a scene whose estimated memory (sample arrays) exceeds this many GB is refused
 
-# accuracy: what accuracy costs in time (issue 5; analysis/accuracy.py).  Not part of the default
+# accuracy: what accuracy costs in time (issue 5; analysis/studies/accuracy/).  Not part of the default
 # target; run it with
 #   snakemake --profile workflow/profiles/local accuracy_cost                          # mode below
 #   snakemake --profile workflow/profiles/local accuracy_cost --config 'accuracy={mode: quick}'
@@ -255,7 +255,7 @@ accuracy:
 # Results: results/<name>/ (comparison.csv, lambda_measured_vs_predicted.png, figures/ with the
 # space-time images of h(x, t) and the structure factors; q2d/<point>/ the LAMMPS runs).
 # The cell: periodic in x, width W, N layers, thin 3D cell between frictionless walls (gap 1.1 d),
-# friction mu = 0.5 with rotation, the same plate law and e, e' as the 1D column (analysis/quasi2d/).
+# friction mu = 0.5 with rotation, the same plate law and e, e' as the 1D column (analysis/cells/quasi2d/).
 quasi2d:
   name: quasi2d              # results folder under results/
   N: 10                      # layers of beads
@@ -295,7 +295,7 @@ quasi2d_dispersion:
     mu: 0.5                  # friction (with rotation); 0 = no friction and no rotation
     # kn and dt_fraction: the FIRST study's settings, which its committed cells ran at (kept so
     # that they stay committed, not rerun).  The quasi-2D default since issue 23 is dt_fraction 15
-    # (kn 1e4): analysis.quasi2d.cell.DEFAULT_CONTACT, docs/quasi2d/cost.md; a new study leaves
+    # (kn 1e4): analysis.cells.quasi2d.cell.DEFAULT_CONTACT, docs/quasi2d/cost.md; a new study leaves
     # these two keys out (or sets them) to run at the default.
     kn: 1.0e+4               # normal stiffness
     dt_fraction: 50          # dt = t_c / dt_fraction
@@ -389,8 +389,8 @@ quasi2d_dispersion2:
     - {row: hysteresis, omega: 1.0, gamma_ramp: [2.0, 3.2, 0.1], periods_per_step: 24, wavelengths: 5, seeds: [1]}
 
 # paper_readings: why our beta is ~15 x smaller than the paper's (issue 25): the paper's statements
-# under each reading of it, changed alone from today's default (analysis/readings.py; scored by the
-# rules of analysis/readings_score.py, fixed before the runs).  Not part of the default target:
+# under each reading of it, changed alone from today's default (analysis/studies/readings/plan.py; scored by the
+# rules of analysis/studies/readings/rules.py, fixed before the runs).  Not part of the default target:
 #   snakemake --profile workflow/profiles/local paper_readings
 # Results: results/<name>/ (rows.csv, scores.csv, statements.csv, block.md); the section
 # "Why our beta differs from the paper's" in docs/paper/readings.md is generated from them by

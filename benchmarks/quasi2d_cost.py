@@ -9,10 +9,10 @@ bead of 1e-4 as the profiles, the study's cells to 1e-6: either way a fixed part
 full-length cell):
 
 * **today**: kn = 1e4, dt = t_c/50, the performance knobs of the first study
-  (:data:`analysis.quasi2d.cost.TODAY_PERFORMANCE`), one cell at a time on one MPI rank (how
+  (:data:`analysis.studies.quasi2d_cost.plan.TODAY_PERFORMANCE`), one cell at a time on one MPI rank (how
   ``studies/quasi2d_dispersion/run.sh`` ran the first study);
-* **new default**: :data:`analysis.quasi2d.dispersion.PHYSICS` and
-  :data:`analysis.quasi2d.cell.PERFORMANCE`, run as :data:`analysis.quasi2d.cost.CELLS_AT_ONCE`
+* **new default**: :data:`analysis.studies.dispersion1.plan.PHYSICS` and
+  :data:`analysis.cells.quasi2d.cell.PERFORMANCE`, run as :data:`analysis.studies.quasi2d_cost.plan.CELLS_AT_ONCE`
   independent cells side by side (one rank each).
 
 Printed per setting: bead-steps per CPU second (plate-running loop; and of the whole short cell,

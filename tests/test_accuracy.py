@@ -1,4 +1,4 @@
-"""Accuracy and cost bookkeeping (analysis/accuracy/, issue 5).
+"""Accuracy and cost bookkeeping (analysis/studies/accuracy/, issue 5).
 
 * errors are zero against themselves and grow when a setting is made coarse (synthetic profiles
   with a known bias; real LAMMPS runs of a resting column whose error must fall with kn);

@@ -286,3 +286,22 @@ def test_architecture_doc_describes_every_module():
         if not re.search(re.escape(key) + r"(?![\w/])" if key.endswith(".py") else re.escape(key), doc):
             missing.append(key)
     assert not missing, "ARCHITECTURE.md does not describe: " + ", ".join(missing)
+
+
+def test_mutmut_table_names_files_that_exist():
+    """[tool.mutmut] in pyproject.toml: every path to mutate and every test file it selects exists."""
+    import tomllib
+
+    table = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mutmut"]
+    stale = [p for p in table["only_mutate"] if not list(ROOT.glob(p))]
+    stale += [p for p in table["pytest_add_cli_args_test_selection"] if not (ROOT / p).is_file()]
+    assert not stale, f"[tool.mutmut] names paths that do not exist: {stale}"
+
+
+def test_workflow_uses_no_private_snakemake_attribute():
+    """No ``workflow._x`` in the rule files or the Snakefile (private Snakemake API)."""
+    files = [ROOT / "Snakefile", *sorted((ROOT / "workflow" / "rules").glob("*.smk"))]
+    bad = [f"{f.relative_to(ROOT)}:{i}" for f in files
+           for i, line in enumerate(f.read_text().splitlines(), 1)
+           if re.search(r"\bworkflow\._[a-z]", line.split("#", 1)[0])]
+    assert not bad, f"private Snakemake attributes used: {bad}"

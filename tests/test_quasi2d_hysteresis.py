@@ -1,4 +1,4 @@
-"""The hysteresis ramp of the f/2 onset (analysis.quasi2d.hysteresis): the per-segment detector
+"""The hysteresis ramp of the f/2 onset (analysis.studies.dispersion2.hysteresis): the per-segment detector
 and the onset rules on synthetic surfaces with a known loop."""
 
 from __future__ import annotations

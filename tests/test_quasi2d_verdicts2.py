@@ -1,4 +1,4 @@
-"""The second quasi-2D study's verdict rules V1-V10 (analysis/quasi2d/verdicts2.py) on synthetic
+"""The second quasi-2D study's verdict rules V1-V10 (analysis/studies/dispersion2/rules.py) on synthetic
 cells with known answers: every rule can give each of its verdicts."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The readings study of issue 25 (analysis.readings, analysis.readings_score, analysis.readings_doc):
+"""The readings study of issue 25 (analysis.studies.readings.plan, analysis.studies.readings.rules, analysis.readings_doc):
 each reading changes what it claims and nothing else, the score against hand-built tables, the
 refusals of bad input."""
 from __future__ import annotations

@@ -156,7 +156,7 @@ def fig_spacetime(strobe: np.ndarray, width: float, title: str | None = None, t0
     """Space-time image of stroboscopic frames strobe[k, j]: h - <h>_x, x across, periods up.
 
     With ``mode`` (the S(q) peak mode n*), a second panel shows the same relief band-passed to
-    the modes n* - 1 .. n* + 1 (:func:`analysis.surface.band_pass`, what pattern rule 2 reads):
+    the modes n* - 1 .. n* + 1 (:func:`analysis.cells.quasi2d.surface.band_pass`, what pattern rule 2 reads):
     the ripple of wavelength W/n*, which saltating beads hide in the raw relief."""
     plt = pyplot()
     g = surf.relief(np.asarray(strobe, dtype=float))

@@ -34,7 +34,7 @@ g_k(x) = h(x, t_k) - <h>_x of one-phase-per-period frames k = 0..K-1:
   wave gives no A4, an f/4 wave no A2, a static relief neither.
 
 **Spectra** P_c(n) = mean over windows of |rfft(A_c)/n_slices|^2 (summed over the quadratures
-for A4), modes n >= 1, normalised like :func:`analysis.surface.structure_factor` (a sinusoid of
+for A4), modes n >= 1, normalised like :func:`analysis.cells.quasi2d.surface.structure_factor` (a sinusoid of
 amplitude A gives A^2/4); S(n) of the frames themselves is analysed the same way (each frame a
 window).  Under the null (relief without this component), each window's mode is a Gaussian pair
 per quadrature, so P_c(n)/C(n) ~ Gamma(nu, 1/nu) with nu = windows x quadratures (K frames for S).

@@ -46,7 +46,7 @@ MODULES: dict[str, tuple[list[str], list[str]]] = {
     "maps": (["analysis/maps.py", "analysis/map_tables.py"],
              ["tests/test_maps.py", "tests/test_map_tables.py", "tests/test_seeds.py"]),
     "scene": (["analysis/scene.py"], ["tests/test_scene.py", "tests/test_scene_canon.py"]),
-    "campaign": (["analysis/campaign.py", "analysis/campaign/*"],
+    "campaign": (["analysis/campaign/*"],
                  ["tests/test_campaign.py", "tests/test_campaign_units_records.py",
                   "tests/test_campaign_units_batches.py", "tests/test_campaign_units_config.py",
                   "tests/test_campaign_units_grid.py", "tests/test_campaign_units_aggregate.py",

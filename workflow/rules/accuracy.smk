@@ -14,7 +14,7 @@
 #   accuracy_verdict   scene: the verdict, from the table and the evidence                  verdict_<scene>.md
 #   accuracy_summary   all scenes: the README table and one line per scene                  summary.md
 #   accuracy_cost      the target: all of the above (does no work itself)
-# The physics and the bookkeeping are in analysis/accuracy/.
+# The physics and the bookkeeping are in analysis/studies/accuracy/.
 from analysis.studies import accuracy as ACCURACY
 
 ACC_CFG = ACCURACY.load_config(config.get("accuracy"))

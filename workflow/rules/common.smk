@@ -48,7 +48,10 @@ RETRY = bool(config["retry_failed"])
 # so a job finds its batch under either plan (a cluster job may not see the profile's --config).
 # A local run on few cores cuts small campaigns finer, so that every core gets work.
 _BATCHING = config["batching"]
-_CORES = None if _BATCHING["cluster"] else workflow._cores
+try:  # --cores N; none given (a dry run, --list-rules): batches as on a machine of unknown size
+    _CORES = None if _BATCHING["cluster"] else workflow.cores
+except WorkflowError:
+    _CORES = None
 BATCHES = C.plan_batches(CAMPAIGN.rows, _BATCHING, cluster=bool(_BATCHING["cluster"]), cores=_CORES)
 _BY_KEY = {b.key: b for b in C.plan_batches(CAMPAIGN.rows, _BATCHING, cluster=not _BATCHING["cluster"])}
 _BY_KEY.update({b.key: b for b in BATCHES})

@@ -2,9 +2,9 @@
 #
 #   snakemake --profile workflow/profiles/local paper_readings
 #
-# Every reading of analysis/readings.py (each changed alone from today's default), its runs on the
+# Every reading of analysis/studies/readings/plan.py (each changed alone from today's default), its runs on the
 # reference solver in batches (many scenes per process, one job per batch), then the paper's
-# statements judged under each reading by the rules of analysis/readings_score.py (fixed before
+# statements judged under each reading by the rules of analysis/studies/readings/rules.py (fixed before
 # the runs).  Everything under results/<paper_readings.name>/:
 #   paper_readings_batch   batch i: rows, position profiles, beta(phi) curves     batches/<i>.csv ...
 #   paper_readings_table   all batches: rows.csv, profiles.csv, curves.csv, scores.csv,

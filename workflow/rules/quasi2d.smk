@@ -7,7 +7,8 @@
 # One job per (omega, a) point runs the quasi-2D cell under MPI (resources: tasks, mpi); then one
 # local job runs the 1D partners (reference solver and LAMMPS at the same contact law) and writes
 # comparison.csv, lambda_measured_vs_predicted.png and the space-time images of h(x, t).
-# The physics and the bookkeeping are in analysis/quasi2d/ (compare.py for this campaign).
+# The physics and the bookkeeping are in analysis/cells/quasi2d/ (analysis/studies/dispersion1/compare.py
+# for this campaign).
 from analysis import quasi2d as Q2D
 
 Q2D_CFG = config.get("quasi2d") or {}

@@ -9,7 +9,7 @@
 # blows up is a summary with status failed and its reason: the other points go on.  One job per
 # (N, omega, Gamma) runs the 1D predictions.  The collect rule writes dispersion.csv, table.md and
 # the figures.  `quasi2d_dispersion_committed` rebuilds the same from the committed summaries
-# alone, without running anything.  Physics and bookkeeping: analysis/quasi2d/dispersion.py,
+# alone, without running anything.  Physics and bookkeeping: analysis/studies/dispersion1/plan.py,
 # collect.py, dispersion_figures.py.
 from analysis.studies.dispersion1 import plan as DISP
 

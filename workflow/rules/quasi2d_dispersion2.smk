@@ -7,7 +7,7 @@
 #   STUDY=quasi2d_dispersion2 studies/quasi2d_dispersion/run.sh [CHECKOUT]
 #
 # One job per (N, omega, Gamma, e, e', kn, dt_fraction) runs the 1D predictions; one job per point
-# runs its cell (a failed cell is a summary with its reason).  Code: analysis/quasi2d/study2.py.
+# runs its cell (a failed cell is a summary with its reason).  Code: analysis/studies/dispersion2/plan.py.
 import glob
 
 from analysis.studies.dispersion2 import plan as STUDY2
@@ -58,7 +58,7 @@ rule quasi2d_dispersion2_point:
 
 
 # The study's dispersion section from the committed cells of both studies, by the verdict rules
-# V1-V10 fixed before this session's cells ran (analysis/quasi2d/verdicts2.py): runs nothing.
+# V1-V10 fixed before this session's cells ran (analysis/studies/dispersion2/rules.py): runs nothing.
 #   snakemake --profile workflow/profiles/local quasi2d_dispersion2_report
 DISP2_COMMITTED = DISP2_CFG.get("committed", "studies/quasi2d_dispersion2/points")
 

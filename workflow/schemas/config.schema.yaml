@@ -272,7 +272,7 @@ properties:
   quasi2d:
     description: >
       the quasi-2D vertical cell campaign (issue 8), run by `snakemake quasi2d`
-      (workflow/rules/quasi2d.smk, analysis/quasi2d/)
+      (workflow/rules/quasi2d.smk, analysis/cells/quasi2d/)
     type: object
     additionalProperties: false
     properties:
@@ -304,7 +304,7 @@ properties:
   quasi2d_dispersion:
     description: >
       the quasi-2D dispersion study (issue 14), run or collected by `snakemake quasi2d_dispersion`
-      (workflow/rules/quasi2d_dispersion.smk, analysis/quasi2d/dispersion.py)
+      (workflow/rules/quasi2d_dispersion.smk, analysis/studies/dispersion1/plan.py)
     type: object
     additionalProperties: false
     properties:
@@ -363,7 +363,7 @@ properties:
     description: >
       the second quasi-2D dispersion study (issue 24): the rows of quasi2d_dispersion plus a
       per-row `wavelengths`; run point by point by studies/quasi2d_dispersion2/run.sh
-      (workflow/rules/quasi2d_dispersion2.smk, analysis/quasi2d/study2.py, detector.py)
+      (workflow/rules/quasi2d_dispersion2.smk, analysis/studies/dispersion2/plan.py, detector.py)
     type: object
     additionalProperties: false
     properties:
@@ -404,7 +404,7 @@ properties:
             measure: {type: number, exclusiveMinimum: 0}
   paper_readings:
     description: >
-      the readings study of issue 25 (`snakemake paper_readings`, analysis/readings.py): the paper's
+      the readings study of issue 25 (`snakemake paper_readings`, analysis/studies/readings/plan.py): the paper's
       statements under each reading of it, each changed alone from today's default
     type: object
     additionalProperties: false
@@ -412,7 +412,7 @@ properties:
     properties:
       name: {type: string, pattern: '^[A-Za-z0-9][A-Za-z0-9_-]*\Z', default: paper_readings, description: "results folder under results/ (letters, digits, '_' and '-')"}
       readings:
-        description: "the readings to run: a list of names of analysis.readings.READINGS (default is always added)"
+        description: "the readings to run: a list of names of analysis.studies.readings.plan.READINGS (default is always added)"
         type: array
         minItems: 1
         items: {type: string}
@@ -437,9 +437,9 @@ properties:
       measure: {type: number, exclusiveMinimum: 0, default: 150, description: "periods measured, a number > 0"}
       samples_per_period: {type: integer, minimum: 2, default: 20, description: "samples per period, an integer >= 2"}
       dt: {type: number, exclusiveMinimum: 0, maximum: 0.1, default: 1.0e-3, description: "time step of the stepped readings, a number in (0, 0.1]"}
-      phase: {type: number, default: 0.0, description: "plate phase (radians) of the reading phase_fixed, in [0, 2 pi) (checked by analysis.readings)"}
+      phase: {type: number, default: 0.0, description: "plate phase (radians) of the reading phase_fixed, in [0, 2 pi) (checked by analysis.studies.readings.plan)"}
       fit:
-        description: "today's fit range, beads first .. N - last_from_top (at least 3 beads, checked by analysis.readings)"
+        description: "today's fit range, beads first .. N - last_from_top (at least 3 beads, checked by analysis.studies.readings.plan)"
         type: object
         additionalProperties: false
         default: {first: 3, last_from_top: 2}
@@ -463,7 +463,7 @@ properties:
   accuracy:
     description: >
       what accuracy costs in time (issue 5): scenes, ladders of methods and settings, and modes for
-      `snakemake accuracy_cost` (analysis/accuracy/).  A key left out takes config.yaml's value; an
+      `snakemake accuracy_cost` (analysis/studies/accuracy/).  A key left out takes config.yaml's value; an
       optional key inside a mode left out takes the `default` given here
     type: object
     additionalProperties: false

@@ -2,7 +2,7 @@ r"""Per-layer statistics of a quasi-2D dump (the quasi-2D beta) and the packing 
 
 :class:`SliceLayerProfile` (an ``AnalysisBase``, subclass of
 :class:`analysis.dumps.LayerProfile`) cuts the cell into slices of width ~1 d
-(:func:`analysis.surface.n_slices`).  In every frame, **layer i of slice j is
+(:func:`analysis.cells.quasi2d.surface.n_slices`).  In every frame, **layer i of slice j is
 the i-th lowest bead whose centre lies in slice j** (height rank, 1 = lowest).
 A slice of width d holds N beads on average, but the count fluctuates; a
 (frame, slice) pair with fewer than L beads is left out for every layer, where

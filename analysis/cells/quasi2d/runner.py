@@ -15,7 +15,7 @@ when the run is complete; ``result.json`` and ``surface.npz`` go through
 
 Samples: the DCD dump (float32 x y z of every bead, sorted by id) at the steps
 of the sampling contract; the fragments' box origin 0 means DCD needs no shift.
-The free surface h(x, t), its wavelength and pattern: :mod:`analysis.surface`.
+The free surface h(x, t), its wavelength and pattern: :mod:`analysis.cells.quasi2d.surface`.
 """
 
 from __future__ import annotations
@@ -136,12 +136,12 @@ def simulate(scene: Scene, workdir=None, progress: bool = False,
              ramp: dict | None = None) -> Quasi2DTrajectory:
     """Run the quasi-2D ``scene`` with LAMMPS (under MPI) and analyse its dump.
 
-    ``performance``: the performance knobs (:data:`~analysis.quasi2d.cell.PERFORMANCE`, e.g.
+    ``performance``: the performance knobs (:data:`~analysis.cells.quasi2d.cell.PERFORMANCE`, e.g.
     ``{"skin": 0.5, "threads": 2}``); the rest keep their defaults.  They change the cost of
     the run, not its physics; the ones used are recorded in the result (``performance``).
-    ``overrides``: other index variables of quasi2d.lmp (:func:`~analysis.quasi2d.cell.compose_input`),
+    ``overrides``: other index variables of quasi2d.lmp (:func:`~analysis.cells.quasi2d.cell.compose_input`),
     e.g. a looser ``ke_settle`` for short timing runs.  ``ramp``: the hysteresis ramp
-    (:func:`~analysis.quasi2d.cell.check_ramp`)."""
+    (:func:`~analysis.cells.quasi2d.cell.check_ramp`)."""
     from analysis.lammps_driver import check_timestep
 
     check_supported(scene)
@@ -296,7 +296,7 @@ def quasi2d_result(scene: Scene, traj: Quasi2DTrajectory) -> dict:
 def run(scene: Scene, workdir=None, progress: bool = False, performance: dict | None = None,
         ramp: dict | None = None) -> dict:
     """Run ``scene`` and return its result dict; with a workdir also write result.json there
-    (``ramp``: the hysteresis ramp, :func:`~analysis.quasi2d.cell.check_ramp`)."""
+    (``ramp``: the hysteresis ramp, :func:`~analysis.cells.quasi2d.cell.check_ramp`)."""
     res = simulate(scene, workdir=workdir, progress=progress, performance=performance,
                    ramp=ramp).result(scene)
     if workdir is not None:

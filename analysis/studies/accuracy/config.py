@@ -122,7 +122,7 @@ class AccuracyConfig:
         return [m for m in METHODS if m in self.spec["ladders"]]
 
     def settings(self, scene_name: str, method: str):
-        """The rungs (:class:`~analysis.accuracy.settings.Setting`) of a method for a scene."""
+        """The rungs (:class:`~analysis.studies.accuracy.settings.Setting`) of a method for a scene."""
         return ladder(self, scene_name, method)
 
 

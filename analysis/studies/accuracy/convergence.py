@@ -1,6 +1,6 @@
 """Errors against the best answer, ladder convergence, the reference method, the Pareto front.
 
-Stage 3 of the accuracy study (definitions in :mod:`analysis.accuracy`).
+Stage 3 of the accuracy study (definitions in :mod:`analysis.studies.accuracy`).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The column-drop experiment: why the TC model and soft spheres differ from the hard-sphere limit.
 
-Evidence for the verdicts (:mod:`analysis.accuracy.verdict`): one impact of a touching column on a
+Evidence for the verdicts (:mod:`analysis.studies.accuracy.verdict`): one impact of a touching column on a
 static plate, with every model.
 """
 

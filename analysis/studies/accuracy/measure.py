@@ -1,6 +1,6 @@
 """Running a rung: an ensemble of seeds through a solver, its pooled statistics and its cost.
 
-Stage 2 of the accuracy study (see :mod:`analysis.accuracy` for the statistics and the cost).
+Stage 2 of the accuracy study (see :mod:`analysis.studies.accuracy` for the statistics and the cost).
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """Ladders and rungs: the methods, one rung's scene changes, the seeds and windows of a ladder.
 
-Stage 1 of the accuracy study (see :mod:`analysis.accuracy`).  A :class:`Setting` is one rung;
+Stage 1 of the accuracy study (see :mod:`analysis.studies.accuracy`).  A :class:`Setting` is one rung;
 :func:`ladder` gives a method's rungs for a scene, coarse to fine.  ``cfg`` is an
-:class:`analysis.accuracy.config.AccuracyConfig` (only its ``spec`` is read).
+:class:`analysis.studies.accuracy.config.AccuracyConfig` (only its ``spec`` is read).
 """
 
 from __future__ import annotations

@@ -288,10 +288,10 @@ def verdict(scene_name: str, scene: Scene, description: str, dense: bool, df, pr
             evidence: Sequence[Mapping] | None, criteria: Mapping) -> str:
     """The verdict of one scene (markdown), written from the measurements only.
 
-    ``df``: the CSV rows (:func:`~analysis.accuracy.tables.build_tables`, any scenes), ``profiles``
+    ``df``: the CSV rows (:func:`~analysis.studies.accuracy.tables.build_tables`, any scenes), ``profiles``
     the profile rows (or None), ``best_doc`` the scene's best document
-    (:func:`~analysis.accuracy.steps.run_best_step`), ``evidence`` the column drops
-    (:func:`~analysis.accuracy.evidence.drop_evidence`, or None).
+    (:func:`~analysis.studies.accuracy.steps.run_best_step`), ``evidence`` the column drops
+    (:func:`~analysis.studies.accuracy.evidence.drop_evidence`, or None).
     """
     d = df[df["scene"] == scene_name]
     pr = profiles[profiles["scene"] == scene_name] if profiles is not None else None

@@ -3,7 +3,7 @@ r"""The comparison campaign: measured lambda beside 2 pi d/beta of the 1D column
 :func:`comparison_row` sets a quasi-2D result beside the 1D column results
 (reference solver and LAMMPS) at the same (omega, a, N); :func:`compare` runs
 the points of ``python -m analysis.quasi2d compare`` and writes the CSV and the
-figures (:mod:`analysis.quasi2d.figures`).
+figures (:mod:`analysis.plots.quasi2d`).
 """
 
 from __future__ import annotations

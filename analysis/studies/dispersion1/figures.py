@@ -1,5 +1,5 @@
 r"""Figures of the dispersion study, from the per-point summaries and the pooled rows of
-:mod:`analysis.quasi2d.collect` (nothing is run here).
+:mod:`analysis.studies.dispersion1.rules` (nothing is run here).
 
 * ``lambda_over_H_vs_f.png``: lambda/H against f sqrt(H/g) on log axes, the experimental curve,
   the measured ripples (seeds pooled) and every finite prediction of the same points;
@@ -168,7 +168,7 @@ def fig_lambda_vs_N(groups: list[dict], omega: float = 1.0, gamma: float = 3.0):
 
 
 def fig_pattern_diagram(groups: list[dict]):
-    """Two panels, one per pattern rule (:data:`~analysis.quasi2d.collect.PATTERN_RULES`): the
+    """Two panels, one per pattern rule (:data:`~analysis.studies.dispersion1.rules.PATTERN_RULES`): the
     pattern of every N = 10 point in the (Gamma, omega) plane with the experimental onsets."""
     plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(7.4, 6.8))
@@ -238,7 +238,7 @@ def fig_saturation(h: np.ndarray, width: float, t0: float, title: str, block: in
                    mode: int | None = None):
     """Surface relief (robust rms per period) and the S(q) peak power |ĝ(n*)|² per period, each as
     means ± standard error over blocks of ``block`` periods (the blocks of the saturation check,
-    :func:`analysis.surface.saturation`), with the mean ± error of each half of the window: is
+    :func:`analysis.cells.quasi2d.surface.saturation`), with the mean ± error of each half of the window: is
     the window past saturation?  (The dump starts after the transient, so it is not shown.)"""
     from analysis.cells.quasi2d import surface as surf
 

@@ -6,12 +6,12 @@ changed knob (kn, dt_fraction, mu, e or e_wall; its id ends in ``_<knob><value>`
 the one with the plate).  a = Gamma / omega^2.  The physics is fixed for the whole
 study by the ``physics`` block of the config section ``quasi2d_dispersion`` (N = 10, e = e' =
 0.7, mu = 0.5 with rotation, side walls; kn = 1e4, dt_fraction = 50 in the first study, the default
-contact of analysis.quasi2d.cell.DEFAULT_CONTACT otherwise, issue 23); nothing here is adjusted
+contact of analysis.cells.quasi2d.cell.DEFAULT_CONTACT otherwise, issue 23); nothing here is adjusted
 toward any wavelength.
 
 **Width.**  Unless a row gives ``width``, W = the smallest multiple of ``width_step`` (10 d) that
 holds ``wavelengths`` (5) wavelengths of the experimental relation at the point's (omega, H = N d)
-(:func:`analysis.quasi2d.experiment.min_width`), and at least the row's ``min_width``.  A cell
+(:func:`analysis.cells.quasi2d.experiment.min_width`), and at least the row's ``min_width``.  A cell
 narrower than 5 experimental wavelengths is kept but marked ``narrow`` in its summary and in the
 table.
 
@@ -117,7 +117,7 @@ class Point:
         return ramp_gammas(*self.gamma_ramp) if self.gamma_ramp else []
 
     def ramp(self) -> dict | None:
-        """The cell's ramp (analysis.quasi2d.cell.check_ramp): amplitude per segment, periods."""
+        """The cell's ramp (analysis.cells.quasi2d.cell.check_ramp): amplitude per segment, periods."""
         if not self.gamma_ramp:
             return None
         return {"a": [g / self.omega ** 2 for g in self.ramp_gammas()],

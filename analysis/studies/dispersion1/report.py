@@ -1,5 +1,5 @@
 """Writing the dispersion study's outputs from per-point summaries (nothing is run):
-dispersion.csv, table.md, verdicts.md and the figures.  Rules: :mod:`analysis.quasi2d.collect`."""
+dispersion.csv, table.md, verdicts.md and the figures.  Rules: :mod:`analysis.studies.dispersion1.rules`."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ def write_all(dirs, outdir: str | Path, planned=None, figures: bool = True) -> d
     """dispersion.csv (one row per cell, with cost), table.md (one row per point), verdicts.md,
     the study's figures and one space-time plot and one S(q) per cell under figures/.
 
-    ``planned``: the study's points (:func:`analysis.quasi2d.dispersion.plan`), so that a
+    ``planned``: the study's points (:func:`analysis.studies.dispersion1.plan.plan`), so that a
     robustness point not committed yet is listed as such; without it only cells that ran are.
     ``figures=False`` writes the tables only (what checking the generated blocks needs)."""
     outdir = Path(outdir)

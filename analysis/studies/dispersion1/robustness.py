@@ -7,7 +7,7 @@ dispersion.load_strobe`).
 **Per cell** (:func:`strobe_metrics`, columns of ``dispersion.csv``):
 
 * ``pattern_band``: the second pattern rule, the correlations of the relief band-passed around the
-  S(q) peak mode (:func:`analysis.surface.classify_pattern_band`; added after seeing the first
+  S(q) peak mode (:func:`analysis.cells.quasi2d.surface.classify_pattern_band`; added after seeing the first
   cells), with the cell's own flat threshold and the same correlation threshold as the first rule;
 * ``peak_height`` +- ``peak_height_err``: S at the cell's peak mode n*, the mean over blocks of
   10 periods and the standard error of the block means (units d^2);
@@ -18,13 +18,13 @@ dispersion.load_strobe`).
   its power into twice as many modes at 2W, so S(n*) of the same surface halves when W doubles,
   while the power in a fixed band of q does not;
 * ``saturation``: relief and S(q) peak height in the first vs the second half of the measuring
-  window (:func:`analysis.surface.saturation`): ``saturated`` when both agree within 2 sigma or 20 %.
+  window (:func:`analysis.cells.quasi2d.surface.saturation`): ``saturated`` when both agree within 2 sigma or 20 %.
 
 **Robustness verdicts** (:func:`robustness_rows`), one per point of the config row ``robust``:
 its **base** is the point of another row with the same omega, Gamma, N and seed and the study's
 default knobs (kn, dt_fraction, mu), the narrowest if there are several.  Compared: lambda
-measured (the rule of :mod:`analysis.quasi2d.collect`), the peak mode n*, the S(q) peak power
-(and, listed, its height S(n*)), both patterns.  lambda and peak power use the verdict rule of :mod:`~analysis.quasi2d.collect`:
+measured (the rule of :mod:`analysis.studies.dispersion1.rules`), the peak mode n*, the S(q) peak power
+(and, listed, its height S(n*)), both patterns.  lambda and peak power use the verdict rule of :mod:`~analysis.studies.dispersion1.rules`:
 ``agrees`` when |x - x_base| <= 2 sqrt(sigma^2 + sigma_base^2), otherwise ``differs: x k`` with
 k = x / x_base.  **Cell size** (W vs 2W, the same knobs): ``independent of W`` when lambda agrees
 and the mode is >= 5 in both cells; ``lambda stays, mode < 5`` when lambda agrees with fewer

@@ -1,18 +1,18 @@
 r"""The dispersion study's table: every point's measured lambda beside every prediction, verdicts.
 
-Input: per-point summaries (``<point-id>/summary.json``, :mod:`analysis.quasi2d.dispersion`).
+Input: per-point summaries (``<point-id>/summary.json``, :mod:`analysis.studies.dispersion1.plan`).
 Nothing is run here; a fresh clone rebuilds every table and figure from the committed summaries.
 
 **Measured lambda.**  Per cell: the S(q) peak when :func:`analysis.quasi2d.ripple_measured`
 (peak prominence >= 3 over the median of the searched band, pattern not flat, mode >= 2), with the
-peak's own error (spectral resolution and block statistics, :mod:`analysis.surface`).  Over the
+peak's own error (spectral resolution and block statistics, :mod:`analysis.cells.quasi2d.surface`).  Over the
 seeds of one point (same N, omega, Gamma, W and knobs): the mean of the seeds that show a ripple,
 with error sqrt(s^2 + <err^2>), s the standard deviation over those seeds (0 for one seed) and
 <err^2> the mean squared peak error.  ``seeds_with_ripple`` says how many of the seeds that ran
 show one.
 
 **Predictions** (units d): the experimental relation at H = N d
-(:mod:`analysis.quasi2d.experiment`); 2 pi d/beta of the 1D column (reference solver with the
+(:mod:`analysis.cells.quasi2d.experiment`); 2 pi d/beta of the 1D column (reference solver with the
 cluster regularization and with TC, 1D LAMMPS) and of the quasi-2D cell's own layers, each only
 where **beta > 2 sigma_beta** (otherwise "no finite prediction": the column is rigid or its spread
 does not grow); the paper's line -30.418 + 17.378 a omega where it is positive.
@@ -33,14 +33,14 @@ the two standard errors.  **Saturation with N**: at the two largest N with a rip
 Gamma = 3; at least 3 N with a ripple needed), ``saturates`` if lambda differs by <= 2 sigma,
 ``keeps growing`` if it grows by more.
 **Onsets**: the lowest Gamma classified f/2 (f/4) on a pattern row, against the experimental range
-(:data:`~analysis.quasi2d.experiment.ONSET_F2`, ``ONSET_F4``), ``agrees`` when it lies within the
+(:data:`~analysis.cells.quasi2d.experiment.ONSET_F2`, ``ONSET_F4``), ``agrees`` when it lies within the
 range widened by the row's Gamma step below and above.  Given for each of the two pattern rules
 (:data:`PATTERN_RULES`): rule 1, the correlations of the whole relief, fixed before the runs;
 rule 2, the same correlations on the relief band-passed around the S(q) peak
-(:func:`analysis.surface.classify_pattern_band`), added after the first cells showed that
+(:func:`analysis.cells.quasi2d.surface.classify_pattern_band`), added after the first cells showed that
 saltating beads decorrelate the whole relief.  Rule 2 (``pattern_band``) and the saturation
 check (``saturation``) are computed from each cell's stored stroboscope
-(:mod:`analysis.quasi2d.robustness`), so committed cells are reclassified without rerunning.
+(:mod:`analysis.studies.dispersion1.robustness`), so committed cells are reclassified without rerunning.
 """
 
 from __future__ import annotations

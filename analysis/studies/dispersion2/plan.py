@@ -2,16 +2,16 @@ r"""The second quasi-2D dispersion study (issue 24): its plan, its cost estimate
 and the data each cell stores.
 
 **Plan** (:func:`plan`): the config section ``quasi2d_dispersion2`` (same row syntax as the first
-study's, :func:`analysis.quasi2d.dispersion.plan`, plus a per-row ``wavelengths``: the cell
+study's, :func:`analysis.studies.dispersion1.plan.plan`, plus a per-row ``wavelengths``: the cell
 holds at least that many experimental wavelengths, default the section's).  The points are run
 in the order of the rows (the rows are written in the order of value), seed by seed inside a row;
 a point already planned by an earlier row is not repeated.  A *hysteresis* row gives
 ``gamma_ramp: [start, top, step]`` and ``periods_per_step`` instead of ``gamma``: one cell that
 steps Γ up from start to top and back down in one run (:func:`_ramp_points`,
-:mod:`analysis.quasi2d.hysteresis`, docs/quasi2d/hysteresis.md).
+:mod:`analysis.studies.dispersion2.hysteresis`, docs/quasi2d/hysteresis.md).
 
 **Cost** (:func:`estimate_seconds`): nbeads x steps x (seconds per bead-step), the steps from the
-cell's own timing (:func:`analysis.quasi2d.cell.timing`), the seconds per bead-step the median
+cell's own timing (:func:`analysis.cells.quasi2d.cell.timing`), the seconds per bead-step the median
 measured over the committed cells of the first study (:func:`seconds_per_bead_step`), unless the
 section gives ``seconds_per_bead_step``.
 
@@ -23,7 +23,7 @@ the surfaces of :mod:`analysis.quasi2d.detector` (topmost bead, k-th bead, half 
 of the 4 phases, once per period and once per 2 periods: no rerun.  About 0.5-2 MB per cell.
 
 **One cell** (:func:`run_point`): the first study's run and summary
-(:func:`analysis.quasi2d.dispersion.run_point`: summary.json, strobe.npz), then heights.npz from
+(:func:`analysis.studies.dispersion1.plan.run_point`: summary.json, strobe.npz), then heights.npz from
 the cell's dump, then the detector (:func:`analysis.quasi2d.detector.detect_phases` on the
 half-density surface of the 4 stored phases) added to summary.json under ``detector`` with the
 commit of the detector's code, then the dump is deleted.  A failed cell keeps its reason.  A
@@ -288,7 +288,7 @@ def detect_heights(path: str | Path, params: det.Params | None = None) -> dict:
 
 
 def detect_ramp(path: str | Path) -> dict:
-    """The hysteresis analysis (analysis.quasi2d.hysteresis.analyse_ramp) of a ramp cell's
+    """The hysteresis analysis (analysis.studies.dispersion2.hysteresis.analyse_ramp) of a ramp cell's
     heights.npz: the detector per segment on the half-density surface of every stored phase."""
     H = load_heights(path)
     if H["gamma"] is None:
@@ -301,7 +301,7 @@ def detect_ramp(path: str | Path) -> dict:
 def frame_gammas(p: disp.Point, n_frames: int) -> np.ndarray:
     """Γ of every sample frame of a ramp cell: frame f is in period f // spp of the measuring
     window, segment (f // spp) // periods_per_step (the plate_law one_minus_cos switches fall
-    on period starts, analysis.quasi2d.cell.check_ramp)."""
+    on period starts, analysis.cells.quasi2d.cell.check_ramp)."""
     g = np.asarray(p.ramp_gammas(), dtype=float)
     seg = (np.arange(n_frames) // p.samples_per_period) // p.periods_per_step
     return g[np.minimum(seg, g.size - 1)]

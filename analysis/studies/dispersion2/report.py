@@ -1,5 +1,5 @@
 r"""The second quasi-2D study's dispersion section, generated from the committed cells by the
-rules of :mod:`analysis.quasi2d.verdicts2` (nothing runs):
+rules of :mod:`analysis.studies.dispersion2.rules` (nothing runs):
 
 * ``verdicts.md``: the dispersion table (one line per point, seeds pooled: λ ± error, the
   experimental relation at both depths, every 2πd/β prediction, the verdicts) and the verdicts
@@ -257,7 +257,7 @@ def update_readme(path, cells, points, check: bool = False) -> bool:
 
 def cost_markdown(new_points, config: str | Path | None) -> str:
     """The new cells with their detector verdicts and measured against estimated CPU time
-    (:func:`analysis.quasi2d.study2.collect_table`), and the study's total."""
+    (:func:`analysis.studies.dispersion2.plan.collect_table`), and the study's total."""
     from analysis.studies.dispersion2 import plan as study2
 
     section = study2.read_section(str(config)) if config and Path(config).is_file() else None

@@ -149,7 +149,7 @@ def new_cell(point_dir: str | Path) -> dict:
     c = {"id": s.get("id", d.name), "study": 2, **_params(s), "status": s.get("status"),
          "reason": s.get("reason") or "", "surface": "half-density", "preds": _preds(s),
          "cpu_seconds": s.get("cpu_seconds"), "wall_seconds": s.get("total_wall_seconds")}
-    if c.get("row") == "hysteresis":  # a ramp: read by analysis.quasi2d.hysteresis, pooled nowhere
+    if c.get("row") == "hysteresis":  # a ramp: read by analysis.studies.dispersion2.hysteresis, pooled nowhere
         c["hysteresis"] = s.get("hysteresis")
         c["periods_per_step"] = (s.get("params") or {}).get("periods_per_step")
         return c

@@ -3,13 +3,13 @@ r"""What accuracy costs in the quasi-2D cell (issue 23): the accuracy–cost lad
 A **rung** is one full-length cell of the first dispersion study (same point, transient, measure,
 samples and analysis) with one knob changed from the study's settings: a physics knob
 (``dt_fraction``, ``kn``, ``normal``) or a combination chosen as a new default.  Its summary is the
-study's summary (:func:`analysis.quasi2d.dispersion.summarize_point`) plus ``rung`` (what changed),
+study's summary (:func:`analysis.studies.dispersion1.plan.summarize_point`) plus ``rung`` (what changed),
 ``settings`` (every physics and performance knob the cell ran with), the CPU seconds of the LAMMPS
 processes and the machine's load (``/proc/loadavg``) before and after.
 
 **Accurate** (:func:`accuracy`): the rung's λ and S(q) peak power agree with its reference cell
 (the committed first-study cell at the same point) by the study's rule, |x − x_ref| ≤
-2 sqrt(σ² + σ_ref²) (:func:`analysis.quasi2d.collect.verdict`), and its pattern class is the
+2 sqrt(σ² + σ_ref²) (:func:`analysis.studies.dispersion1.rules.verdict`), and its pattern class is the
 reference's by both pattern rules (rule 1 ``pattern``, rule 2 ``pattern_band``); where neither
 cell shows a ripple, λ counts as agreeing.  A setting is accurate when it is so at both ripple
 points.
@@ -198,7 +198,7 @@ def main(argv=None) -> int:
     r.add_argument("--kn", type=float)
     r.add_argument("--normal", choices=("hooke", "hertz"))
     r.add_argument("--perf", action="append", default=[], metavar="KNOB=VALUE",
-                   help="a performance knob (analysis.quasi2d.cell.PERFORMANCE)")
+                   help="a performance knob (analysis.cells.quasi2d.cell.PERFORMANCE)")
     r.add_argument("--out", default=RUNGS, help="folder of the rungs' summaries")
     r.add_argument("--cells", default="results/quasi2d_cost/cells", help="LAMMPS work folders")
     r.add_argument("--config", default="config.yaml")

@@ -4,15 +4,15 @@ Nothing is run.  Rows (:func:`ladder_rows`): every rung under ``studies/quasi2d_
 the first study's cells it is compared with (its references, and at ω = 1 the committed kn × 10
 and dt / 2 cells, themselves compared with the reference).  Per row: λ ± error, the S(q) peak
 power ± error, the pattern by both rules, CPU and wall seconds, and the verdicts of
-:func:`analysis.quasi2d.cost.accuracy`.  A **setting** (the knobs a rung changed) is accurate when
-it is accurate at every ripple point of the ladder (:data:`~analysis.quasi2d.cost.RIPPLE_POINTS`).
+:func:`analysis.studies.quasi2d_cost.plan.accuracy`.  A **setting** (the knobs a rung changed) is accurate when
+it is accurate at every ripple point of the ladder (:data:`~analysis.studies.quasi2d_cost.plan.RIPPLE_POINTS`).
 
 The first study's cells recorded no CPU time: their cost is their wall time on one rank (an upper
 bound of the CPU time; the machine was shared), marked so in the table and in the figure.
 
 Figure (:func:`pareto_figure`): relative λ error |λ − λ_ref| / λ_ref against CPU seconds per
 cell, one panel per ripple point, the conventions of the 1D accuracy study's Pareto plots
-(:mod:`analysis.accuracy.pareto`: decade axes, the error-0 strip, the Pareto front as a step
+(:mod:`analysis.studies.accuracy.pareto`: decade axes, the error-0 strip, the Pareto front as a step
 line, labels placed clear of the markers); filled markers are accurate settings, hollow ones are
 not, the star is the reference (error 0 by definition), the dotted line the 2σ tolerance.
 """

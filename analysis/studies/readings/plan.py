@@ -30,7 +30,7 @@ A *physics* reading (``default``, ``e_*``, ``stepped_*``) needs runs of its own;
 reading reads the samples of the default runs differently, so each default run is analysed once
 per analysis reading in the process that ran it (never stored samples).  The study runs in batches
 of scenes, one process per batch (:func:`plan`, :func:`run_tasks`); the scoring is in
-:mod:`analysis.readings_score`.  Pure Python: no Snakemake, no file writing here.
+:mod:`analysis.studies.readings.rules`.  Pure Python: no Snakemake, no file writing here.
 """
 from __future__ import annotations
 

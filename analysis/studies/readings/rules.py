@@ -1,6 +1,6 @@
 r"""The score of each reading of the paper (issue 25), fixed before the study's runs.
 
-Each reading's runs (analysis.readings) are turned into the tables of the default campaign
+Each reading's runs (analysis.studies.readings.plan) are turned into the tables of the default campaign
 (scenes, map tables, maxima, line fits, the Fig. 3 atlas) and judged by the *same* rules as
 ``comparison.html`` -- the functions of :mod:`analysis.verdicts`, unchanged:
 
