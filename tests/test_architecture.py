@@ -161,10 +161,7 @@ def test_snakefile_includes_every_rule_file_explicitly():
 
 #: private names that still cross a module, each with the change that removes it (the test fails
 #: when an entry is no longer needed, so the list only shrinks)
-PENDING_PRIVATE = {
-    # the detector moves to analysis/patterns/ with a public bulk density (helper "pat", issue 37)
-    ("analysis.studies.dispersion2.rules", "analysis.quasi2d.detector._bulk_density"),
-}
+PENDING_PRIVATE: set[tuple[str, str]] = set()
 
 
 def private_imports(modules: dict[str, Path]) -> set[tuple[str, str]]:

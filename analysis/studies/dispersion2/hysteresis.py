@@ -41,7 +41,7 @@ import math
 import numpy as np
 
 from analysis.cells.quasi2d.cell import RampError, ramp_gammas  # noqa: F401  (the ramp is a cell input)
-from analysis.quasi2d import detector as det
+from analysis.patterns import modes1d as det
 
 #: periods skipped at the start of every segment (transient after the amplitude step)
 SKIP = 8

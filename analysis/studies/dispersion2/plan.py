@@ -46,7 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.io import write_bytes_atomic, write_json_atomic
-from analysis.quasi2d import detector as det
+from analysis.patterns import modes1d as det
 from analysis.studies.dispersion1 import plan as disp
 from analysis.studies.dispersion2 import hysteresis as hy
 from analysis.cells.quasi2d.experiment import MIN_WAVELENGTHS

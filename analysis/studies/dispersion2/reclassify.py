@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.io import save_figure, write_json_atomic, write_text_atomic
-from analysis.quasi2d import detector as det
+from analysis.patterns import modes1d as det
 
 SURFACES = ("top", "rank3")
 

@@ -395,7 +395,7 @@ def fig_onsets(cells: list[dict]):
 def _cell_spectra(point_dir: Path, phase) -> dict:
     """The detector's spectra (P and its continuum C per component) of one new cell at the
     phase of its verdict, recomputed from heights.npz (the summary keeps no spectra)."""
-    from analysis.quasi2d import detector as det
+    from analysis.patterns import modes1d as det
     from analysis.cells.quasi2d.surface import fill_empty
 
     h, width, phases = v2.half_density(point_dir / "heights.npz", phase)

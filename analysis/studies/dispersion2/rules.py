@@ -55,7 +55,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.studies.dispersion1 import rules as col
-from analysis.quasi2d import detector as det
+from analysis.patterns import modes1d as det
 from analysis.cells.quasi2d.experiment import EXP_A, EXP_B, EXP_EXPONENT, ONSET_F4, drive_frequency
 
 MIN_MODE = 5                 # V2
@@ -95,7 +95,7 @@ def rest_density(heights: str | Path) -> float:
     H = load_heights(heights)
     rho = []
     for zs in H["zs"].values():
-        rho.append(det._bulk_density(zs, H["width"] / zs.shape[1]))
+        rho.append(det.bulk_density(zs, H["width"] / zs.shape[1]))
     rho = np.concatenate(rho)
     rho = rho[np.isfinite(rho)]
     if rho.size == 0:
