@@ -295,10 +295,16 @@ def test_mutmut_table_names_files_that_exist():
     assert not stale, f"[tool.mutmut] names paths that do not exist: {stale}"
 
 
-def test_workflow_uses_no_private_snakemake_attribute():
-    """No ``workflow._x`` in the rule files or the Snakefile (private Snakemake API)."""
+def test_workflow_uses_no_private_snakemake_attribute_and_never_mutates_config():
+    """No ``workflow._x`` in the rule files or the Snakefile (private Snakemake API), and the config
+    is never changed in place (``config.update``, ``config[k] = ...``): the resolved one is a new dict."""
     files = [ROOT / "Snakefile", *sorted((ROOT / "workflow" / "rules").glob("*.smk"))]
     bad = [f"{f.relative_to(ROOT)}:{i}" for f in files
            for i, line in enumerate(f.read_text().splitlines(), 1)
            if re.search(r"\bworkflow\._[a-z]", line.split("#", 1)[0])]
     assert not bad, f"private Snakemake attributes used: {bad}"
+    mutated = [f"{f.relative_to(ROOT)}:{i}" for f in files
+               for i, line in enumerate(f.read_text().splitlines(), 1)
+               if re.search(r"\bconfig(\[[^]]+\])*\s*(\[[^]]+\]\s*=[^=]|\.(clear|update|pop|setdefault|popitem)\()",
+                            line.split("#", 1)[0])]
+    assert not mutated, f"the config is mutated in place: {mutated}"

@@ -30,8 +30,9 @@ try:
     CAMPAIGN = C.load_campaign(_resolved)
 except SceneError as _exc:
     raise WorkflowError(str(_exc)) from None
-config.clear()
-config.update(_resolved)
+# The resolved config is a new dict, not the one Snakemake read: `config` is rebound (Snakemake's
+# workflow.config and the scripts' snakemake.config read this global), nothing is mutated in place.
+config = _resolved
 
 RESULTS = "results"
 CNAME = CAMPAIGN.name
