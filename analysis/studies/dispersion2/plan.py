@@ -417,10 +417,12 @@ def collect_table(rows: list[dict]) -> str:
 # --------------------------------------------------------------------------- command line
 
 
-def read_section(config: str) -> dict:
-    from analysis.yamlio import read_yaml_mapping  # strict: duplicate keys, YAML 1.1 numbers, alias bombs refused
+def study_section(config: str) -> dict:
+    """The study's section: the config file's own laid over config/quasi2d_dispersion2.yaml's
+    (analysis.study_config; read strictly: duplicate keys, YAML 1.1 numbers, alias bombs refused)."""
+    from analysis.study_config import read_section
 
-    return dict(read_yaml_mapping(config, "a mapping of config keys").get(SECTION) or {})
+    return read_section(config, SECTION)
 
 
 def rerun_command(p: disp.Point) -> str:
@@ -444,7 +446,7 @@ def main(argv=None) -> int:
     a.add_argument("--config", default="config.yaml")
     a.add_argument("--results", default=f"results/{SECTION}")
     args = ap.parse_args(argv)
-    section = read_section(args.config)
+    section = study_section(args.config)
     if args.cmd == "plan":
         print("\n".join(p.id for p in plan(section)))
     elif args.cmd == "collect":
