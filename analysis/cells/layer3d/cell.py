@@ -281,7 +281,7 @@ def performance_settings(performance: dict | None = None) -> dict:
 def lammps_values(scene: Scene, lid: float, segment_periods: int, resume_segment: int = 0,
                   performance: dict | None = None) -> dict[str, str]:
     """The index variables of layer3d.lmp for ``scene`` (name -> input text)."""
-    from ...lammps_driver import _lmp_value, lammps_values as values1d, lmp_path
+    from ...lammps_driver import lmp_value, lammps_values as values1d, lmp_path
     from .contact import c_for
 
     vals = values1d(scene)  # scene fields, use_<effect>, <effect>_<param>
@@ -295,7 +295,7 @@ def lammps_values(scene: Scene, lid: float, segment_periods: int, resume_segment
     extra.update({k: v for k, v in perf.items() if k != "threads"})
     if scene.has("impact_law"):
         extra["impact_law_c"] = round(c_for(scene.effect("impact_law")["e_ref"]), 12)
-    vals.update({k: _lmp_value(v) for k, v in extra.items()})
+    vals.update({k: lmp_value(v) for k, v in extra.items()})
     return vals
 
 
@@ -312,7 +312,7 @@ def compose_input(scene: Scene, lid: float | None = None, segment_periods: int =
     Runs by hand: ``[mpirun -np K] lmp -in <file>``.  ``resume_segment`` K > 0 continues from
     ``layer3d.restart.K`` in the working directory.  ``overrides``: :data:`OVERRIDABLE` variables
     (e.g. a looser ``ke_settle`` for timing runs)."""
-    from ...lammps_driver import _lmp_value, compose
+    from ...lammps_driver import lmp_value, compose
 
     check_supported(scene, check_box=check_box)
     lid = lid_height(scene) if lid is None else check_lid(scene, lid)
@@ -320,7 +320,7 @@ def compose_input(scene: Scene, lid: float | None = None, segment_periods: int =
     for k, v in (overrides or {}).items():
         if k not in OVERRIDABLE:
             raise SceneError(f"overrides.{k}", v, f"one of {', '.join(OVERRIDABLE)}")
-        values[k] = _lmp_value(v)
+        values[k] = lmp_value(v)
     head = (f"# composed by analysis.cells.layer3d for scene {scene.label}\n"
             f"# effects: {', '.join(scene.effect_names)}\n"
             f"# run by hand: [mpirun -np {scene.lammps.nprocs}] lmp -in <this file>\n")
