@@ -37,7 +37,7 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 from analysis.cells.layer3d import cell  # noqa: E402
-from analysis.quasi2d.cell import child_env, lmp_command  # noqa: E402
+from analysis.cells.quasi2d.cell import child_env, lmp_command  # noqa: E402
 
 _LOOP = re.compile(r"Loop time of ([\d.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 _CPU = re.compile(r"([\d.]+)% CPU use with (\d+) MPI tasks x (\d+) OpenMP threads")

@@ -136,7 +136,7 @@ def completed_segments(wd: Path, tm: c.Timing) -> int:
 
 
 def _run_lammps(scene, tm, wd, infile, start, progress, threads, on_segment) -> dict:
-    from ...quasi2d.cell import child_env, lmp_command
+    from ..quasi2d.cell import child_env, lmp_command
 
     log = wd / f"log.{start}.lammps"
     cmd = lmp_command(scene, infile.name, log.name, threads=threads)
