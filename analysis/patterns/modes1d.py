@@ -465,12 +465,20 @@ def _verdict(comps: dict) -> dict:
             "resolution": c["resolution"] if ripple else None}
 
 
-def detect_phases(strobes: dict, width: float, params: Params | None = None) -> dict:
+#: public names of the record and verdict steps (reused by analysis.patterns.modes1d_v2)
+component_record = _component_record
+verdict_of = _verdict
+
+
+def detect_phases(strobes: dict, width: float, params: Params | None = None, detector=None
+                  ) -> dict:
     """The detector over several stroboscopes of one cell (phase -> strobe[k, j]): each is
     searched at alpha / (number of phases); the cell's verdict is that of the phase whose ripple
-    (else any peak) has the largest excess power."""
+    (else any peak) has the largest excess power.  ``detector``: the function called per phase
+    (:func:`detect` when None; :mod:`analysis.patterns.modes1d_v2` passes its own)."""
     params = params or Params()
-    res = {ph: detect(s, width, params, n_tests=len(strobes)) for ph, s in strobes.items()}
+    run = detector or detect
+    res = {ph: run(s, width, params, n_tests=len(strobes)) for ph, s in strobes.items()}
     rank = {"f/2": 3, "f/4": 3, "f": 2, "incoherent": 1, "none": 0}
 
     def key(ph):
