@@ -88,30 +88,42 @@ def test_a_stale_cost_block_is_rewritten(tmp_path, block):
 
 @pytest.mark.slow
 def test_second_quasi2d_study_blocks_match_the_committed_cells(tmp_path):
-    """As `python -m analysis.quasi2d.verdicts2_report --readme README.md --check`, with the cells
-    loaded once for the three checks."""
+    """As `python -m analysis.quasi2d.verdicts2_report --readme README.md --check`, and the committed
+    report text the study page includes (verdicts.md) with its table (dispersion.csv), with the
+    cells loaded once for every check."""
     from analysis.studies.dispersion2 import rules as v2
-    from analysis.studies.dispersion2.report import HEADLINE, SUMMARY, update_readme
+    from analysis.studies.dispersion2.report import HEADLINE, SUMMARY, update_readme, write_report
 
-    cells = v2.load_cells(ROOT / "studies/quasi2d_dispersion2/points",
-                          ROOT / "studies/quasi2d_dispersion2/reclassify/reclassify.json",
-                          ROOT / "studies/quasi2d_dispersion/points")
+    args = (ROOT / "studies/quasi2d_dispersion2/points",
+            ROOT / "studies/quasi2d_dispersion2/reclassify/reclassify.json",
+            ROOT / "studies/quasi2d_dispersion/points")
+    cells = v2.load_cells(*args)
     points = v2.pool(cells)
     assert not update_readme(ROOT / "README.md", cells, points, check=True)
-    # the committed report text the study page includes (verdicts.md) and its table
-    from analysis.io import write_csv_atomic
-    from analysis.studies.dispersion2.report import cells_frame, cost_markdown, report_markdown
-
-    report = ROOT / "studies/quasi2d_dispersion2/report"
-    text = report_markdown(cells, points, cost_markdown(ROOT / "studies/quasi2d_dispersion2/points",
-                                                        ROOT / "config.yaml"))
-    assert text == (report / "verdicts.md").read_text()
-    write_csv_atomic(tmp_path / "dispersion.csv", cells_frame(cells),
-                     comment="one row per cell of both quasi-2D studies; rules V1-V10 of "
-                             "docs/quasi2d/second_study.md (analysis/quasi2d/verdicts2.py)")
-    assert (tmp_path / "dispersion.csv").read_text() == (report / "dispersion.csv").read_text()
     for markers in (HEADLINE, SUMMARY):
         copy = tmp_path / "README.md"
         shutil.copy(ROOT / "README.md", copy)
         _spoil(copy, *markers)
         assert update_readme(copy, cells, points, check=True)
+    write_report(tmp_path / "report", *args, config=ROOT / "config.yaml", figures=False, cells=cells)
+    committed = ROOT / "studies/quasi2d_dispersion2/report"
+    assert (tmp_path / "report" / "verdicts.md").read_text() == (committed / "verdicts.md").read_text()
+    # the table to round-off: its stationarity column is an FFT ratio whose last digit moves
+    # between machines
+    new, old = (_csv(d / "dispersion.csv") for d in (tmp_path / "report", committed))
+    assert len(new) == len(old) and new[0] == old[0]
+    for a, b in zip(new[1:], old[1:]):
+        assert len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b)), (a[0], b[0])
+
+
+def _csv(path: Path) -> list[list[str]]:
+    import csv
+
+    return list(csv.reader(line for line in path.read_text().splitlines() if not line.startswith("#")))
+
+
+def _same(x: str, y: str) -> bool:
+    try:
+        return float(x) == pytest.approx(float(y), rel=1e-9, abs=1e-12)
+    except ValueError:
+        return x == y

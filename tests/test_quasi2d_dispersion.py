@@ -478,3 +478,52 @@ def test_the_study_text_is_unicode():
     text = "\n".join([collect.table_markdown(groups), *out["claims"], SR.headline_block(out)])
     assert ascii_problems(text) == [] and "χ²/dof" in text and "aω" in text
 
+
+
+# --------------------------------------------------------------------------- the statistics of issue 31 (post hoc)
+
+
+def test_post_hoc_prediction_needs_beta_significant_at_its_dof():
+    """β = 2.1 published errors: finite by the pre-registered plain 2σ, not by Student-t at 9 dof
+    (2.19); a record with a large dof (beta_total_dof) is finite again."""
+    from analysis.inference import k_sigma
+    from analysis.studies.dispersion1 import rules as C
+
+    e = {"status": "ok", "beta": 0.021, "beta_total_err": 0.01}
+    assert C.finite_beta(e)[2] == "ok"
+    lam, err, dof, note = C.finite_beta_post_hoc(e)
+    assert (lam, err, dof, note) == (None, None, 9.0, "beta not > 2 sigma (Student-t)")
+    assert C.finite_beta_post_hoc({**e, "beta_total_dof": 1e6})[3] == "ok"
+    edge = {**e, "beta": 0.01 * k_sigma(2, 9)}
+    assert C.finite_beta_post_hoc(edge)[3] != "ok"
+    assert C.finite_beta_post_hoc({**edge, "beta": edge["beta"] * (1 + 1e-9)})[3] == "ok"
+    assert C.finite_beta_post_hoc(None)[3] == "not run"
+
+
+def test_measured_dof_is_welch_of_the_block_error_and_the_resolution():
+    from analysis.studies.dispersion1 import rules as C
+
+    s = {"surface": {"lambda_stat_err": 1.0, "lambda_res_err": 1.0, "n_strobes": 100}}
+    assert C.measured_dof(s) == pytest.approx(4.0 / (1.0 / 9))
+    assert C.measured_dof({"surface": {"lambda_stat_err": None, "lambda_res_err": 1.0}}) == math.inf
+    assert C.measured_dof({"surface": {"lambda_stat_err": 1.0, "lambda_res_err": 0.0, "n_strobes": 8}}) == 3.0
+
+
+def test_post_hoc_verdicts_stand_beside_the_preregistered_ones():
+    """The first study's N10_w1_G3_W190: two seeds 31.3 ± 3.3 and 28.2 ± 15.0 pooled by the old
+    rule (29.8 ± 11) agree with the paper's line 21.7; pooled by inverse variance they do not."""
+    from analysis.studies.dispersion1 import rules as C
+
+    g = {"group": "N10_w1_G3_W190", "lambda_measured": 29.8, "lambda_measured_err": 11.1,
+         "seeds_with_ripple": 2, "lambda_measured_ph": 31.2, "lambda_measured_ph_err": 3.5,
+         "lambda_measured_ph_dof": 9.1, "pool_method_ph": "inverse-variance"}
+    for k in C.PREDICTIONS:
+        g[f"verdict_{k}"] = g[f"verdict_{k}_ph"] = "no prediction"
+    g["verdict_paper"], g["verdict_paper_ph"] = "agrees", C.verdict_post_hoc(31.2, 3.5, 9.1, 21.7, 0.0, math.inf)
+    assert g["verdict_paper_ph"].startswith("differs")
+    lines = C.post_hoc_lines([g])
+    assert lines[0].endswith("1 of 1 points change a verdict:")
+    assert "paper's line: differs: × 0.7 (pre-registered: agrees)" in lines[1]
+    assert "pre-registered pooling: 29.8 ± 11 d" in lines[1]
+    g["verdict_paper_ph"] = "agrees"
+    assert C.post_hoc_lines([g])[0].endswith("0 of 1 points change a verdict:")

@@ -216,16 +216,21 @@ def test_report_on_committed_cells(tmp_path):
     text = readme.read_text()
     assert "old text" not in text and "old table" not in text and text.endswith("rest\n")
     assert "cells with an f/2 ripple at mode ≥ 5" in text
-    # the first table: one row per claim, four columns, every verdict in words, none empty
+    # the first table: one row per claim, five columns (the last: the same rule with the
+    # statistics of issue 31, post hoc), every verdict in words, none empty
     table = text.split(rep.SUMMARY[0])[1].split(rep.SUMMARY[1])[0].strip().splitlines()
-    assert table[0] == "| claim | verdict | error | evidence |"
-    assert all(r.count(" | ") == 3 and "[second study](" in r for r in table[2:]) and len(table) >= 4
+    assert table[0] == ("| claim | verdict (pre-registered rule) | error | evidence | with the statistics "
+                        "of issue 31 (post hoc) |")
+    assert all(r.count(" | ") == 4 and "[second study](" in r for r in table[2:]) and len(table) >= 4
+    assert all(r.split(" | ")[4].strip(" |") for r in table[2:])
     assert any("2πd/β" in r and "**differs**" in r for r in table[2:])
     assert rep.main(args + ["--readme", str(readme), "--check"]) == 0
     md = (tmp_path / "out" / "verdicts.md").read_text()
     assert "`N7_w1_G3_W320`" in md and "not analysable: `broken`" in md
     assert "failed: `N10_w1_G6_W190_s1`" in md and "plate_guard" in md
     assert "- **V4, H = N d: " in md and "- **V8, the f/4 onset at ω = 1: " in md
+    assert "- **Post hoc: the same rules with the statistics of issue 31**" in md
+    assert "  V4, H = N d: **" in md and "(pre-registered: " in md
     cells = v2.load_cells(new, tmp_path / "re.json", ROOT / "studies/quasi2d_dispersion/points")
     measured = [c for c in cells if c.get("n_rest_from") == "measured"]
     assert [c["id"] for c in measured] == ["N7_w1_G3_W320_s1"]
@@ -367,3 +372,61 @@ def test_a_row_needs_a_determined_wavelength():
     (g,) = v2.pool([loose])
     assert g["lambda_"] is None
     assert any("undetermined λ" in x and loose["id"] in x for x in rep.verdict_lines([loose], [g]))
+
+
+# --------------------------------------------------------------------------- the statistics of issue 31 (post hoc)
+
+
+def test_cell_dof_is_welch_of_fisher_and_the_phase_spread():
+    assert v2.cell_dof({"fisher": 1.0, "s_phi": 1.0, "phases_used": 4}) == pytest.approx(4.0 / (1.0 / 3))
+    assert v2.cell_dof({"fisher": 1.0, "s_phi": 0.0, "phases_used": 4}) == math.inf
+    assert v2.cell_dof({"fisher": 1.0, "s_phi": 0.5, "phases_used": 1}) == math.inf
+
+
+def _row_cell(cid, lam, err, seed, **kw):
+    c = {"id": cid, "study": 2, "row": "N", "omega": 1.0, "gamma": 3.0, "N": 10, "width": 190.0,
+         "seed": seed, "kn": 1e4, "dt_fraction": 15.0, "mu": 0.5, "e": 0.7, "e_wall": 0.7, "a": 3.0,
+         "a_omega": 3.0, "changed": "", "surface": "half-density", "status": "ok", "verdict": "f/2",
+         "mode": 6, "lambda_": lam, "fisher": err, "s_phi": 0.0, "phases_used": 1, "err": err,
+         "preds": {}, "preds_ph": {}, "n_rest": 1.0, "seen_before": False}
+    c.update(kw)
+    return c
+
+
+def test_post_hoc_pool_is_the_inference_pool_and_the_preregistered_one_stays():
+    from analysis import inference as I
+
+    cells = [_row_cell("a_s1", 31.3, 3.3, 1), _row_cell("a_s2", 28.2, 6.0, 2)]
+    pre, = v2.pool(cells)
+    post, = v2.pool(cells, v2.POST)
+    assert pre["err"] == pytest.approx(math.sqrt(np.std([31.3, 28.2], ddof=1) ** 2 + (3.3**2 + 6.0**2) / 2))
+    ref = I.pool([31.3, 28.2], [3.3, 6.0], [math.inf, math.inf])
+    assert (post["lambda_"], post["err"], post["dof"], post["pool_method"]) == (
+        pytest.approx(ref.value), pytest.approx(ref.err), ref.dof, ref.method)
+    assert post["stats"] == v2.POST and pre["stats"] == v2.PRE and pre["dof"] is None
+
+
+def test_post_hoc_v6_uses_student_t_at_the_ratios_dof():
+    """r − 1 = 2.05 σ_r: beyond 2σ for Gaussian errors (keeps growing), within it when each λ's
+    error has 3 dof (the ratio's Welch dof is 6: Student-t 2σ = t₆(Φ(2)) / t₃(Φ(1)) σ_r = 2.10 σ_r)."""
+    from analysis import inference as I
+
+    sr = 0.09
+    r = 1.0 + 2.05 * sr
+
+    def pts(dof):
+        out = []
+        for N, lam in ((5, 20.0), (7, 25.0), (10, 25.0 * r)):
+            out.append({"N": N, "omega": 1.0, "gamma": 3.0, "width": 190.0 + N, "study": 2, "row": "N",
+                        "changed": "", "kn": 1e4, "mu": 0.5, "lambda_": lam, "err": sr / r / math.sqrt(2) * lam,
+                        "dof": dof, "stats": v2.POST, "ids": [f"N{N}"], "exp_Nd": lam, "exp_packed": lam,
+                        "seen_before": False})
+        return out
+
+    wide, narrow = v2.saturation(pts(math.inf)), v2.saturation(pts(3.0))
+    assert wide["r"] == pytest.approx(r) and wide["r_err"] == pytest.approx(sr) and wide["r_dof"] == math.inf
+    assert wide["verdict"]["Nd"] == "keeps growing as experiment does"
+    assert narrow["r_dof"] == pytest.approx(6.0)  # Welch: two equal terms of 3 dof
+    assert narrow["r_err"] == pytest.approx(sr * I.t_factor(6) / I.t_factor(3))
+    assert I.t_factor(6, 2.0) / I.t_factor(3) == pytest.approx(2.10, abs=0.01)
+    assert narrow["verdict"]["Nd"] == "inconclusive: consistent with both"

@@ -1,6 +1,7 @@
 """The free surface h(x, t): extraction from beads, the FFT wavelength and the pattern classes,
 all on synthetic surfaces whose answers are known exactly."""
 
+import math
 
 import numpy as np
 import pytest
@@ -324,3 +325,21 @@ def test_saturation_false_alarms_on_stationary_cells(monkeypatch):
     assert with_tolerance <= 4  # <= 2 %
     assert sigma_only >= 10  # >= 5 %: the 2-sigma test alone is too eager with 5 blocks per half
     print(f"flagged of 200 stationary cells: 2 sigma alone {sigma_only}, with 20 % {with_tolerance}")
+
+
+def test_saturation_trend_student_t_beside_the_preregistered_2_sigma():
+    """Two halves of 4 blocks each (6 dof): a difference of 2.27σ is beyond the pre-registered
+    plain 2σ (grows) and within Student-t's 2σ at 6 dof (2.52σ), the post hoc verdict_t."""
+    from analysis.inference import t_factor
+    from analysis.cells.quasi2d.surface import _trend
+
+    d = 0.2
+    pat = np.array([1.0, -1.0, 1.0, -1.0])
+    sig = d * math.sqrt(8 / 12)
+    m2 = 1.0 + 2.27 * sig
+    out = _trend(1.0 + d * pat, m2 + d * pat)
+    assert out["dof"] == 6.0 and math.hypot(out["first_err"], out["second_err"]) == pytest.approx(sig)
+    assert 2.0 < 2.27 < t_factor(6, 2.0)
+    assert out["verdict"] == "grows" and out["verdict_t"] == "saturated"
+    far = _trend(1.0 + d * pat, 1.0 + 2.6 * sig + d * pat)
+    assert far["verdict"] == far["verdict_t"] == "grows"

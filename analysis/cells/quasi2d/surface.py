@@ -110,6 +110,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from analysis.inference import t_factor
+
 PATTERNS = ("flat", "f/2", "f/4", "f", "disordered")
 
 #: defaults of the definitions above (units d)
@@ -452,10 +454,14 @@ def _trend(first: np.ndarray, second: np.ndarray) -> dict:
     var = (np.sum((a - m1) ** 2) + np.sum((b - m2) ** 2)) / dof
     out["first_err"], out["second_err"] = math.sqrt(var / a.size), math.sqrt(var / b.size)
     sig = math.hypot(out["first_err"], out["second_err"])
-    if abs(m2 - m1) <= SATURATION_SIGMAS * sig or abs(out["ratio"] - 1.0) <= SATURATION_TOLERANCE:
-        out["verdict"] = "saturated"
-    else:
-        out["verdict"] = "grows" if m2 > m1 else "decays"
+    out["dof"] = float(dof)
+    # the pre-registered rule: a plain 2 sigma; beside it (post hoc, issue 31) the same two-sample
+    # test at its Student-t quantile of a.size + b.size - 2 dof (analysis.inference.t_factor)
+    for key, k in (("verdict", SATURATION_SIGMAS), ("verdict_t", t_factor(dof, SATURATION_SIGMAS))):
+        if abs(m2 - m1) <= k * sig or abs(out["ratio"] - 1.0) <= SATURATION_TOLERANCE:
+            out[key] = "saturated"
+        else:
+            out[key] = "grows" if m2 > m1 else "decays"
     return out
 
 
@@ -488,10 +494,12 @@ def saturation(strobe: np.ndarray, width: float, mode: int | None = None, block:
             blocks.append(part[:nb * block].reshape(nb, block).mean(axis=1))
         tr = _trend(*blocks)
         res[key] = tr["verdict"]
+        res[key + "_t"] = tr.get("verdict_t", tr["verdict"])
         out.update({f"{key}_{k}": v for k, v in tr.items()})
-    both = {res["relief"], res["peak"]}
-    out["verdict"] = ("saturated" if both == {"saturated"} else "undetermined"
-                      if "undetermined" in both else "not saturated")
+    for name, keys in (("verdict", ("relief", "peak")), ("verdict_t", ("relief_t", "peak_t"))):
+        both = {res[k] for k in keys}
+        out[name] = ("saturated" if both == {"saturated"} else "undetermined"
+                     if "undetermined" in both else "not saturated")
     return out
 
 

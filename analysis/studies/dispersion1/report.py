@@ -123,6 +123,12 @@ def headline_block(out: dict) -> str:
             text += ("; " if too_long else "") + ("the converged 1D hard-sphere column (cluster "
                                                   "regularization) is a rigid block and predicts no wavelength")
         lines.append(text + ".")
+    post = [c for c in out["claims"] if c.startswith("Post hoc, issue-31 statistics (")]
+    if post:
+        n = post[0].split("): ", 1)[1].split(" points change")[0]
+        lines.append(f"- These are the pre-registered rules' verdicts. With the statistics of issue 31 (post hoc: "
+                     f"seeds pooled by inverse variance, Student-t at each error's degrees of freedom), {n} points "
+                     "change a verdict; the results block lists them beside the pre-registered ones.")
     return "\n".join(lines) + "\n"
 
 

@@ -84,7 +84,7 @@ def strobe_metrics(s: dict) -> dict:
         out["peak_height"], out["peak_height_err"] = _height_of(P, mode, BLOCK)
         out["peak_power"], out["peak_power_err"] = _power_of(P, mode, BLOCK, PEAK_BAND)
     sat = surf.saturation(h, width, mode=mode, block=BLOCK, lambda_min=lmin)
-    out.update(saturation=sat["verdict"])
+    out.update(saturation=sat["verdict"], saturation_t=sat.get("verdict_t", sat["verdict"]))
     for key in ("relief", "peak"):
         out.update({f"{key}_first": sat.get(f"{key}_first"), f"{key}_second": sat.get(f"{key}_second"),
                     f"{key}_ratio": sat.get(f"{key}_ratio"),
@@ -270,4 +270,8 @@ def saturation_line(cells: list[dict]) -> str:
         text += "; not: " + ", ".join(
             f"`{c['id']}` (relief × {c['relief_ratio']:.2g} {c['relief_saturation']}, "
             f"peak × {c['peak_ratio']:.2g} {c['peak_saturation']})" for c in bad)
+    flips = [c for c in ok if c.get("saturation_t", c["saturation"]) != c["saturation"]]
+    text += (". Post hoc, with the two-sample test at its Student-t quantile (issue 31; the 2σ above is "
+             "the pre-registered plain 2): " + (", ".join(f"`{c['id']}` {c['saturation_t']}" for c in flips)
+                                                if flips else "no cell changes"))
     return text + "."

@@ -25,6 +25,17 @@ with a second peak near the experimental wavelength.  It is reported, not used i
 2 sqrt(sigma_m^2 + sigma_p^2); otherwise ``differs: x k`` with k = lambda_p / lambda_m; ``no
 ripple`` when no seed shows a measured ripple; ``no prediction`` when the prediction is not finite.
 
+**The same verdicts with the statistics of issue 31, post hoc** (``*_ph`` columns,
+:mod:`analysis.inference`; the rules above are the pre-registered ones and stay reported).  An
+independent review found that the pooling above counts each seed's noise twice (its "1σ" covers
+92 % at two seeds) and that "beta > 2 sigma" and "within 2 sigma" ignore the errors' degrees of
+freedom.  So, beside each pre-registered verdict: a cell's lambda error is its standard error
+times Student's t of its Welch–Satterthwaite dof (the block error's n_blocks - 1 with the exact
+resolution term, :func:`measured_dof`); a 2 pi/beta prediction is finite where beta is
+significant at its record's dof (:func:`analysis.inference.significant`: 2.19 published errors
+for 9 dof); seeds are pooled by :func:`analysis.inference.pool` (inverse-variance mean where they
+agree, random effects where they scatter); agreement is :func:`analysis.inference.agree`.
+
 **Scaling claims** (on all points with a measured ripple, robustness points excluded: each repeats
 its base): for x in {a omega, Gamma, f sqrt(H/g)}, a weighted straight-line fit lambda = c0 + c1 x (a weighted mean when x takes one
 value only) and its reduced chi^2 with its standard error sqrt(2/dof); the variable with the
@@ -51,7 +62,9 @@ from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
+from analysis import inference as inf
 from analysis import paper as _paper
+from analysis.beta import record_dof
 from analysis.cells.quasi2d.experiment import MIN_WAVELENGTHS, ONSET_F2, ONSET_F4
 
 #: prediction key -> label (the order of the table's columns)
@@ -93,6 +106,58 @@ def finite_beta(entry: dict | None) -> tuple[float | None, float | None, str]:
     lam = 2.0 * math.pi / beta
     lam_err = lam * (err / beta) if err is not None else None
     return lam, lam_err, "ok"
+
+
+def finite_beta_post_hoc(entry: dict | None) -> tuple[float | None, float | None, float, str]:
+    """(lambda, published err, dof, note) of a 2 pi/beta prediction by the issue-31 rule (module
+    docstring): finite only where beta is significant at the record's dof."""
+    lam, err, note = finite_beta(entry)
+    if note not in ("ok", "beta not > 2 sigma"):
+        return None, None, math.inf, note
+    beta = entry["beta"]
+    e = entry.get("beta_total_err") if entry.get("beta_total_err") is not None else entry.get("beta_err")
+    dof = record_dof(entry)
+    if e is None or not inf.significant(beta, e, dof):
+        return None, None, dof, "beta not > 2 sigma (Student-t)"
+    lam = 2.0 * math.pi / beta
+    return lam, lam * e / beta, dof, "ok"
+
+
+def predictions_post_hoc(s: dict) -> dict[str, tuple[float | None, float | None, float, str]]:
+    """Every prediction of one cell summary by the issue-31 rules: key -> (lambda, err, dof, note);
+    the experimental relation and the paper's line are exact (dof inf)."""
+    pre = predictions(s)
+    pred = s.get("predictions") or {}
+    out = {k: (v[0], v[1], math.inf, v[2]) for k, v in pre.items() if k in ("exp", "paper")}
+    for key, entry in (("ref_cluster", pred.get("reference_cluster")), ("ref_tc", pred.get("reference_tc")),
+                       ("lammps_1d", pred.get("lammps_1d"))):
+        out[key] = finite_beta_post_hoc(entry)
+    out["layers"] = (finite_beta_post_hoc(s.get("layers")) if s.get("status") == "ok"
+                     else (None, None, math.inf, "failed"))
+    return {k: out[k] for k in PREDICTIONS}
+
+
+def measured_dof(s: dict) -> float:
+    """The dof of a cell's lambda error sqrt(stat^2 + res^2) (:mod:`analysis.surface`):
+    Welch–Satterthwaite of the block error (n_blocks - 1 dof, n_blocks = min(10, strobes / 2)) and
+    the exact resolution term; inf without a block error."""
+    surf = s.get("surface") or {}
+    st, res = surf.get("lambda_stat_err"), surf.get("lambda_res_err") or 0.0
+    nb = min(10, int(surf.get("n_strobes") or 0) // 2)
+    if st is None or nb < 2:
+        return math.inf
+    return inf.welch_dof([st * st, res * res], [nb - 1, math.inf])
+
+
+def verdict_post_hoc(lam, err, dof, lp, ep, dofp) -> str:
+    """The verdict rule with :func:`analysis.inference.agree` (errors published at their dof)."""
+    if lam is None:
+        return "no ripple"
+    if lp is None:
+        return "no prediction"
+    if inf.agree(lam, err or 0.0, dof, lp, ep or 0.0, dofp):
+        return "agrees"
+    return f"differs: × {lp / lam:.2g}"
 
 
 def predictions(s: dict) -> dict[str, tuple[float | None, float | None, str]]:
@@ -166,6 +231,14 @@ def cell_row(s: dict) -> dict:
         row[f"lambda_{key}_err"] = err
         row[f"{key}_note"] = note
         row[f"verdict_{key}"] = verdict(s.get("lambda_measured"), s.get("lambda_measured_err"), lam, err)
+    dof = measured_dof(s)
+    se = s.get("lambda_measured_err")
+    row.update(lambda_measured_dof=dof,
+               lambda_measured_err_ph=inf.t_factor(dof) * se if se is not None else None)
+    for key, (lam, err, pdof, note) in predictions_post_hoc(s).items():
+        row[f"lambda_{key}_ph"], row[f"lambda_{key}_ph_err"], row[f"lambda_{key}_ph_dof"] = lam, err, pdof
+        row[f"verdict_{key}_ph"] = verdict_post_hoc(s.get("lambda_measured"), row["lambda_measured_err_ph"],
+                                                    dof, lam, err, pdof)
     row.update(wall_seconds=cost.get("wall_seconds"), ranks=cost.get("nprocs"),
                bead_steps=cost.get("bead_steps"), nbeads=cost.get("nbeads"),
                commit=s.get("commit"))
@@ -192,6 +265,34 @@ def pool_seeds(vals) -> tuple[float | None, float | None]:
     errs = np.array([e or 0.0 for _, e in vals], dtype=float)
     spread = float(np.std(a, ddof=1)) if len(a) > 1 else 0.0
     return float(a.mean()), float(math.sqrt(spread ** 2 + np.mean(errs ** 2)))
+
+
+def pool_post_hoc(vals) -> inf.Pooled | None:
+    """(value, published err, dof) triples over the seeds of one point pooled by
+    :func:`analysis.inference.pool` (the issue-31 rule, module docstring); None for no triple."""
+    vals = list(vals)
+    if not vals:
+        return None
+    return inf.pool([v for v, _, _ in vals], [e for _, e, _ in vals], [d for _, _, d in vals])
+
+
+def _post_hoc_columns(g: dict, ok: list[dict], rip: list[dict]) -> None:
+    """The point's ``*_ph`` columns: lambda pooled and every verdict by the issue-31 rules."""
+    p = pool_post_hoc((r["lambda_measured"], r["lambda_measured_err_ph"], r["lambda_measured_dof"])
+                      for r in rip)
+    lam, err, dof = (p.value, p.err, p.dof) if p else (None, None, math.inf)
+    g.update(lambda_measured_ph=lam, lambda_measured_ph_err=err, lambda_measured_ph_dof=dof,
+             pool_method_ph=p.method if p else "")
+    for pk in PREDICTIONS:
+        vals = [(r[f"lambda_{pk}_ph"], r[f"lambda_{pk}_ph_err"], r[f"lambda_{pk}_ph_dof"]) for r in ok
+                if r[f"lambda_{pk}_ph"] is not None]
+        if pk != "layers" and vals:
+            lp, ep, dp = vals[0]  # the same for every seed of the point
+        else:
+            q = pool_post_hoc(vals)
+            lp, ep, dp = (q.value, q.err, q.dof) if q else (None, None, math.inf)
+        g[f"lambda_{pk}_ph"], g[f"lambda_{pk}_ph_err"], g[f"lambda_{pk}_ph_dof"] = lp, ep, dp
+        g[f"verdict_{pk}_ph"] = verdict_post_hoc(lam, err, dof, lp, ep, dp) if ok else "failed"
 
 
 def group_rows(cells: list[dict]) -> list[dict]:
@@ -233,6 +334,7 @@ def group_rows(cells: list[dict]) -> list[dict]:
                 lp, ep = pool_seeds(vals)
             g[f"lambda_{pk}"], g[f"lambda_{pk}_err"] = lp, ep
             g[f"verdict_{pk}"] = verdict(lam, err, lp, ep) if ok else "failed"
+        _post_hoc_columns(g, ok, rip)
         out.append(g)
     return sorted(out, key=lambda g: (_ROW_ORDER.get(g["row"], 9), g["N"], g["omega"], g["gamma"],
                                       g["width"], g["changed"]))
@@ -330,7 +432,40 @@ def scaling_claims(groups: list[dict]) -> list[str]:
         lines.append(f"λ(N) saturation: not tested, {len({g['N'] for g in nrow})} N with a "
                      "ripple at ω = 1, Γ = 3 (3 needed: growth below, then the two largest).")
     lines += onsets(groups)
+    lines += post_hoc_lines(groups)
     return lines
+
+
+def post_hoc_lines(groups: list[dict]) -> list[str]:
+    """The points whose λ or verdicts change with the issue-31 statistics (module docstring), the
+    pre-registered value beside each; one line when none changes."""
+    out, changed = [], 0
+    for g in groups:
+        diffs = [f"{PREDICTIONS[k]}: {g[f'verdict_{k}_ph']} (pre-registered: {g[f'verdict_{k}']})"
+                 for k in PREDICTIONS if _word(g[f"verdict_{k}_ph"]) != _word(g[f"verdict_{k}"])]
+        multi = g["lambda_measured"] is not None and g["seeds_with_ripple"] > 1
+        if not diffs and not multi:
+            continue
+        changed += bool(diffs)
+        lam = (f"λ = {_fmt(g['lambda_measured_ph'], g['lambda_measured_ph_err'])} d "
+               f"({g['pool_method_ph']}, {_dof(g['lambda_measured_ph_dof'])}; pre-registered pooling: "
+               f"{_fmt(g['lambda_measured'], g['lambda_measured_err'])} d)"
+               if g["lambda_measured"] is not None else "no ripple")
+        out.append(f"Post hoc, issue-31 statistics: `{g['group']}`: {lam}; "
+                   + ("; ".join(diffs) if diffs else "every verdict word as pre-registered") + ".")
+    head = (f"Post hoc, issue-31 statistics (seeds pooled by analysis.inference.pool, Student-t at each "
+            f"error's dof; the verdicts above are the pre-registered ones): {changed} of {len(groups)} "
+            "points change a verdict" + (":" if out else "."))
+    return [head] + out
+
+
+def _word(v: str) -> str:
+    """A verdict without its factor ('differs: × 2.7' -> 'differs')."""
+    return v.split(":")[0]
+
+
+def _dof(d) -> str:
+    return "Gaussian" if d is None or not math.isfinite(d) or d > 1000 else f"{d:.2g} dof"
 
 
 #: the two pattern rules: key in the rows -> label (rule 2 was added after seeing the data)

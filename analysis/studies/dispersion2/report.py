@@ -244,6 +244,12 @@ def headline(cells, points) -> str:
            "measured λ).",
            f"- λ(N) saturation at ω = 1, Γ = 3: {sa['verdict']['Nd']}; the f/4 onset: "
            f"{f4[1.0]['verdict']} at ω = 1, {f4[1.2]['verdict']} at ω = 1.2."]
+    ph = v2.pool(cells, v2.POST)
+    fp, sp = v2.follows(ph), v2.saturation(ph)
+    out.append(f"- These are the pre-registered rules' verdicts. With the statistics of issue 31 (post hoc: "
+               f"seeds pooled by inverse variance, Student-t at each error's degrees of freedom) experiment "
+               f"agrees at {fp['Nd']['agree']} of {fp['Nd']['of']} points ({fp['Nd']['verdict']}) and "
+               f"λ(N) {sp['verdict']['Nd']}.")
     return "\n".join(out) + "\n"
 
 
@@ -260,37 +266,47 @@ SATURATION_VERDICT = {"saturates": "**agrees**",
 
 def summary_table(cells, points) -> str:
     """The README's first table: claim, verdict, error, evidence, in plain words, from the same
-    verdicts (V4, V5, V6, V8) as the headline."""
+    verdicts (V4, V5, V6, V8) as the headline; beside each verdict, the same rule with the
+    statistics of issue 31 (post hoc)."""
     pts = [g for g in points if g["lambda_"] is not None]
     if not pts:
         return "The second study has no cell with a ripple yet.\n"
     rows = [c for c in cells if v2.is_row(c)]
     res = _span([c["err"] / c["lambda_"] * 100 for c in rows])
     fo, ex, sa, f4 = v2.follows(points), v2.exponent(points), v2.saturation(points), v2.f4_onset(points, cells)
+    ph = v2.pool(cells, v2.POST)
+    fp, ep, sp = v2.follows(ph), v2.exponent(ph), v2.saturation(ph)
     link = f"[second study]({STUDY_PAGE})"
     beta = [g[k] / g["lambda_"] for g in pts for k in v2.BETA_KEYS if g[k]]
-    out = ["| claim | verdict | error | evidence |", "|---|---|---|---|"]
+    out = ["| claim | verdict (pre-registered rule) | error | evidence | with the statistics of issue 31 "
+           "(post hoc) |", "|---|---|---|---|---|"]
     if beta:
         word = "differs" if fo["beta_verdict"].startswith("no ") else "partly"
+        wp = "differs" if fp["beta_verdict"].startswith("no ") else "partly"
         out.append(f"| Sano: the ripple wavelength is λ = 2πd/β of the 1D column | **{word}**: 2πd/β is "
-                   f"{_span(beta)} × the measured λ | λ measured to {res} % (1σ) | {link} |")
-    nd = fo["Nd"]
+                   f"{_span(beta)} × the measured λ | λ measured to {res} % (1σ) | {link} | {wp} |")
+    nd, npd = fo["Nd"], fp["Nd"]
     out.append(f"| Experiment: λ follows the dispersion relation of Umbanhowar & Swinney | "
                f"**{V4_VERDICT[nd['verdict']]}**: λ is {_span([g['lambda_'] / g['exp_Nd'] for g in pts])} × "
                f"the relation, within 2σ at {nd['agree']} of {nd['of']} points | 2σ of λ and of the "
-               f"relation's exponent (± 0.03) | {link} |")
-    e = ex["Nd"]
+               f"relation's exponent (± 0.03) | {link} | {V4_VERDICT[npd['verdict']]}: within 2σ at "
+               f"{npd['agree']} of {npd['of']} points |")
+    e, e2 = ex["Nd"], ep["Nd"]
     if "p" in e:
         out.append(f"| Experiment: the relation's exponent in the frequency, 1.32 ± 0.03 | **{e['verdict']}**: "
-                   f"{e['p']:.2f} | ± {e['p_err']:.2f} (1σ, {e['points']} frequencies) | {link} |")
+                   f"{e['p']:.2f} | ± {e['p_err']:.2f} (1σ, {e['points']} frequencies) | {link} | "
+                   + (f"{e2['verdict']}: {e2['p']:.2f} ± {e2['p_err']:.2f} |" if "p" in e2 else f"{e2['verdict']} |"))
     if "r" in sa and "r_exp_Nd" in sa:
         word = SATURATION_VERDICT.get(sa["verdict"]["Nd"], f"**{sa['verdict']['Nd']}**")
+        post = (f"{sp['verdict']['Nd']}: r = {sp['r']:.2f} ± {sp['r_err']:.2f}" if "r" in sp
+                else sp["verdict"]["Nd"])
         out.append(f"| Sano: λ stops growing with the depth N | {word} | "
                    f"λ(N = {sa['N2']}) / λ(N = {sa['N1']}) = {sa['r']:.2f} ± {sa['r_err']:.2f} against "
-                   f"{sa['r_exp_Nd']:.2f} by experiment | {link} |")
+                   f"{sa['r_exp_Nd']:.2f} by experiment | {link} | {post} |")
     lo, hi = f4["range"]
     out.append(f"| Experiment: f/4 waves appear near Γ ≈ {v2.ONSET_F4[0]:g}–{v2.ONSET_F4[1]:g} | **{f4[1.0]['verdict']}** at ω = 1; "
-               f"**{f4[1.2]['verdict']}** at ω = 1.2 | Γ in steps of 0.5 (accepted {lo:g}–{hi:g}) | {link} |")
+               f"**{f4[1.2]['verdict']}** at ω = 1.2 | Γ in steps of 0.5 (accepted {lo:g}–{hi:g}) | {link} | "
+               "the same (no error enters) |")
     return "\n".join(out) + "\n"
 
 
@@ -323,9 +339,49 @@ def cost_markdown(new_points, config: str | Path | None) -> str:
     return line + ".\n\n" + study2.collect_table(rows)
 
 
+def post_hoc_lines(cells, points, ph=None) -> list[str]:
+    """V2-V7 again with the statistics of issue 31 (post hoc, :data:`analysis.quasi2d.verdicts2.POST`),
+    each beside the pre-registered verdict of ``points``."""
+    ph = v2.pool(cells, v2.POST) if ph is None else ph
+    lines = ["- **Post hoc: the same rules with the statistics of issue 31** (analysis.inference: "
+             "seeds pooled by inverse variance where they agree, random effects where they scatter; "
+             "Student-t at each error's degrees of freedom). The verdicts above are the pre-registered "
+             "ones and stay the study's; these stand beside them."]
+    pre = {tuple(g["ids"]): g for g in points}
+    multi = [(g, pre[tuple(g["ids"])]) for g in ph if g["lambda_"] is not None and g["seeds_row"] > 1]
+    if multi:
+        lines.append("  V2, seeds pooled: " + "; ".join(
+            f"`{g['ids'][0].rsplit('_s', 1)[0]}` {_pm(g['lambda_'], g['err'])} ({g['pool_method']}; "
+            f"pre-registered {_pm(q['lambda_'], q['err'])})" for g, q in multi) + ".")
+    fo, fo0 = v2.follows(ph), v2.follows(points)
+    for w in v2.DEPTHS:
+        r, r0 = fo[w], fo0[w]
+        lines.append(f"  V4, {DEPTH_WORDS[w]}: **{r['verdict']}**, the relation agrees at {r['agree']} of "
+                     f"{r['of']} points (pre-registered: {r0['verdict']}, {r0['agree']} of {r0['of']}).")
+    beta = "; ".join(f"{BETA_WORDS[k]} at {a} of {n}" for k, (a, n) in fo["beta"].items())
+    lines.append(f"  V4, 2πd/β: {fo['beta_verdict']} ({beta}).")
+    ex, ex0 = v2.exponent(ph), v2.exponent(points)
+    for w in v2.DEPTHS:
+        r, r0 = ex[w], ex0[w]
+        if "p" in r:
+            lines.append(f"  V5, {DEPTH_WORDS[w]}: **{r['verdict']}**, p = {r['p']:.3g} ± {r['p_err']:.2g} "
+                         f"(scaled: ± {r['p_err_scaled']:.2g}, {r['verdict_scaled']}; pre-registered: "
+                         f"{r0.get('verdict')}, p = {r0.get('p', math.nan):.3g} ± {r0.get('p_err', math.nan):.2g}).")
+    sa, sa0 = v2.saturation(ph), v2.saturation(points)
+    if "r" in sa:
+        for w in v2.DEPTHS:
+            lines.append(f"  V6, {DEPTH_WORDS[w]}: **{sa['verdict'][w]}**, r = λ({sa['N2']})/λ({sa['N1']}) = "
+                         f"{sa['r']:.3g} ± {sa['r_err']:.2g} ({sa['r_dof']:.2g} dof) against "
+                         f"{sa.get(f'r_exp_{w}', math.nan):.3g} (pre-registered: {sa0['verdict'][w]}, "
+                         f"r = {sa0.get('r', math.nan):.3g} ± {sa0.get('r_err', math.nan):.2g}).")
+    for r, r0 in zip(v2.undulation(ph), v2.undulation(points)):
+        lines.append(f"  V7, N = {r['N']}: **{r['verdict']}** (pre-registered: {r0['verdict']}).")
+    return lines
+
+
 def report_markdown(cells, points, cost: str = "") -> str:
-    return ("\n".join(verdict_lines(cells, points)) + "\n\n" + points_table(points)
-            + ("\n" + cost if cost else ""))
+    return ("\n".join(verdict_lines(cells, points) + post_hoc_lines(cells, points)) + "\n\n"
+            + points_table(points) + ("\n" + cost if cost else ""))
 
 
 # --------------------------------------------------------------------------- figures
@@ -548,11 +604,13 @@ def cells_frame(cells: list[dict]):
 
 
 def write_report(out: str | Path, new_points, reclassify_json, first_points, readme=None,
-                 check: bool = False, config: str | Path | None = "config.yaml") -> list[dict]:
+                 check: bool = False, config: str | Path | None = "config.yaml", figures: bool = True,
+                 cells: list[dict] | None = None) -> list[dict]:
     """Write the report into ``out``; with ``readme``, also its headline block (``check``: only
-    compare it, and write nothing at all; the points' ``readme_differs`` says the answer)."""
+    compare it, and write nothing at all; the points' ``readme_differs`` says the answer).
+    ``figures=False``: verdicts.md and dispersion.csv only; ``cells``: already loaded ones."""
     out = Path(out)
-    cells = v2.load_cells(new_points, reclassify_json, first_points)
+    cells = v2.load_cells(new_points, reclassify_json, first_points) if cells is None else cells
     points = v2.pool(cells)
     if readme:
         differs = update_readme(readme, cells, points, check=check)
@@ -565,6 +623,8 @@ def write_report(out: str | Path, new_points, reclassify_json, first_points, rea
     write_csv_atomic(out / "dispersion.csv", cells_frame(cells),
                      comment="one row per cell of both quasi-2D studies; rules V1-V10 of "
                              "docs/quasi2d/second_study.md (analysis/quasi2d/verdicts2.py)")
+    if not figures:
+        return points
     save_figure(out / "lambda_over_H.png", fig_lambda_over_H(points))
     save_figure(out / "lambda_vs_N.png", fig_lambda_vs_N(points))
     save_figure(out / "onsets.png", fig_onsets(cells))

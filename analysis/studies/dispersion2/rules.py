@@ -38,6 +38,15 @@ labelled **post hoc** wherever they are reported:
   (``SEEN_BEFORE``) had been looked at; every verdict says how many of its points rest only on
   such cells (an independent review asked for this, after the rules).
 
+**The same rules with the statistics of issue 31, post hoc** (``pool(cells, POST)``): an
+independent review found that V2's pooling counts each seed's noise twice and that V3's "2σ"
+ignores the errors' degrees of freedom.  Beside the pre-registered verdicts, which stay reported:
+σ_cell is published at its Welch–Satterthwaite dof (:func:`cell_dof`: the Fisher error exact,
+s_phi of phases - 1 dof), seeds are pooled by :func:`analysis.inference.pool`, the 2πd/β
+predictions are finite where β is significant at its record's dof, and V3, V5, V6 and V7 compare
+by :func:`analysis.inference.agree` (V5's scaled error at n - 2 dof, V6's ratio at the Welch dof
+of its two points).
+
 A point's predictions are pooled over its analysable seeds as the first study pools them, and its
 n_rest is the median over them.  A new cell whose summary has no detector verdict is ``not
 analysable``.
@@ -54,6 +63,7 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis import inference as inf
 from analysis.studies.dispersion1 import rules as col
 from analysis.patterns import modes1d as det
 from analysis.cells.quasi2d.experiment import EXP_A, EXP_B, EXP_EXPONENT, ONSET_F4, drive_frequency
@@ -70,6 +80,8 @@ DEPTHS = ("Nd", "packed")
 #: the new cells published (and looked at) before the rules were written (50ad3fa); every cell
 #: of the first study was seen too.  Verdicts say how many of their points rest on such cells.
 SEEN_BEFORE = frozenset({"N7_w1_G3_W320_s1", "N10_w1.4_G3_W280_s1", "N10_w1.2_G3_W320_s1"})
+#: the statistics of a set of points: the pre-registered rules, or those of issue 31 (post hoc)
+PRE, POST = "pre-registered", "post hoc"
 
 
 # --------------------------------------------------------------------------- V1, V3: one cell
@@ -114,11 +126,27 @@ def experimental(omega: float, H: float, exponent: float = EXP_EXPONENT) -> tupl
     return l0, max(abs(lam(exponent + EXP_EXPONENT_ERR) - l0), abs(lam(exponent - EXP_EXPONENT_ERR) - l0))
 
 
-def agree(lam, err, lp, ep) -> bool | None:
-    """V3: None when either side is missing."""
+def agree(lam, err, lp, ep, dof=None, dofp=math.inf) -> bool | None:
+    """V3: None when either side is missing.  With ``dof`` (the post hoc statistics): the errors are
+    published at dof and dofp, compared by :func:`analysis.inference.agree`."""
     if lam is None or lp is None:
         return None
+    if dof is not None:
+        return inf.agree(lam, err or 0.0, dof, lp, ep or 0.0, dofp)
     return abs(lam - lp) <= col.AGREE_SIGMAS * math.hypot(err or 0.0, ep or 0.0)
+
+
+def cell_dof(c: dict) -> float:
+    """The dof of σ_cell = sqrt(σ_Fisher² + s_phi²) (V1): Welch–Satterthwaite of the Fisher error
+    (asymptotic: exact) and s_phi (phases used - 1 dof); inf with fewer than two phases."""
+    nph, sp = c.get("phases_used") or 0, c.get("s_phi") or 0.0
+    if nph < 2 or sp == 0:
+        return math.inf
+    return inf.welch_dof([(c.get("fisher") or 0.0) ** 2, sp * sp], [math.inf, nph - 1])
+
+
+def _post(points: list[dict]) -> bool:
+    return any(g.get("stats") == POST for g in points)
 
 
 # --------------------------------------------------------------------------- loading
@@ -139,6 +167,12 @@ def _preds(s: dict) -> dict:
     return out
 
 
+def _preds_post_hoc(s: dict) -> dict:
+    """The 2πd/β predictions by the issue-31 rule: key -> (lambda, published err, dof)."""
+    return {k: (lam, err, dof) for k, (lam, err, dof, _note) in col.predictions_post_hoc(s).items()
+            if k in BETA_KEYS}
+
+
 def new_cell(point_dir: str | Path) -> dict:
     """One cell of this study (its summary, detector block and heights.npz)."""
     d = Path(point_dir)
@@ -148,6 +182,7 @@ def new_cell(point_dir: str | Path) -> dict:
         return {"id": d.name, "study": 2, "status": "not analysable", "reason": f"summary.json: {exc}"}
     c = {"id": s.get("id", d.name), "study": 2, **_params(s), "status": s.get("status"),
          "reason": s.get("reason") or "", "surface": "half-density", "preds": _preds(s),
+         "preds_ph": _preds_post_hoc(s),
          "cpu_seconds": s.get("cpu_seconds"), "wall_seconds": s.get("total_wall_seconds")}
     if c.get("row") == "hysteresis":  # a ramp: read by analysis.studies.dispersion2.hysteresis, pooled nowhere
         c["hysteresis"] = s.get("hysteresis")
@@ -239,6 +274,7 @@ def first_cells(reclassify_json: str | Path, first_points: str | Path) -> list[d
             continue
         c = {"id": r["id"], "study": 1, **_params(s), "status": s.get("status"),
              "reason": s.get("reason") or "", "surface": "top bead", "preds": _preds(s),
+             "preds_ph": _preds_post_hoc(s),
              "wall_seconds": (s.get("cost") or {}).get("wall_seconds"), "n_rest": None}
         if c["status"] == "ok" and r.get("top_verdict") not in (None, "not analysable"):
             c.update(verdict=r["top_verdict"], mode=r.get("top_mode"), lambda_=r.get("top_lambda"),
@@ -302,8 +338,9 @@ def depth(c: dict, which: str) -> float | None:
     return float(c["N"]) / c["n_rest"] if c.get("n_rest") else None
 
 
-def pool(cells: list[dict]) -> list[dict]:
-    """One point per key: seeds pooled (V2) and every prediction's verdict (V3)."""
+def pool(cells: list[dict], stats: str = PRE) -> list[dict]:
+    """One point per key: seeds pooled (V2) and every prediction's verdict (V3), by the
+    pre-registered rules or (``stats = POST``) the issue-31 statistics (module docstring)."""
     by = defaultdict(list)
     for c in cells:
         if "N" in c and c.get("row") != "hysteresis":
@@ -326,30 +363,45 @@ def pool(cells: list[dict]) -> list[dict]:
                  seen_before=all(c.get("seen_before") for c in cs),
                  cpu_seconds=sum(c.get("cpu_seconds") or 0.0 for c in cs),
                  max_S_mode=[c.get("max_S_mode") for c in ok])
-        lam, err = col.pool_seeds((c["lambda_"], c["err"]) for c in rows)
-        g.update(lambda_=lam, err=err)
+        if stats == POST:
+            p = col.pool_post_hoc((c["lambda_"], inf.t_factor(cell_dof(c)) * c["err"], cell_dof(c))
+                                  for c in rows)
+            lam, err, dof = (p.value, p.err, p.dof) if p else (None, None, math.inf)
+            g["pool_method"] = p.method if p else ""
+        else:
+            (lam, err), dof = col.pool_seeds((c["lambda_"], c["err"]) for c in rows), None
+        g.update(lambda_=lam, err=err, dof=dof, stats=stats)
         for which in DEPTHS:
             H = depth(g, which)
             lp, ep = experimental(g["omega"], H) if H else (None, None)
             g[f"H_{which}"], g[f"exp_{which}"], g[f"exp_{which}_err"] = H, lp, ep
-            g[f"agree_exp_{which}"] = agree(lam, err, lp, ep)
+            g[f"agree_exp_{which}"] = agree(lam, err, lp, ep, dof)
         for k in BETA_KEYS:
-            lp, ep = _pooled_prediction(k, ok)
-            g[f"{k}"], g[f"{k}_err"], g[f"agree_{k}"] = lp, ep, agree(lam, err, lp, ep)
+            lp, ep, dp = _pooled_prediction(k, ok, stats)
+            g[f"{k}"], g[f"{k}_err"], g[f"{k}_dof"] = lp, ep, dp
+            g[f"agree_{k}"] = agree(lam, err, lp, ep, dof, dp)
         out.append(g)
     return sorted(out, key=lambda g: (g["study"], g["row"] or "", g["N"], g["omega"], g["gamma"],
                                       g["width"]))
 
 
-def _pooled_prediction(key: str, ok: list[dict]) -> tuple[float | None, float | None]:
-    """A prediction of a point over its analysable seeds, as the first study pools them
-    (collect.group_rows): the 1D ones are the same for every seed; the cell's own layers are
-    averaged, their error sqrt(<err^2> + s^2)."""
+def _pooled_prediction(key: str, ok: list[dict], stats: str = PRE) -> tuple:
+    """(lambda, err, dof) of a prediction of a point over its analysable seeds, as the first study
+    pools them (collect.group_rows): the 1D ones are the same for every seed; the cell's own layers
+    are averaged, their error sqrt(<err^2> + s^2) (dof None: the pre-registered rule); with the
+    post hoc statistics, pooled by analysis.inference.pool."""
+    if stats == POST:
+        vals = [c.get("preds_ph", {}).get(key, (None, None, math.inf)) for c in ok]
+        vals = [v for v in vals if v[0] is not None]
+        if vals and key != "layers":
+            return vals[0]
+        p = col.pool_post_hoc(vals)
+        return (p.value, p.err, p.dof) if p else (None, None, math.inf)
     vals = [c["preds"].get(key, (None, None)) for c in ok]
     vals = [(v, e) for v, e in vals if v is not None]
     if vals and key != "layers":
-        return vals[0]
-    return col.pool_seeds(vals)
+        return (*vals[0], None)
+    return (*col.pool_seeds(vals), None)
 
 
 def seen_count(points: list[dict]) -> tuple[int, int]:
@@ -431,8 +483,11 @@ def exponent(points: list[dict], need_row: bool = False) -> dict:
             ey = e / H / (lam / H - 1.0)
             p, sp, sps, chi = _wline(x, y, ey)
             r.update(p=-p[1], p_err=sp[1], p_err_scaled=sps[1], B=math.exp(p[0]), chi2_dof=chi)
-            for key, se in (("verdict", sp[1]), ("verdict_scaled", sps[1])):
-                ok = abs(-p[1] - EXP_EXPONENT) <= 2 * math.hypot(se, EXP_EXPONENT_ERR)
+            for key, se, dof in (("verdict", sp[1], math.inf), ("verdict_scaled", sps[1], len(use) - 2.0)):
+                if _post(points):  # Student-t at the scaled error's n - 2 dof
+                    ok = inf.agree(-p[1], inf.t_factor(dof) * se, dof, EXP_EXPONENT, EXP_EXPONENT_ERR)
+                else:
+                    ok = abs(-p[1] - EXP_EXPONENT) <= 2 * math.hypot(se, EXP_EXPONENT_ERR)
                 r[key] = "agrees" if ok else "differs"
             pp, spp, _s, chip = _wline(np.log([drive_frequency(g["omega"]) for g in use]),
                                        np.log(lam), e / lam)
@@ -477,13 +532,21 @@ def saturation(points: list[dict], need_row: bool = False, with_2w: bool = False
     g1, g2 = byN[Ns[-2]], byN[Ns[-1]]
     r = g2["lambda_"] / g1["lambda_"]
     sr = r * math.hypot(g1["err"] / g1["lambda_"], g2["err"] / g2["lambda_"])
-    out.update(N1=Ns[-2], N2=Ns[-1], r=r, r_err=sr, verdict={})
+    dof = None
+    if _post(points):  # the ratio's error published at the Welch dof of its two points
+        v = [(inf.standard_error(g["err"], g["dof"]) / g["lambda_"]) ** 2 for g in (g1, g2)]
+        dof = inf.welch_dof(v, [g1["dof"], g2["dof"]])
+        sr = inf.t_factor(dof) * r * math.sqrt(sum(v))
+    out.update(N1=Ns[-2], N2=Ns[-1], r=r, r_err=sr, r_dof=dof, verdict={})
     for which in DEPTHS:
         if not (g1[f"exp_{which}"] and g2[f"exp_{which}"]):
             out["verdict"][which] = "inconclusive: no depth"
             continue
         rexp = g2[f"exp_{which}"] / g1[f"exp_{which}"]
-        one, grow = abs(r - 1) <= 2 * sr, abs(r - rexp) <= 2 * sr
+        if dof is not None:
+            one, grow = inf.agree(r, sr, dof, 1.0, 0.0), inf.agree(r, sr, dof, rexp, 0.0)
+        else:
+            one, grow = abs(r - 1) <= 2 * sr, abs(r - rexp) <= 2 * sr
         out[f"r_exp_{which}"] = rexp
         out["verdict"][which] = ("saturates" if one and not grow else
                                  "keeps growing as experiment does" if grow and not one else
@@ -508,8 +571,9 @@ def undulation(points: list[dict]) -> list[dict]:
         r = {"N": g["N"], "W": g["width"], "W2": h["width"], "lambda_W": g["lambda_"],
              "lambda_2W": h["lambda_"], "modes_W": g["max_S_mode"], "modes_2W": h["max_S_mode"]}
         if g["lambda_"] is not None and h["lambda_"] is not None:
-            same = agree(g["lambda_"], g["err"], h["lambda_"], h["err"])
-            double = agree(2 * g["lambda_"], 2 * g["err"], h["lambda_"], h["err"])
+            dg, dh = (g["dof"], h["dof"]) if _post(points) else (None, math.inf)
+            same = agree(g["lambda_"], g["err"], h["lambda_"], h["err"], dg, dh)
+            double = agree(2 * g["lambda_"], 2 * g["err"], h["lambda_"], h["err"], dg, dh)
             r["verdict"] = ("ripple: keeps its λ" if same and not double else
                             "undulation: follows W" if double else "inconclusive: λ moves, not ×2")
         elif g["lambda_"] is None and h["lambda_"] is None:

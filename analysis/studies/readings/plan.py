@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from analysis.beta import fit_beta, significant, wavelength
+from analysis.beta import BLOCK_DOF, fit_beta, record_dof, significant, wavelength
 from analysis.errors import FitError, SceneError, SimulationError
 from analysis.paper import FIT_FIRST, FIT_LAST_FROM_TOP, PAPER_DT, PAPER_E
 
@@ -323,7 +323,7 @@ def analyse(z, t, scene, reading: str, st: Settings) -> dict:
     if scale != 1.0 and res["beta"] is not None:
         for k in ("beta", "beta_err", "beta_stat_err", "beta_total_err"):
             res[k] = res[k] * scale if res[k] is not None else None
-        lam, lam_err, status = wavelength(res["beta"], res["beta_total_err"])
+        lam, lam_err, status = wavelength(res["beta"], res["beta_total_err"], dof=record_dof(res))
         res.update({"lambda": lam if math.isfinite(lam) else None,
                     "lambda_err": lam_err if math.isfinite(lam_err) else None, "lambda_status": status})
     lo, up = half_slopes(res["zbar"], res["sigma"], first, last)
@@ -332,8 +332,8 @@ def analyse(z, t, scene, reading: str, st: Settings) -> dict:
 
 
 ROW_KEYS = ("reading", "physics", "grid", "scene_id", "N", "e", "e_wall", "omega", "a", "status", "regime",
-            "beta", "beta_err", "beta_stat_err", "beta_total_err", "lambda", "lambda_err", "lambda_status",
-            "beta_lower", "beta_upper", "phase", "impact_phase", "error", "wall_seconds")
+            "beta", "beta_err", "beta_stat_err", "beta_total_err", "beta_total_dof", "lambda", "lambda_err",
+            "lambda_status", "beta_lower", "beta_upper", "phase", "impact_phase", "error", "wall_seconds")
 
 
 def run_one(task: dict, st: Settings) -> tuple[list[dict], list[dict], list[dict]]:
@@ -400,7 +400,11 @@ def run_tasks(tasks, st: Settings, progress=None, label: str = "paper_readings b
 
 
 def significant_rows(rows):
-    """Rows with a status ok and beta > 2 sigma (analysis.beta.significant)."""
+    """Rows with a status ok and beta > 2 sigma (analysis.beta.significant, Student-t at each row's
+    beta_total_dof; rows without one, older than issue 31, at BLOCK_DOF)."""
     ok = rows[rows["status"] == "ok"]
-    b, e = ok["beta"].astype(float), ok["beta_total_err"].astype(float)
-    return ok[significant(b.fillna(0.0), e.fillna(np.inf))]
+    b, e = ok["beta"].astype(float).fillna(0.0), ok["beta_total_err"].astype(float).fillna(np.inf)
+    d = (ok["beta_total_dof"].astype(float).fillna(BLOCK_DOF) if "beta_total_dof" in ok
+         else np.full(len(ok), float(BLOCK_DOF)))
+    keep = [bool(significant(bi, ei, dof=di)) for bi, ei, di in zip(b, e, np.asarray(d, dtype=float))]
+    return ok[np.asarray(keep, dtype=bool)]
