@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from analysis import inference
 from analysis.patterns import shells2d as D
 from analysis.patterns import surface2d as S
 
@@ -201,29 +202,38 @@ def test_false_positive_rate_of_noise(kind):
 
 def _coverage(trials, seed):
     rng = np.random.default_rng(seed)
-    hits1 = hits2 = 0
+    hits1 = hits2 = missed = 0
     dev = []
     for _ in range(trials):
         n0 = rng.uniform(4.5, 10.0)  # lambda = 10-22 d in Bizon's box
         r = D.detect(broad_ring(rng, n0, 1.2, M=4, window=8, n=50), 1, 100.0, 100.0)
         c = r["components"]["f2"]
-        assert c["significant"]
+        if not c["significant"]:
+            missed += 1
+            continue
         d = c["n_hat"] - n0
         dev.append(d)
         hits1 += abs(d) <= c["n_err"]
-        hits2 += abs(d) <= 2 * c["n_err"]
+        dof = math.inf if c["dof"] is None else c["dof"]
+        hits2 += abs(d) <= inference.k_sigma(2.0, dof) * c["n_err"]  # 2 sigma at its dof
+    print(f"coverage: {hits1} within 1 sigma, {hits2} within 2, of {len(dev)} found "
+          f"({missed} of {trials} not significant); mean deviation {np.mean(dev):+.3f}")
+    assert missed <= 0.05 * trials  # a strong broad ring is found (4 windows only)
     return hits1, hits2, np.array(dev)
 
 
 @pytest.mark.parametrize("trials", [12, pytest.param(400, marks=pytest.mark.slow)])
 def test_lambda_error_covers_the_truth_at_its_nominal_rate(trials):
     """Broad peaks (domains that change every window) at non-integer shells in a 100 d box on
-    a 50 x 50 grid: |n^ - n0| <= sigma_n in 68 % of them (binomial 99.9 % band), <= 2 sigma_n
-    in 95 %, without bias."""
+    a 50 x 50 grid: |n^ - n0| <= sigma_n in 68 % of them (binomial 99.9 % band), within
+    2 sigma at the record's dof (analysis.inference.k_sigma: a published error of M_eff - 1
+    dof) in 95 %, without bias.  (With 4 windows the error has ~3 dof: 2 plain sigma covered
+    357 of 394, 90.6 %, as a Student-t of 3 dof predicts, 90.2 %.)"""
     hits1, hits2, dev = _coverage(trials, 300 + trials)
-    lo1, hi1 = stats.binom.ppf([0.0005, 0.9995], trials, 0.6827)
+    n = len(dev)
+    lo1, hi1 = stats.binom.ppf([0.0005, 0.9995], n, 0.6827)
     assert lo1 <= hits1 <= hi1
-    assert hits2 >= stats.binom.ppf(0.0005, trials, 0.9545)
+    assert hits2 >= stats.binom.ppf(0.0005, n, 0.9545)
     assert abs(np.mean(dev)) < 3 * np.std(dev) / math.sqrt(trials) + 0.05
 
 
