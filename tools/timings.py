@@ -79,6 +79,8 @@ def table(store: dict) -> str:
         if m is None:
             rows.append(f"| `make {target}` | not measured yet (`python tools/timings.py measure {target}`) | – | {what} | – |")
             continue
+        if any(a.startswith("-o") for a in m.get("make_args", [])):  # make -o .venv/.installed-stamp
+            what = "the venv already set up; " + what.split(", ", 1)[1]
         outs = ", ".join(OUTPUTS[target])
         how = (f"{outs} empty at the start" if m["results_clean"] else f"{outs} kept from an earlier run") if outs else ""
         load = f"load average {m['load_before'][0]:g} before, {m['load_after'][0]:g} after on {m['cores']} cores"
