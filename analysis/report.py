@@ -147,13 +147,15 @@ def _regime_line(df) -> list[str]:
     if not len(f3) and not len(reg):
         return []
     parts = []
-    if len(f3):
-        tested = f3[f3["ours"] != "not in this campaign"]
+    tested = f3[f3["ours"] != "not in this campaign"] if len(f3) else f3
+    if len(tested):  # none of the Fig. 3 points in this campaign: no "at 0 of 0"
         parts.append(f"the motion at the paper's Fig. 3 points is as the paper says at "
                      f"{int((tested['verdict'] == 'agrees').sum())} of {len(tested)}")
     if len(reg):
         parts.append(f"regular motion with both periods T and 2T appears in {int((reg['verdict'] == 'agrees').sum())} "
                      f"of {len(reg)} (ω, a) maps")
+    if not parts:
+        return []
     text = "; ".join(parts)
     return [text[0].upper() + text[1:] + "."]
 

@@ -276,3 +276,13 @@ def test_the_shift_of_the_maxima_is_judged_by_students_t():
     d = (k + 0.05) * se
     assert shift([2.0 + d, 2.2 + d, 2.4 + d]) == "agrees"
     assert shift([2.0 - d, 2.2 - d, 2.4 - d]) == "differs"
+
+
+def test_no_fig3_sentence_when_no_fig3_point_is_in_the_campaign():
+    """A campaign without the paper's Fig. 3 points (examples/small_campaign.yaml) once read "as the
+    paper says at 0 of 0"; the sentence is left out, and the maps' one stays."""
+    rows = [dict(id="fig3_a", verdict="inconclusive", ours="not in this campaign"),
+            dict(id="regular_N~10", verdict="differs", ours="T cells: 0")]
+    df = pd.DataFrame(rows)
+    assert R._regime_line(df) == ["Regular motion with both periods T and 2T appears in 0 of 1 (ω, a) maps."]
+    assert R._regime_line(df.iloc[:1]) == []
