@@ -91,12 +91,26 @@ def _scene_flags(p: argparse.ArgumentParser) -> None:
                         f"(default {DEFAULT_MEMORY_LIMIT_GB:g})")
 
 
+#: What ``--help`` tells a user (the module docstring above is for developers).
+USER_HELP = """Run one scene of a vibrated granular column and print its result: the mean height and the
+spread σᵢ of every bead, the growth rate β of the spread, the wavelength λ = 2πd/β, the regime.
+
+  python -m analysis reference --N 10 --omega 0.9 --a 2.0     the event-driven hard-sphere solver
+  python -m analysis lammps --N 10 --omega 0.9 --a 2.0        the same scene on LAMMPS (soft spheres)
+  python -m analysis where                                    where the default campaign's report is
+
+Units: m = d = g = 1 (ω in √(g/d), a in d).  A bad flag or value stops with one line naming it
+(exit code 2); a failed simulation exits with code 1.  Every flag: python -m analysis reference --help."""
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m analysis", description=__doc__,
+    p = _Parser(prog="python -m analysis", description=USER_HELP,
                 formatter_class=argparse.RawTextHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     r = sub.add_parser("reference", help="run the event-driven hard-sphere reference solver",
+                       description="One scene on the event-driven hard-sphere reference solver (exact "
+                                   "collisions); the scene's flags, then the solver's.",
                        formatter_class=argparse.RawTextHelpFormatter)
     _scene_flags(r)
     r.add_argument("--method", choices=["exact", "stepped"])
@@ -106,6 +120,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--dt", type=float, help="time step of the stepped method")
 
     lp = sub.add_parser("lammps", help="run the soft-sphere LAMMPS solver",
+                        description="One scene on LAMMPS (soft spheres, a spring-dashpot contact); the "
+                                    "scene's flags, then LAMMPS's.",
                         formatter_class=argparse.RawTextHelpFormatter)
     _scene_flags(lp)
     lp.add_argument("--kn", type=float, help="normal stiffness")
