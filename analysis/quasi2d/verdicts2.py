@@ -252,8 +252,17 @@ def first_cells(reclassify_json: str | Path, first_points: str | Path) -> list[d
 
 def load_cells(new_points: str | Path, reclassify_json: str | Path,
                first_points: str | Path) -> list[dict]:
-    """Every cell of both studies, with n_rest filled by V3's fall-back where not measured."""
-    new = [new_cell(d) for d in sorted(Path(new_points).iterdir()) if d.is_dir()]
+    """Every cell of both studies, with n_rest filled by V3's fall-back where not measured.  Each
+    new cell's surface is re-read from its heights.npz (seconds a cell): stderr gets the cells done,
+    of how many, and the estimated end (analysis.progress)."""
+    from ..progress import Progress
+
+    dirs = [d for d in sorted(Path(new_points).iterdir()) if d.is_dir()]
+    shown = Progress(len(dirs), "quasi-2D cells re-read from heights.npz", unit="cells", every=20)
+    new = []
+    for k, d in enumerate(dirs, 1):
+        new.append(new_cell(d))
+        shown.update(k)
     cells = first_cells(reclassify_json, first_points) + new
     for c in cells:
         c["seen_before"] = c["study"] == 1 or c["id"] in SEEN_BEFORE
