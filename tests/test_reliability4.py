@@ -1,0 +1,404 @@
+"""Reliability, fourth round (issue 34): each mechanism that a hostile probe found failing, as a
+test that reproduces it (docs/reliability/round4.md has the inventory)."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+PY = sys.executable
+
+
+def _env():
+    return {**os.environ, "PYTHONPATH": str(REPO)}
+
+
+def one_line(text: str) -> str:
+    lines = [line for line in text.splitlines() if line.strip()]
+    assert len(lines) == 1 and "Traceback" not in text, text
+    return lines[0]
+
+
+# --------------------------------------------------------------------------- the YAML 1.1 forms
+
+
+@pytest.mark.parametrize("text, says", [
+    ("N: 010", "YAML 1.1 octal"),
+    ("N: 0o10", "YAML 1.2 octal"),
+    ("retry_failed: no", "YAML 1.1 boolean (false"),
+    ("retry_failed: On", "YAML 1.1 boolean (true"),
+    ("yes: 3", "YAML 1.1 boolean (true"),
+    ("N: 1_000", "digit separator"),
+    ("a: 1_0.5", "digit separator"),
+])
+def test_yaml_forms_that_1_1_and_1_2_read_differently_are_refused_by_name(text, says):
+    from analysis.yamlio import YamlError, load_yaml
+
+    with pytest.raises(YamlError) as exc:
+        load_yaml(text, "c.yaml")
+    assert says in str(exc.value) and str(exc.value).startswith("c.yaml: ") and "line 1" in str(exc.value)
+
+
+def test_yaml_reads_1_2_floats_and_keeps_what_both_agree_on():
+    from analysis.yamlio import load_yaml
+
+    assert load_yaml("a: 1e5\nb: 1.0e5\nc: -.5E-3\nd: 1.0e+5\ne: '1e5'\nf: true\ng: 'no'\nh: 0x10\ni: 010.5") == {
+        "a": 1e5, "b": 1e5, "c": -5e-4, "d": 1e5, "e": "1e5", "f": True, "g": "no", "h": 16, "i": 10.5}
+
+
+def test_bad_yaml_1_1_boolean_in_a_configfile_is_refused_by_snakemake_in_one_line(tmp_path):
+    """Snakemake reads a --configfile leniently (`no` is False); the workflow reads it again strictly."""
+    cfg = (REPO / "tests" / "configs" / "tiny.yaml").read_text().replace("retry_failed: true", "retry_failed: no")
+    (tmp_path / "c.yaml").write_text(cfg)
+    smk = Path(PY).parent / "snakemake"
+    p = subprocess.run([str(smk), "-s", str(REPO / "Snakefile"), "--configfile", "c.yaml", "-n", "--cores", "1"],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=300, env=_env())
+    assert p.returncode != 0 and "YAML 1.1 boolean" in p.stdout + p.stderr, p.stderr[-2000:]
+    assert "Traceback" not in p.stdout + p.stderr
+
+
+# --------------------------------------------------------------------------- 2: batch listings
+
+
+def _batch(tmp_path, n=3):
+    from analysis.scene import Scene
+
+    scenes = [{"scene_id": f"reference/w{w}", "scene": Scene.from_dict(
+        {"N": 8, "omega": w, "a": 2.0, "transient": 1, "measure": 2, "samples_per_period": 10}).to_dict()}
+        for w in (0.9, 1.0, 1.1)[:n]]
+    root = tmp_path / "results" / "c"
+    return scenes, root, root / "batches" / "reference-000000000000" / "manifest.json"
+
+
+def _edit(path: Path) -> None:
+    from analysis.campaign import physics_checksum
+    from analysis.io import write_json_atomic
+
+    rec = json.loads(path.read_text())
+    rec["result"]["beta"] = 0.123456  # valid, with its checksum recomputed
+    rec["physics_sha256"] = physics_checksum(rec)
+    write_json_atomic(path, rec)
+
+
+def _listing_deleted(batch_dir: Path) -> None:
+    (batch_dir / "checksums.json").unlink()
+    (batch_dir / "manifest.json").unlink()  # what Snakemake does before the rerun
+
+
+def _listing_emptied(batch_dir: Path) -> None:
+    (batch_dir / "checksums.json").write_text('{"scenes": {}}')
+
+
+def _listing_garbled(batch_dir: Path) -> None:
+    (batch_dir / "checksums.json").write_text('{"scenes": {"reference/w1.0": ')
+
+
+@pytest.mark.parametrize("damage", [_listing_deleted, _listing_emptied, _listing_garbled])
+def test_damaged_listing_never_vouches_for_an_edited_record(tmp_path, damage, capfd):
+    """An edited record whose batch listing is deleted (Snakemake then deletes the manifest too),
+    emptied or garbled is caught by its own checksum file, moved aside and recomputed; the listing's
+    fault is said in one line, at parse time and in the batch log."""
+    from analysis.campaign import check_campaign, read_result, run_batch
+    from analysis.scene import Scene
+
+    scenes, root, manifest = _batch(tmp_path)
+    run_batch(scenes, root, manifest, campaign="c", batch="b", repo=REPO)
+    target = root / scenes[1]["scene_id"] / "result.json"
+    _edit(target)
+    damage(manifest.parent)
+    objs = {s["scene_id"]: Scene.from_dict(s["scene"]) for s in scenes}
+    faults: list = []
+    _, damaged = check_campaign([("reference-000000000000", list(objs))], objs, root, faults=faults)
+    assert [(d[0], d[1]) for d in damaged] == [(scenes[1]["scene_id"], "changed")]
+    if damage is not _listing_deleted:
+        assert len(faults) == 1 and "checksums.json" in faults[0][1] and "\n" not in faults[0][1]
+    capfd.readouterr()
+    summary = run_batch(scenes, root, manifest, campaign="c", batch="b", repo=REPO)
+    assert (summary["computed"], summary["kept"]) == (1, 2)
+    assert read_result(target)["result"]["beta"] != 0.123456
+    assert list((target.parent / "quarantine").glob("*-changed-reason.json"))
+    if damage is not _listing_deleted:
+        assert "checksums.json is" in capfd.readouterr().err
+
+
+def test_damaged_listing_and_no_checksum_file_means_recomputed(tmp_path):
+    """A record that neither a (damaged) listing nor a checksum file vouches for is unlisted:
+    moved aside and recomputed; its batch-mates with checksum files are kept."""
+    from analysis.campaign import check_campaign, run_batch
+    from analysis.campaign.records import sidecar_path
+    from analysis.scene import Scene
+
+    scenes, root, manifest = _batch(tmp_path)
+    run_batch(scenes, root, manifest, campaign="c", batch="b", repo=REPO)
+    target = root / scenes[0]["scene_id"] / "result.json"
+    _edit(target)
+    sidecar_path(target).unlink()
+    _listing_emptied(manifest.parent)
+    objs = {s["scene_id"]: Scene.from_dict(s["scene"]) for s in scenes}
+    _, damaged = check_campaign([("reference-000000000000", list(objs))], objs, root)
+    assert [(d[0], d[1]) for d in damaged] == [(scenes[0]["scene_id"], "unlisted")]
+    summary = run_batch(scenes, root, manifest, campaign="c", batch="b", repo=REPO)
+    assert (summary["computed"], summary["kept"]) == (1, 2)
+    assert check_campaign([("reference-000000000000", list(objs))], objs, root)[1] == []
+
+
+def test_damaged_checksum_file_alone_reruns_its_record(tmp_path):
+    from analysis.campaign import check_campaign, run_batch
+    from analysis.campaign.records import sidecar_path
+    from analysis.scene import Scene
+
+    scenes, root, manifest = _batch(tmp_path, 2)
+    run_batch(scenes, root, manifest, campaign="c", batch="b", repo=REPO)
+    target = root / scenes[0]["scene_id"] / "result.json"
+    sidecar_path(target).write_text("garbage\n")
+    objs = {s["scene_id"]: Scene.from_dict(s["scene"]) for s in scenes}
+    _, damaged = check_campaign([("reference-000000000000", list(objs))], objs, root)
+    assert [(d[0], d[1]) for d in damaged] == [(scenes[0]["scene_id"], "changed")]
+    assert "nothing readable" in damaged[0][2]
+
+
+# --------------------------------------------------------------------------- 8: the CPU budget
+
+
+def test_campaign_over_its_confirmed_cpu_hours_is_refused_before_any_job(tmp_path):
+    """A real run of a campaign estimated above confirm_cpu_hours stops before its first job, in
+    one line with the estimate and the key to raise; a dry run says the estimate and runs."""
+    cfg = (REPO / "tests" / "configs" / "tiny.yaml").read_text() + "confirm_cpu_hours: 1.0e-5\n"
+    (tmp_path / "c.yaml").write_text(cfg)
+    smk = [str(Path(PY).parent / "snakemake"), "-s", str(REPO / "Snakefile"), "--configfile", "c.yaml",
+           "--cores", "1"]
+    dry = subprocess.run(smk + ["-n"], cwd=tmp_path, capture_output=True, text=True, timeout=300, env=_env())
+    assert dry.returncode == 0 and "13 to compute, estimated at" in dry.stderr, dry.stderr[-2000:]
+    p = subprocess.run(smk, cwd=tmp_path, capture_output=True, text=True, timeout=300, env=_env())
+    out = p.stdout + p.stderr
+    assert p.returncode != 0 and "above confirm_cpu_hours = 1e-05" in out and "--config confirm_cpu_hours=" in out
+    assert "Traceback" not in out and not (tmp_path / "results").exists()  # nothing ran
+    (tmp_path / "c.yaml").write_text(cfg.replace("confirm_cpu_hours: 1.0e-5", "confirm_cpu_hours: 1"))
+    cli = subprocess.run([PY, "-m", "analysis.campaign", "c.yaml"], cwd=tmp_path, capture_output=True, text=True,
+                         timeout=120, env=_env())
+    assert cli.returncode == 0 and "estimated CPU time of all its scenes" in cli.stdout
+    assert "would be refused" not in cli.stdout
+
+
+def test_budget_refuses_a_campaign_of_years_naming_the_key():
+    from analysis.campaign import BudgetError, check_budget
+
+    check_budget("c", 23 * 3600.0, 24, 10)  # below: nothing said
+    with pytest.raises(BudgetError) as exc:
+        check_budget("c", 3 * 365.25 * 86400, 24, 10**6)
+    need = -(-3 * 365.25 * 24 * 11 // 10)  # the estimate in hours with a 10 % margin, rounded up
+    assert "3 years of CPU time" in str(exc.value) and f"confirm_cpu_hours={need:.0f}" in str(exc.value)
+
+
+def test_status_says_done_cpu_spent_and_an_estimated_end():
+    import pandas as pd
+
+    from analysis.campaign import cpu_estimate, load_campaign, resolve_config, status_line
+
+    camp = load_campaign(resolve_config([REPO / "tests" / "configs" / "tiny.yaml"]))
+    ids = [r.scene_id for r in camp.rows]
+    t0 = pd.Timestamp("2026-01-01T00:00:00Z")
+    scenes = pd.DataFrame({"scene_id": ids, "status": ["ok", "failed"] + ["missing"] * (len(ids) - 2),
+                           "cpu_seconds": [2.0, 3.0] + [None] * (len(ids) - 2),
+                           "finished_at": [str(t0), str(t0 + pd.Timedelta(seconds=10))] + [None] * (len(ids) - 2)})
+    now = (t0 + pd.Timedelta(seconds=10)).timestamp()
+    line = status_line("tiny", scenes, camp.rows, {}, now=now)
+    assert line.startswith(f"campaign tiny: 2/{len(ids)} scenes done; 5 s of CPU time spent")
+    left = cpu_estimate(camp.rows, {}, ids[:2])
+    rate = cpu_estimate(camp.rows[:2], {}) / 10.0
+    import time
+    assert time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(now + left / rate)) in line
+
+
+# --------------------------------------------------------------------------- 7: command lines
+
+
+@pytest.mark.parametrize("opts", [["--aggregate", "--status", "--csv"], ["--status", "--csv"], ["--csv", "--aggregate"]])
+def test_campaign_cli_refuses_conflicting_options(opts, tmp_path):
+    p = subprocess.run([PY, "-m", "analysis.campaign", str(REPO / "tests" / "configs" / "tiny.yaml"), *opts],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=120, env=_env())
+    assert p.returncode == 2 and "conflict" in p.stderr.splitlines()[-1] and p.stdout == ""
+    assert not (tmp_path / "results").exists()
+
+
+# --------------------------------------------------------------------------- 1: publishing a study cell
+
+STUB = '''import io, json, sys, zipfile
+from pathlib import Path
+target = Path(sys.argv[-1])
+runs = Path(__file__).with_name("runs.txt")
+runs.write_text(runs.read_text() + target.parent.name + "\\n" if runs.exists() else target.parent.name + "\\n")
+if "fail" in target.parent.name:
+    sys.exit(1)
+target.parent.mkdir(parents=True, exist_ok=True)
+buf = io.BytesIO()
+with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+    z.writestr("z.npy", bytes(range(256)) * 400)
+(target.parent / "heights.npz").write_bytes(buf.getvalue())
+target.write_text(json.dumps({"id": target.parent.name, "status": "ok"}))
+'''
+
+
+@pytest.fixture
+def study(tmp_path, monkeypatch):
+    """A worktree root (results/, a snakemake stub) and a checkout to publish into."""
+    root, checkout = tmp_path / "wt", tmp_path / "checkout"
+    for d in (root / "analysis", checkout):
+        d.mkdir(parents=True)
+    (root / "Snakefile").write_text("")
+    (root / "config.yaml").write_text("{}\n")
+    (root / "stub.py").write_text(STUB)
+    smk = root / "snakemake"
+    smk.write_text(f"#!/bin/sh\nexec {PY} {root / 'stub.py'} \"$@\"\n")
+    smk.chmod(0o755)
+    for args in (["init", "-q"], ["config", "user.email", "t@t"], ["config", "user.name", "t"],
+                 ["commit", "-q", "--allow-empty", "-m", "start"]):
+        subprocess.run(["git", "-C", str(checkout), *args], check=True, capture_output=True)
+    monkeypatch.chdir(root)
+    return root, checkout
+
+
+def _publish(study, *ids, **kw):
+    from analysis import publish
+
+    root, checkout = study
+    argv = ["--study", "quasi2d_dispersion2", "--publish", str(checkout), "--only", " ".join(ids),
+            "--snakemake", str(root / "snakemake")]
+    for k, v in kw.items():
+        argv += [f"--{k}", str(v)]
+    return publish.main(argv)
+
+
+def _runs(study) -> list[str]:
+    p = study[0] / "runs.txt"
+    return p.read_text().split() if p.exists() else []
+
+
+def _head(study, pid) -> dict:
+    from analysis.publish import committed
+
+    return committed(study[1], f"studies/quasi2d_dispersion2/points/{pid}")
+
+
+def test_publish_commits_a_point_and_a_rerun_runs_and_commits_nothing(study, capsys):
+    from analysis.publish import dirty
+
+    assert _publish(study, "p1") == 0
+    assert set(_head(study, "p1")) == {"summary.json", "heights.npz"} and _runs(study) == ["p1"]
+    n = subprocess.run(["git", "-C", str(study[1]), "rev-list", "--count", "HEAD"], capture_output=True, text=True).stdout
+    assert _publish(study, "p1") == 0 and _runs(study) == ["p1"]
+    assert subprocess.run(["git", "-C", str(study[1]), "rev-list", "--count", "HEAD"],
+                          capture_output=True, text=True).stdout == n
+    assert "p1 already published" in capsys.readouterr().out
+    assert dirty(study[1], "studies") == []
+
+
+def test_publish_on_a_full_disk_fails_in_one_line_and_commits_nothing(study, capsys, monkeypatch):
+    import errno
+
+    from analysis import io as aio
+    from analysis import publish
+    from analysis.publish import dirty
+
+    real = aio.write_bytes_atomic
+
+    def full(path, data, **kw):
+        if Path(path).name == "heights.npz":
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(path, data, **kw)
+
+    monkeypatch.setattr(publish, "write_bytes_atomic", full)
+    assert _publish(study, "p1") == 2
+    err = one_line(capsys.readouterr().err)
+    assert "No space left on device" in err and "p1" in err
+    assert _head(study, "p1") == {} and dirty(study[1], "studies") == []  # nothing committed, nothing left
+    monkeypatch.setattr(publish, "write_bytes_atomic", real)
+    assert _publish(study, "p1") == 0 and set(_head(study, "p1")) == {"summary.json", "heights.npz"}
+    assert _runs(study) == ["p1"]  # the cell ran once: its intact source was published the second time
+
+
+def test_publish_interrupted_between_copy_and_commit_is_finished_or_undone(study, capsys):
+    from analysis.publish import dirty
+
+    root, checkout = study
+    assert _publish(study, "p1") == 0
+    dest = checkout / "studies" / "quasi2d_dispersion2" / "points"
+    # killed after its copy, before its commit: the files are there, not committed
+    src = root / "results" / "quasi2d_dispersion2" / "points" / "p1"
+    (root / "results" / "quasi2d_dispersion2" / "points" / "p2").mkdir()
+    for f in src.iterdir():
+        (src.parent / "p2" / f.name).write_bytes(f.read_bytes())
+    (dest / "p2").mkdir()
+    (dest / "p2" / "summary.json").write_bytes((src / "summary.json").read_bytes())
+    assert _publish(study, "p2") == 0  # finished from its intact source, nothing run
+    assert set(_head(study, "p2")) == {"summary.json", "heights.npz"} and _runs(study) == ["p1"]
+    # a kill mid-copy of a point whose source is gone: undone
+    (dest / "fail3").mkdir()
+    (dest / "fail3" / ".heights.npz.1.ab.partial").write_bytes(b"PK\x03\x04")
+    (dest / "fail3" / "summary.json").write_text('{"id": "fail3"}')
+    assert _publish(study, "fail3") == 1  # its cell fails (the stub): nothing to publish
+    assert not (dest / "fail3").exists() and dirty(checkout, "studies") == []
+    assert "fail3: an interrupted publish undone" in capsys.readouterr().out
+
+
+def test_publish_of_a_damaged_commit_is_redone_from_its_intact_source(study):
+    root, checkout = study
+    assert _publish(study, "p1") == 0
+    heights = checkout / "studies" / "quasi2d_dispersion2" / "points" / "p1" / "heights.npz"
+    good = heights.read_bytes()
+    heights.write_bytes(good[: len(good) // 2])  # what `cp` left on a full disk, committed as published
+    subprocess.run(["git", "-C", str(checkout), "commit", "-qam", "partial"], check=True)
+    assert _publish(study, "p1") == 0 and heights.read_bytes() == good
+    assert _runs(study) == ["p1"]
+    heights.write_bytes(b"")  # a damaged working copy, source gone: restored from the commit
+    import shutil
+
+    shutil.rmtree(root / "results")
+    assert _publish(study, "p1") == 0 and heights.read_bytes() == good and _runs(study) == ["p1"]
+
+
+def test_publish_refuses_a_lock_it_cannot_take_and_a_commit_that_fails(study, capsys, monkeypatch):
+    import fcntl
+
+    from analysis import publish
+
+    lock = study[0] / "lock"
+    with open(lock, "w") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        monkeypatch.setattr(publish, "LOCK_WAIT", 0.2)
+        assert _publish(study, "p1", lock=lock) == 2
+    assert "could not take the lock" in one_line(capsys.readouterr().err) and _runs(study) == []
+    assert _publish(study, "p1", lock=study[0] / "no" / "lock") == 2
+    assert "cannot open the lock" in one_line(capsys.readouterr().err)
+    index_lock = study[1] / ".git" / "index.lock"
+    index_lock.write_text("")  # another git process, forever
+    monkeypatch.setattr(publish, "COMMIT_TRIES", 2)
+    monkeypatch.setattr(publish, "COMMIT_PAUSE", 0.0)
+    assert _publish(study, "p1") == 2
+    assert "could not commit" in one_line(capsys.readouterr().err) and _head(study, "p1") == {}
+    index_lock.unlink()
+    assert _publish(study, "p1") == 0 and set(_head(study, "p1")) == {"summary.json", "heights.npz"}
+
+
+@pytest.mark.parametrize("env, args, says", [
+    ({"STUDY": "quasi2d_dispersoin2"}, [], "unknown study 'quasi2d_dispersoin2'"),
+    ({}, ["a", "b"], "usage:"),
+    ({"STOP_AT": "25:00"}, [], "STOP_AT must be HH:MM"),
+    ({"LOCK": "/nonexistent/lock"}, ["."], "cannot open the lock"),
+    ({}, ["/"], "is not a git work tree"),
+])
+def test_run_sh_refuses_bad_settings_in_one_line_before_any_work(env, args, says, tmp_path):
+    p = subprocess.run([str(REPO / "studies" / "quasi2d_dispersion" / "run.sh"), *args], cwd=REPO,
+                       capture_output=True, text=True, timeout=120, env={**os.environ, "ONLY": "", **env})
+    assert p.returncode == 2 and says in one_line(p.stderr), p.stderr
+
+
+def test_run_sh_outside_the_repository_root_is_refused_in_one_line(tmp_path):
+    p = subprocess.run([str(REPO / "studies" / "quasi2d_dispersion2" / "run.sh")], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=120, env={**os.environ, "ONLY": ""})
+    assert p.returncode == 2 and "run from the root of a worktree" in one_line(p.stderr)
