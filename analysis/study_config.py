@@ -17,7 +17,8 @@ from pathlib import Path
 #: The folder of the study files (beside config.yaml).
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "config"
 #: The studies with a section of their own, each in CONFIG_DIR / "<study>.yaml".
-STUDIES = ("accuracy", "quasi2d", "quasi2d_dispersion", "quasi2d_dispersion2", "paper_readings")
+STUDIES = ("accuracy", "quasi2d", "quasi2d_dispersion", "quasi2d_dispersion2", "paper_readings",
+           "layer3d")
 
 
 def study_file(name: str) -> Path:

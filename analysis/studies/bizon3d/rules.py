@@ -42,7 +42,7 @@ reported to give stripes only: ``stripes, as reported`` when the settled class i
 
 **Dispersion** (:func:`dispersion_verdict`): at Gamma = 3, lambda against f* with the
 experimental relation lambda / H = 1.0 + 1.1 f*^(-1.32) (H = 5.42 d,
-:mod:`analysis.quasi2d.experiment`'s coefficients; taken as exact).  A point counts when it is
+:mod:`analysis.cells.quasi2d.experiment`'s coefficients; taken as exact).  A point counts when it is
 settled, a ripple (f/2 or f/4), and resolved: its error at most ``RESOLUTION`` = 5 % of lambda
 (a sharp pattern's error is the bin, lambda / (sqrt(12) n): 5 % needs n >= 6, a box of at
 least :func:`min_box` = 5.8 lambda).  Per point: ``agrees`` or ``differs`` (``N_SIGMA``);
@@ -59,7 +59,7 @@ import numpy as np
 
 from analysis import inference
 from analysis.patterns import shells2d
-from analysis.quasi2d import experiment
+from analysis.cells.quasi2d import experiment
 
 from . import benchmark
 
