@@ -57,3 +57,23 @@ def test_a_job_writes_progress_to_the_stderr_its_log_replaced(tmp_path):
     os.close(r)
     assert seen.startswith("job: 1/1 items done in ") and "into the log" not in seen
     assert "into the log" in (tmp_path / "job.log").read_text()
+
+
+def test_the_study_loops_that_print_progress_import_it():
+    """The readings batches and the second quasi-2D study's re-read import analysis.progress lazily,
+    inside the loop's function; a module move once left them pointing at analysis.studies.progress.
+    Both functions run here on no work (no solver)."""
+    import io
+    from contextlib import redirect_stderr
+
+    from analysis.studies.dispersion2 import rules as v2
+    from analysis.studies.readings import plan as PR
+
+    rows, profiles, curves = PR.run_tasks([], None)
+    assert len(rows) == len(profiles) == len(curves) == 0
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as d, redirect_stderr(io.StringIO()):
+        (Path(d) / "re.json").write_text("[]")
+        assert v2.load_cells(d, Path(d) / "re.json", d) == []

@@ -85,6 +85,7 @@ def table(store: dict) -> str:
         how = (f"{outs} empty at the start" if m["results_clean"] else f"{outs} kept from an earlier run") if outs else ""
         load = f"load average {m['load_before'][0]:g} before, {m['load_after'][0]:g} after on {m['cores']} cores"
         status = "" if m["exit_code"] == 0 else f"; **exit code {m['exit_code']}**"
+        status += f" ({m['note']})" if m.get("note") else ""  # set by hand in timings.json: why it failed
         commit = m["commit"] + (" with uncommitted changes" if m["dirty"] else "")
         rows.append(f"| `make {target}` | {_minutes(m['wall_seconds'])} | {m['cpu_seconds']:.0f} s | {what}; {how + '; ' if how else ''}"
                     f"{load}{status} | {m['date']}, at {commit} |")

@@ -255,7 +255,7 @@ def load_cells(new_points: str | Path, reclassify_json: str | Path,
     """Every cell of both studies, with n_rest filled by V3's fall-back where not measured.  Each
     new cell's surface is re-read from its heights.npz (seconds a cell): stderr gets the cells done,
     of how many, and the estimated end (analysis.progress)."""
-    from ..progress import Progress
+    from ...progress import Progress
 
     dirs = [d for d in sorted(Path(new_points).iterdir()) if d.is_dir()]
     shown = Progress(len(dirs), "quasi-2D cells re-read from heights.npz", unit="cells", every=20)

@@ -380,8 +380,8 @@ def run_tasks(tasks, st: Settings, progress=None, label: str = "paper_readings b
     done, of how many, the estimated end (analysis.progress)."""
     import pandas as pd
 
-    from .campaign.execute import terminal_stream
-    from .progress import Progress
+    from ...campaign.execute import terminal_stream
+    from ...progress import Progress
 
     term = terminal_stream()
     shown = Progress(len(tasks), label, unit="runs", stream=term) if term is not None else None
