@@ -187,3 +187,31 @@ def scene_id_name(scene_id: str) -> str:
 def verdict_word(verdict: str) -> str:
     """'agrees' -> 'Agrees' (the words of analysis.verdicts)."""
     return str(verdict).capitalize()
+
+
+#: the LAMMPS overlap guards (the ``fix halt`` ids of lammps_inputs/effects/) in words
+GUARDS = {"plate_guard": "the bead–plate overlap guard", "pair_guard": "the bead–bead overlap guard"}
+_HALT = re.compile(r"Fix halt condition for fix-id (\w+) met on step (\d+) with value ([-+0-9.eE]+)")
+
+
+def failure(reason) -> str:
+    """A failed run's reason as one plain line that fits a table cell: a LAMMPS overlap guard's
+    halt reads "LAMMPS stopped by the bead–plate overlap guard at step 1153432 (overlap 0.20 d)"
+    (the record keeps the raw message); any other reason is cut before its log pointer, with
+    no "|" left to split a Markdown table."""
+    text = " ".join(str(reason or "").split())
+    m = _HALT.search(text)
+    if m:
+        guard = GUARDS.get(m.group(1), f"the guard {m.group(1)}")
+        return f"LAMMPS stopped by {guard} at step {m.group(2)} (overlap {float(m.group(3)):.2f} d)"
+    return text.split(" (log: ", 1)[0].replace("|", "/").strip() or "no reason recorded"
+
+
+def pm_determined(x, err, max_rel: float, unit: str = "") -> str:
+    """``pm(x, err)`` when the error is a measurement, else "x (error undetermined)": a peak fit
+    that failed leaves an error of 10³–10⁵ times the value (or none), and that is no number to
+    print.  ``max_rel``: the largest err/|x| that counts as determined (the study's rule)."""
+    if x is None or not math.isfinite(float(x)):
+        return DASH
+    ok = err is not None and math.isfinite(float(err)) and float(err) < max_rel * abs(float(x))
+    return pm(x, err, unit) if ok else _with_unit(num(x), unit) + " (error undetermined)"

@@ -224,7 +224,8 @@ def test_report_on_committed_cells(tmp_path):
     assert rep.main(args + ["--readme", str(readme), "--check"]) == 0
     md = (tmp_path / "out" / "verdicts.md").read_text()
     assert "`N7_w1_G3_W320`" in md and "not analysable: `broken`" in md
-    assert "failed: `N10_w1_G6_W190_s1`" in md and "plate_guard" in md
+    assert "failed: `N10_w1_G6_W190_s1`" in md and "bead–plate overlap guard" in md
+    assert "Fix halt" not in md  # the raw LAMMPS message stays in the cell's summary
     assert "- **V4, H = N d: " in md and "- **V8, the f/4 onset at ω = 1: " in md
     cells = v2.load_cells(new, tmp_path / "re.json", ROOT / "studies/quasi2d_dispersion/points")
     measured = [c for c in cells if c.get("n_rest_from") == "measured"]

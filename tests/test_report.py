@@ -51,6 +51,18 @@ def test_numbers_and_names():
         "N = 10, e = e′ = 0.95, ω = 0.9, a = 2.0, seed = 1 (reference)"
 
 
+def test_a_lammps_halt_reads_as_one_plain_line():
+    """The raw halt message (with its '|' that split a results table) becomes words."""
+    raw = ("scene quasi2d_N10_w1_a6_e0.7_ew0.7_lammps_s1: LAMMPS failed: ERROR: Fix halt condition for "
+           "fix-id plate_guard met on step 1153432 with value 0.20203352919776307 (log: x/log.lammps; last "
+           "output: ERROR: Fix halt condition for fix-id plate_guard met on step 1153432 with value "
+           "0.20203352919776307 |  (src/src/fix_halt.cpp:313) | Last input line: run 5)")
+    assert F.failure(raw) == "LAMMPS stopped by the bead–plate overlap guard at step 1153432 (overlap 0.20 d)"
+    assert F.failure(raw.replace("plate_guard", "pair_guard")).startswith("LAMMPS stopped by the bead–bead")
+    assert F.failure("atoms lost | 3 (log: a/b)") == "atoms lost / 3"
+    assert F.failure(None) == "no reason recorded"
+
+
 # --------------------------------------------------------------------------- verdicts
 
 

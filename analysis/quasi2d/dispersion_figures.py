@@ -29,7 +29,7 @@ PRED_MARKERS = {"ref_cluster": "s", "ref_tc": "D", "lammps_1d": "v", "layers": "
 PRED_COLOURS = {"ref_cluster": "C1", "ref_tc": "C2", "lammps_1d": "C3", "layers": "C4", "paper": "C5"}
 #: the labels of the figures: what each prediction is, with the TC model spelled out
 PRED_LABELS = {"ref_cluster": "2πd/β, 1D hard spheres, cluster regularization",
-               "ref_tc": "2πd/β, 1D hard spheres, TC model (a collision within t_c of\n"
+               "ref_tc": "2πd/β, 1D hard spheres, TC model (a collision within $t_c$ of\n"
                          "the last one is elastic)",
                "lammps_1d": "2πd/β, 1D soft spheres (LAMMPS)",
                "layers": "2πd/β of the cell's own layers",

@@ -16,10 +16,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 
 import numpy as np
 
+from .. import fmt as F
 from ..io import save_figure, write_json_atomic, write_text_atomic
 from . import detector as det
 
@@ -91,8 +93,11 @@ def reclassify(root: str | Path) -> list[dict]:
 
 
 def _lam(v, e) -> str:
+    """λ ± its error; an error as large as λ itself (a peak fit that failed) is no measurement."""
     if v is None:
         return "–"
+    if e is not None and not (math.isfinite(e) and e < abs(v)):
+        return f"{v:.3g} (error undetermined)"
     return f"{v:.3g} ± {e:.2g}" if e is not None else f"{v:.3g}"
 
 
@@ -109,7 +114,7 @@ def table_md(rows: list[dict]) -> str:
     for r in rows:
         if r.get("status") != "ok":
             out.append(f"| `{r['id']}` | " + " | ".join(["–"] * (len(head) - 2))
-                       + f" | {r.get('status')}: {r.get('reason')} |")
+                       + f" | {r.get('status')}: {F.failure(r.get('reason'))} |")
             continue
         old = (("ripple, " if r["old_ripple"] else "no ripple, ")
                + (f"{_lam(r['old_lambda'], r['old_lambda_err'])} ({r['old_mode']})"

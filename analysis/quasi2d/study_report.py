@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from .. import fmt as F
 from ..io import write_csv_atomic, write_text_atomic
 from .collect import cell_row, group_rows, load_summaries, scaling_claims, table_markdown
 from .dispersion_figures import write_figures
@@ -69,7 +70,7 @@ def readme_block(out: dict, planned: list[str]) -> str:
             lines.append(f"- `{c['id']}`: {c['wall_seconds']:.0f} s, {c['ranks']} rank, "
                          f"{c['bead_steps']:.3g} bead-steps.")
         for c in failed:
-            lines.append(f"- `{c['id']}` failed: {c['reason']}")
+            lines.append(f"- `{c['id']}` failed: {F.failure(c['reason'])}")
     if todo:
         lines += ["", f"Still to run ({len(todo)}): " + ", ".join(f"`{t}`" for t in todo) + "."]
     return "\n".join(lines) + "\n"

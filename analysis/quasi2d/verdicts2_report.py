@@ -14,10 +14,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import textwrap
 from pathlib import Path
 
 import numpy as np
 
+from .. import fmt as F
 from ..io import save_figure, write_csv_atomic, write_text_atomic
 from . import verdicts2 as v2
 from .dispersion_figures import PRED_COLOURS, PRED_MARKERS, PRED_LABELS
@@ -39,8 +41,9 @@ def _yes(a) -> str:
 
 
 def short_reason(r: str, n: int = 140) -> str:
-    """A failure's reason cut to its first clause (the summary keeps it whole)."""
-    r = r.split(" (log: ", 1)[0]
+    """A failure's reason in plain words (a LAMMPS halt as the guard that stopped it, no log
+    pointer, no '|'), cut to ``n`` characters (the summary keeps it whole)."""
+    r = F.failure(r)
     return r if len(r) <= n else r[: n - 1] + "…"
 
 
@@ -347,7 +350,7 @@ def fig_lambda_over_H(points: list[dict]):
         ys += list(1 + 1.1 * x ** -1.32)
         for p, ls in ((1.32, "-"), (1.29, ":"), (1.35, ":")):
             ax.plot(x, 1 + 1.1 * x ** -p, "k", ls=ls, lw=1.2 if ls == "-" else 0.8,
-                    label=("experiment, λ/H = 1 + 1.1 (f√(H/g))^−1.32" if ls == "-" else
+                    label=(r"experiment, $\lambda/H = 1 + 1.1\,(f\sqrt{H/g})^{-1.32}$" if ls == "-" else
                            ("exponent ± 0.03" if p == 1.29 else None)))
         for key in ("lammps_1d", "ref_tc", "layers"):
             pts = [(drive_frequency(g["omega"]) * math.sqrt(g[f"H_{w}"]), g[key] / g[f"H_{w}"],
@@ -387,13 +390,14 @@ def fig_lambda_vs_N(points: list[dict]):
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7.5, 4.6))
     pts = [g for g in points if g["omega"] == 1.0 and g["gamma"] == 3.0 and v2._default_knobs(g)]
-    N = np.linspace(3, 32, 100)
+    Ns = [g["N"] for g in pts] or [5, 20]
+    N = np.linspace(max(1.0, min(Ns) - 2), max(Ns) + 2, 100)  # the axis spans the cells, no more
     ax.plot(N, [v2.experimental(1.0, n)[0] for n in N], "k-", lw=1.2, label="experiment, H = N d")
     nr = [g["n_rest"] for g in pts if g.get("n_rest")]
     if nr:
         n0 = float(np.median(nr))
         ax.plot(N, [v2.experimental(1.0, n / n0)[0] for n in N], "k--", lw=1.0,
-                label=f"experiment, packed depth (n_rest = {n0:.3g} per d²)")
+                label=f"experiment, packed depth H = N d / {n0:.3g} (beads per d² at rest)")
     for study, col in ((1, "0.45"), (2, "C0")):
         for robust, mk in ((False, "o"), (True, "s")):
             s = [g for g in pts if g["study"] == study and (g["row"] == "robust") == robust
@@ -403,10 +407,16 @@ def fig_lambda_vs_N(points: list[dict]):
                             yerr=[g["err"] for g in s], fmt=mk, color=col, capsize=3, ms=6,
                             label=("first study" if study == 1 else "new cells")
                             + (", robustness widths (2W)" if robust else ""))
-    none = {(g["N"], g["width"]): g for g in pts if g["lambda_"] is None}.values()
-    for g in none:
-        ax.annotate(f"N = {g['N']}, W = {g['width']:g}: no row", (g["N"], 5), fontsize=7,
-                    rotation=90, va="bottom", color="C3")
+    none = sorted({(g["N"], g["width"]): g for g in pts if g["lambda_"] is None}.values(),
+                  key=lambda g: (g["N"], g["width"]))
+    if none:  # cells with no row: a red cross on the axis floor, labelled with their width
+        floor = ax.get_xaxis_transform()  # x in data, y in axes fractions
+        for k, g in enumerate(none):
+            x = g["N"] + 0.25 * (k - [h["N"] for h in none].index(g["N"]))
+            ax.plot(x, 0.04, "x", color="C3", ms=7, mew=1.5, transform=floor,
+                    label=None if k else f"no row (no f/2 ripple at mode ≥ {v2.MIN_MODE}), W in d")
+            ax.annotate(f"W = {g['width']:g}", (x, 0.07), xycoords=floor, fontsize=7, rotation=90,
+                        ha="center", va="bottom", color="C3")
     ax.set_xlabel("N (layers)")
     ax.set_ylabel("λ (d)")
     ax.set_title("λ against the depth at ω = 1, Γ = 3 (1σ error bars)", fontsize=9)
@@ -423,21 +433,27 @@ def fig_onsets(cells: list[dict]):
     """Every new cell's verdict in the (Γ, ω) plane, with the experimental onsets."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7.5, 3.8))
-    new = [c for c in cells if c.get("study") == 2 and c.get("N") == 10]
-    seen = set()
+    # the ramp cell sweeps Γ (fig_hysteresis shows it); every other cell sits at one (Γ, ω)
+    new = [c for c in cells if c.get("study") == 2 and c.get("N") == 10 and c.get("row") != "hysteresis"]
+    seen, at = set(), {}
     for c in new:
-        vv = c.get("verdict") if c.get("status") == "ok" else "failed"
-        mk, col = VERDICT_STYLE.get(vv, ("X", "m"))
-        off = {1e4: 0.0, 1e5: 0.012, 3e5: 0.024}.get(c.get("kn"), 0.0)
-        ax.plot(c["gamma"], c["omega"] + off, mk, color=col, ms=7, mfc="none" if vv == "none" else col,
-                label=None if vv in seen else vv)
-        seen.add(vv)
+        at.setdefault((c["gamma"], c["omega"], c.get("kn")), []).append(c)
+    for (gamma, omega, kn), group in at.items():
+        for k, c in enumerate(group):  # cells of one point (seeds, one-knob checks) side by side
+            vv = (c.get("verdict") or "no verdict") if c.get("status") == "ok" else "failed"
+            mk, col = VERDICT_STYLE.get(vv, ("X", "m"))
+            off = {1e4: 0.0, 1e5: 0.012, 3e5: 0.024}.get(kn, 0.0)
+            ax.plot(gamma + 0.07 * (k - (len(group) - 1) / 2), omega + off, mk, color=col, ms=7,
+                    mfc="none" if vv == "none" else col, label=None if vv in seen else vv)
+            seen.add(vv)
     ax.axvspan(2.4, 2.5, color="C0", alpha=0.15, label="experiment: f/2 onset")
     ax.axvspan(5.7, 6.0, color="C3", alpha=0.15, label="experiment: f/4 onset")
     ax.set_xlabel("Γ")
-    ax.set_ylabel("ω (kn = 10⁵ and 3 × 10⁵ drawn slightly higher)")
+    ax.set_ylabel("ω")
     ax.set_title("Detector verdicts of the new cells, N = 10", fontsize=9)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.text(0.01, 0.01, "Cells of one point (seeds, one-knob checks) side by side; kn = 10⁵ and "
+             "3 × 10⁵ drawn slightly higher than kn = 10⁴.", fontsize=7, color="0.3")
     fig.tight_layout()
     return fig
 
@@ -467,7 +483,7 @@ def fig_spectra(cells: list[dict], new_points: str | Path):
         return fig
     cols = 4
     rows = math.ceil(len(new) / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.3 * cols, 2.6 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.3 * rows), squeeze=False)
     for ax, c in zip(axes.flat, new):
         try:
             sp = _cell_spectra(Path(new_points) / c["id"], c["phase"])
@@ -481,22 +497,30 @@ def fig_spectra(cells: list[dict], new_points: str | Path):
         ax.plot(n, sp["f2"]["C"], color="C0", ls="--", lw=0.8, label="A₂ continuum")
         ax.plot(n, sp["f4"]["P"], color="C3", lw=0.7, alpha=0.7, label="A₄ (f/4 field)")
         ax.axvline(c["width"] / v2.experimental(c["omega"], c["N"])[0], color="k", lw=0.8,
-                   ls=":", label="W/λ_exp")
+                   ls=":", label=r"W/$\lambda_\mathrm{exp}$ (H = N d)")
         if c.get("mode") and c.get("verdict") in ("f/2", "f/4"):
             ax.axvline(c["mode"], color="r", lw=0.8, alpha=0.6, label="mode of the verdict")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_title(f"{c['id']}\n{c.get('verdict')}"
-                     + (f", λ = {c['lambda_']:.3g} ± {c['err']:.2g} d" if c.get("lambda_") else ""),
-                     fontsize=7)
-        ax.tick_params(labelsize=6)
+                     + (f", λ = {F.pm_determined(c['lambda_'], c['err'], v2.PHASE_REL_ERR, 'd')}"
+                        if c.get("lambda_") else ""), fontsize=9)
+        ax.tick_params(labelsize=8)
     for ax in list(axes.flat)[len(new):]:
         ax.set_axis_off()
-    axes.flat[0].legend(fontsize=5.5, loc="lower left", frameon=False)
-    fig.supxlabel("mode n (λ = W/n)", fontsize=8)
-    fig.supylabel("power (d²)", fontsize=8)
-    fig.tight_layout()
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.supxlabel("mode n (λ = W/n)", fontsize=10)
+    fig.supylabel("power (d²)", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.45 / (3.3 * rows)))
+    fig.legend(handles, labels, loc="upper center", ncol=len(labels), fontsize=9, frameon=False)
     return fig
+
+
+#: the ramp's hysteresis verdict (analysis.quasi2d.hysteresis, rule 5) in words, for the figure
+HYSTERESIS_WORDS = {"hysteretic": "hysteretic (the wave persists going down below its onset going up)",
+                    "none": "no hysteresis at the ramp's step",
+                    "reversed": "reversed (the wave stops going down above the Γ where it started going up)",
+                    "undecided": "undecided (a branch has no f/2 segment)"}
 
 
 def fig_hysteresis(cells: list[dict]):
@@ -531,7 +555,8 @@ def fig_hysteresis(cells: list[dict]):
     ax.set_yscale("log")
     ax.set_xlabel(f"Γ (stepped every {ramps[0].get('periods_per_step') or '?'} periods)")
     ax.set_ylabel("A₂ power, summed over the band (d²)")
-    ax.set_title(f"Hysteresis ramp {ramps[0]['id']}: {h.get('hysteresis')}", fontsize=9)
+    words = HYSTERESIS_WORDS.get(h.get("hysteresis"), h.get("hysteresis"))
+    ax.set_title(textwrap.fill(f"Hysteresis ramp {ramps[0]['id']}, by the rules: {words}", 66), fontsize=9)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     fig.tight_layout()
     return fig

@@ -63,11 +63,11 @@ def escape_bars(line: str) -> str:
 
 def literal_if_unreadable(app, what, name, obj, options, lines) -> None:
     """autodoc-process-docstring: absolute-value bars are escaped; a docstring docutils still
-    cannot read cleanly becomes a literal block."""
+    cannot read cleanly becomes a plain-text block (no highlighting)."""
     lines[:] = [escape_bars(ln) for ln in lines]
     text = "\n".join(lines)
     if text.strip() and docutils_complaints(text):
-        lines[:] = ["::", ""] + ["    " + plain(ln) for ln in text.split("\n")] + [""]
+        lines[:] = [".. code-block:: text", ""] + ["    " + plain(ln) for ln in text.split("\n")] + [""]
 
 
 def plain(line: str) -> str:
