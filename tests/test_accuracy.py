@@ -1,4 +1,4 @@
-"""Accuracy and cost bookkeeping (analysis/accuracy/, issue 5).
+"""Accuracy and cost bookkeeping (analysis/studies/accuracy/, issue 5).
 
 * errors are zero against themselves and grow when a setting is made coarse (synthetic profiles
   with a known bias; real LAMMPS runs of a resting column whose error must fall with kn);
@@ -21,7 +21,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from analysis import accuracy as A
+from analysis.studies import accuracy as A
 from analysis.errors import SceneError
 from analysis.io import write_csv_atomic
 from analysis.scene import Scene

@@ -51,7 +51,7 @@ def test_first_quasi2d_study_blocks_match_the_committed_cells(tmp_path):
 @pytest.mark.parametrize("page, block", [("docs/quasi2d/first_study.md", "quasi2d-headline"),
                                          ("docs/quasi2d/first_study.md", "quasi2d-dispersion-results")])
 def test_a_stale_first_study_block_fails(tmp_path, page, block):
-    from analysis.quasi2d.study_report import BLOCK_MARKERS
+    from analysis.studies.dispersion1.report import BLOCK_MARKERS
 
     copies = []
     for p in FIRST_PAGES:
@@ -63,7 +63,7 @@ def test_a_stale_first_study_block_fails(tmp_path, page, block):
 
 
 def _cost_page(doc: Path, tmp_path: Path) -> str:
-    from analysis.quasi2d.cost_report import write_report
+    from analysis.studies.quasi2d_cost.report import write_report
 
     write_report(doc, figure=tmp_path / "cost_pareto.png", rungs=ROOT / "studies/quasi2d_cost/rungs",
                  study=ROOT / "studies/quasi2d_cost")
@@ -90,8 +90,8 @@ def test_a_stale_cost_block_is_rewritten(tmp_path, block):
 def test_second_quasi2d_study_blocks_match_the_committed_cells(tmp_path):
     """As `python -m analysis.quasi2d.verdicts2_report --readme README.md --check`, with the cells
     loaded once for the three checks."""
-    from analysis.quasi2d import verdicts2 as v2
-    from analysis.quasi2d.verdicts2_report import HEADLINE, SUMMARY, update_readme
+    from analysis.studies.dispersion2 import rules as v2
+    from analysis.studies.dispersion2.report import HEADLINE, SUMMARY, update_readme
 
     cells = v2.load_cells(ROOT / "studies/quasi2d_dispersion2/points",
                           ROOT / "studies/quasi2d_dispersion2/reclassify/reclassify.json",
@@ -100,7 +100,7 @@ def test_second_quasi2d_study_blocks_match_the_committed_cells(tmp_path):
     assert not update_readme(ROOT / "README.md", cells, points, check=True)
     # the committed report text the study page includes (verdicts.md) and its table
     from analysis.io import write_csv_atomic
-    from analysis.quasi2d.verdicts2_report import cells_frame, cost_markdown, report_markdown
+    from analysis.studies.dispersion2.report import cells_frame, cost_markdown, report_markdown
 
     report = ROOT / "studies/quasi2d_dispersion2/report"
     text = report_markdown(cells, points, cost_markdown(ROOT / "studies/quasi2d_dispersion2/points",

@@ -16,8 +16,8 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from figure_checks import ascii_problems, assert_readable, figure_text  # noqa: E402
 
-from analysis.quasi2d import verdicts2 as v2  # noqa: E402
-from analysis.quasi2d import verdicts2_report as rep  # noqa: E402
+from analysis.studies.dispersion2 import rules as v2  # noqa: E402
+from analysis.studies.dispersion2 import report as rep  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 N7 = "N7_w1_G3_W320_s1"

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import SceneError, SimulationError
-from .compare import compare
+from analysis.studies.dispersion1.compare import compare
 
 
 def _parser_class():
@@ -54,9 +54,9 @@ def build_parser():
     c.add_argument("--measure", type=float, default=100)
     c.add_argument("--samples-per-period", dest="spp", type=int, default=20)
     c.add_argument("--kn", type=float, help="normal stiffness (default: the quasi-2D default, "
-                   "analysis.quasi2d.cell.DEFAULT_CONTACT)")
+                   "analysis.cells.quasi2d.cell.DEFAULT_CONTACT)")
     c.add_argument("--dt-fraction", dest="dt_fraction", type=float,
-                   help="dt = t_c / this (default: analysis.quasi2d.cell.DEFAULT_CONTACT)")
+                   help="dt = t_c / this (default: analysis.cells.quasi2d.cell.DEFAULT_CONTACT)")
     c.add_argument("--e", type=float, default=0.95)
     c.add_argument("--e-wall", dest="e_wall", type=float, default=0.95)
     c.add_argument("--seed", type=int, default=1,
@@ -169,7 +169,7 @@ def _section(config: str) -> dict:
     """The quasi2d_dispersion section of a config, read strictly (analysis.yamlio); SceneError
     (a YamlError) or StudyError for a file that is not a mapping."""
     from ..yamlio import read_yaml_mapping
-    from .dispersion import StudyError
+    from analysis.studies.dispersion1.plan import StudyError
 
     data = read_yaml_mapping(config, "a mapping of config keys")
     section = data.get("quasi2d_dispersion")
@@ -187,8 +187,8 @@ def _dispersion_report(args, prog: str) -> int:
     written; then the tables and figures, then the README block."""
     import sys
 
-    from .dispersion import StudyError, plan
-    from .study_report import BLOCK_MARKERS, update_pages, write_all
+    from analysis.studies.dispersion1.plan import StudyError, plan
+    from analysis.studies.dispersion1.report import BLOCK_MARKERS, update_pages, write_all
 
     try:
         planned = None
@@ -243,7 +243,7 @@ def _page_text(page: str) -> str:
 def _plan(args, prog: str) -> int:
     import sys
 
-    from .dispersion import StudyError, plan
+    from analysis.studies.dispersion1.plan import StudyError, plan
 
     try:
         points = plan(_section(args.config))
@@ -262,7 +262,7 @@ def _resummarize(args, prog: str) -> int:
     import sys
 
     from ..io import read_bytes_bounded
-    from .dispersion import StudyError, points_by_id, resummarize
+    from analysis.studies.dispersion1.plan import StudyError, points_by_id, resummarize
 
     try:
         point = points_by_id(_section(args.config))[args.point]

@@ -33,8 +33,9 @@ try:
     CAMPAIGN = C.load_campaign(_resolved)
 except SceneError as _exc:
     raise WorkflowError(str(_exc)) from None
-config.clear()
-config.update(_resolved)
+# The resolved config is a new dict, not the one Snakemake read: `config` is rebound (Snakemake's
+# workflow.config and the scripts' snakemake.config read this global), nothing is mutated in place.
+config = _resolved
 
 RESULTS = "results"
 CNAME = CAMPAIGN.name
@@ -51,7 +52,10 @@ RETRY = bool(config["retry_failed"])
 # so a job finds its batch under either plan (a cluster job may not see the profile's --config).
 # A local run on few cores cuts small campaigns finer, so that every core gets work.
 _BATCHING = config["batching"]
-_CORES = None if _BATCHING["cluster"] else workflow._cores
+try:  # --cores N; none given (a dry run, --list-rules): batches as on a machine of unknown size
+    _CORES = None if _BATCHING["cluster"] else workflow.cores
+except WorkflowError:
+    _CORES = None
 BATCHES = C.plan_batches(CAMPAIGN.rows, _BATCHING, cluster=bool(_BATCHING["cluster"]), cores=_CORES)
 _BY_KEY = {b.key: b for b in C.plan_batches(CAMPAIGN.rows, _BATCHING, cluster=not _BATCHING["cluster"])}
 _BY_KEY.update({b.key: b for b in BATCHES})
