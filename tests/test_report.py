@@ -298,3 +298,22 @@ def test_no_fig3_sentence_when_no_fig3_point_is_in_the_campaign():
     df = pd.DataFrame(rows)
     assert R._regime_line(df) == ["Regular motion with both periods T and 2T appears in 0 of 1 (ω, a) maps."]
     assert R._regime_line(df.iloc[:1]) == []
+
+
+def test_a_marker_quoted_inside_a_line_is_no_marker(tmp_path):
+    """docs/paper/findings.md includes the README's findings with a MyST include whose
+    `:start-after:` / `:end-before:` quote the markers; the generator once took those quotes for
+    the block and wrote the findings over the directive.  Only marker lines count."""
+    from analysis.blocks import BEGIN, END, find_marker, update_blocks
+
+    b, e = BEGIN.format(name="findings"), END.format(name="findings")
+    page = tmp_path / "p.md"
+    directive = f"```{{include}} ../README.md\n:start-after: {b}\n:end-before: {e}\n```\n"
+    page.write_text(directive + f"\n{b}\nold\n{e}\n", encoding="utf-8")
+    assert find_marker(page.read_text(), b) == len(directive) + 1
+    assert update_blocks([page], {"findings": (b, e, "new")}) == [page]
+    assert page.read_text() == directive + f"\n{b}\nnew\n{e}\n"
+    only_quoted = tmp_path / "q.md"
+    only_quoted.write_text(directive, encoding="utf-8")
+    with pytest.raises(ValueError):
+        update_blocks([only_quoted], {"findings": (b, e, "new")})
