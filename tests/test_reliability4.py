@@ -534,3 +534,42 @@ def test_campaign_of_too_many_scenes_or_trajectories_is_refused_naming_the_key(m
     monkeypatch.setattr(grid, "MAX_TRAJECTORIES", 0)
     with pytest.raises(ConfigError, match=r"trajectories: got '1 trajectories'; allowed: at most 0"):
         load_campaign(cfg)
+
+
+def test_study_section_is_not_planned_for_a_target_that_does_not_need_it(tmp_path):
+    """A study row that its plan refuses (or would take hours to expand) does not stop or slow
+    `snakemake -n` of a 1D campaign; asked for, it is refused naming its key."""
+    cfg = (REPO / "tests" / "configs" / "tiny.yaml").read_text() + (
+        "quasi2d_dispersion2:\n  rows:\n"
+        "    - {row: hysteresis, omega: 1.0, N: 10, width: 190, gamma_ramp: [2.0, 3.0, 9.313225746154785e-10],"
+        " periods_per_step: 24}\n")
+    (tmp_path / "c.yaml").write_text(cfg)
+    smk = [str(Path(PY).parent / "snakemake"), "-s", str(REPO / "Snakefile"), "--configfile", "c.yaml",
+           "--cores", "1", "-n"]
+    p = subprocess.run(smk, cwd=tmp_path, capture_output=True, text=True, timeout=300, env=_env())
+    assert p.returncode == 0 and "gamma_ramp" not in p.stdout + p.stderr, p.stderr[-2000:]
+    target = "results/quasi2d_dispersion2/points/N10_w1_G2to3by9.313225746154785e-10_W190_s1_ramp24/summary.json"
+    p = subprocess.run(smk + [target], cwd=tmp_path, capture_output=True, text=True, timeout=300, env=_env())
+    assert p.returncode != 0
+    assert "quasi2d_dispersion2: rows[0]: gamma_ramp: (top - start)/step = 1.07e+09 steps, at most 1000" in p.stdout + p.stderr
+
+
+@pytest.mark.parametrize("row, says", [
+    ({"row": "h", "omega": 1.0, "N": 10, "width": 190, "gamma_ramp": [2.0, 3.0, 2.0**-30], "periods_per_step": 24},
+     "rows[0]: gamma_ramp: (top - start)/step = 1.07e+09 steps, at most 1000"),
+    ({"row": "h", "omega": 1.0, "N": 10, "width": 190, "gamma_ramp": [2.0, 3.2, 0.1], "periods_per_step": 10**11},
+     "rows[0]: periods_per_step must be a whole number in [24, 1000000]"),
+    ({"row": "f", "omega": list(range(1, 200)), "gamma": list(range(1, 200)), "seeds": [1, 2, 3]},
+     "rows[0]: seeds x N x omega x gamma = 118803 points"),
+    ({"row": "f", "omega": 1.0, "gamma": 3.0, "measure": 1e11}, "transient + measure must be at most 1000000"),
+    ({"row": "f", "omega": 1.0, "gamma": 3.0, "width": 1e30}, "width must be at most 100000"),
+    ({"row": "f", "omega": 1.0, "gamma": 3.0, "N": 10**9}, "N must be at most 10000"),
+])
+def test_study_plan_refuses_unbounded_counts_naming_the_key(row, says):
+    from analysis.studies.dispersion1.plan import StudyError
+    from analysis.studies.dispersion2 import plan as P
+    from analysis.study_config import section
+
+    with pytest.raises(StudyError) as exc:  # refused before a value is built (else: 1e9 values)
+        P.plan(dict(section("quasi2d_dispersion2"), rows=[row]))
+    assert says in str(exc.value) and str(exc.value).startswith("quasi2d_dispersion2: rows[0]: ")

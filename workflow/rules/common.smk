@@ -155,6 +155,22 @@ def traj_attempt(wildcards):
     return C.attempt_token(f"{CDIR}/trajectories/{wildcards.traj}/trajectory.csv", RETRY)
 
 
+def study_plan(fn):
+    """A study's plan, made the first time a job of that study needs it: a target that does not
+    need the study never plans it (so a bad or huge study section never slows or stops an
+    unrelated command, such as `snakemake -n` of a 1D campaign).  A refusal names its key."""
+    import functools
+
+    @functools.cache
+    def plan():
+        try:
+            return fn()
+        except (SceneError, ValueError) as exc:
+            raise WorkflowError(str(exc)) from None
+
+    return plan
+
+
 def rule_resource(solver, key):
     return int(config["resources"][solver][key])
 

@@ -18,9 +18,12 @@ try:  # an unknown reading, a phase outside [0, 2 pi) or a fit range of < 3 bead
     PR_ST = PR.settings(PR_CFG, config["base"]) if PR_CFG else None
 except SceneError as _exc:
     raise WorkflowError(str(_exc)) from None
-PR_BATCHES = PR.plan(PR_ST) if PR_ST else []
+pr_batches = study_plan(lambda: PR.plan(PR_ST) if PR_ST else [])  # only for a target of this study
 PR_DIR = f"{RESULTS}/{PR_CFG['name']}" if PR_CFG else f"{RESULTS}/paper_readings"
-PR_IDS = [f"{i:03d}" for i in range(len(PR_BATCHES))]
+
+
+def pr_inputs(suffix):
+    return lambda w: [f"{PR_DIR}/batches/{i:03d}{suffix}.csv" for i in range(len(pr_batches()))]
 
 
 wildcard_constraints:
@@ -41,7 +44,7 @@ rule paper_readings_batch:
     benchmark:
         f"{PR_DIR}/logs/batch_{{pr_batch}}.benchmark.tsv"
     params:
-        tasks=lambda w: PR.batch_of(PR_BATCHES, w.pr_batch),
+        tasks=lambda w: PR.batch_of(pr_batches(), w.pr_batch),
         study=PR_CFG,
         base=config["base"],
     threads: 1
@@ -56,9 +59,9 @@ rule paper_readings_batch:
 
 rule paper_readings_table:
     input:
-        rows=expand(f"{PR_DIR}/batches/{{i}}.csv", i=PR_IDS),
-        profiles=expand(f"{PR_DIR}/batches/{{i}}_profiles.csv", i=PR_IDS),
-        curves=expand(f"{PR_DIR}/batches/{{i}}_curves.csv", i=PR_IDS),
+        rows=pr_inputs(""),
+        profiles=pr_inputs("_profiles"),
+        curves=pr_inputs("_curves"),
     output:
         rows=f"{PR_DIR}/rows.csv",
         profiles=f"{PR_DIR}/profiles.csv",

@@ -16,10 +16,9 @@ from analysis.studies.dispersion1 import plan as DISP
 DISP_CFG = config.get("quasi2d_dispersion") or {}
 DISP_DIR = f"{RESULTS}/{DISP_CFG.get('name', 'quasi2d_dispersion')}"
 DISP_COMMITTED = DISP_CFG.get("committed", "studies/quasi2d_dispersion/points")
-DISP_POINTS = DISP.points_by_id(DISP_CFG) if DISP_CFG.get("rows") else {}
-DISP_PRED = {}
-for _p in DISP_POINTS.values():
-    DISP_PRED.setdefault(_p.prediction_id, _p.id)
+# planned only for a target of this study (common.smk, study_plan)
+disp_points = study_plan(lambda: DISP.points_by_id(DISP_CFG) if DISP_CFG.get("rows") else {})
+disp_pred = study_plan(lambda: {p.prediction_id: p.id for p in reversed(list(disp_points().values()))})
 DISP_NP = int(DISP_CFG.get("nprocs", 1))
 
 
@@ -35,7 +34,7 @@ rule quasi2d_dispersion_prediction:
         f"{DISP_DIR}/logs/prediction_{{dpred}}.log",
     params:
         section=DISP_CFG,
-        point=lambda w: DISP_PRED[w.dpred],
+        point=lambda w: disp_pred()[w.dpred],
     conda:
         "../envs/analysis.yaml"
     script:
@@ -44,7 +43,7 @@ rule quasi2d_dispersion_prediction:
 
 rule quasi2d_dispersion_point:
     input:
-        lambda w: DISP.point_inputs(DISP_POINTS[w.dpoint], DISP_COMMITTED, DISP_DIR),
+        lambda w: DISP.point_inputs(disp_points()[w.dpoint], DISP_COMMITTED, DISP_DIR),
     output:
         f"{DISP_DIR}/points/{{dpoint}}/summary.json",
     log:
@@ -71,7 +70,7 @@ rule quasi2d_dispersion_point:
 
 rule quasi2d_dispersion_collect:
     input:
-        summaries=[f"{DISP_DIR}/points/{pid}/summary.json" for pid in DISP_POINTS],
+        summaries=lambda w: [f"{DISP_DIR}/points/{pid}/summary.json" for pid in disp_points()],
     output:
         csv=f"{DISP_DIR}/dispersion.csv",
         table=f"{DISP_DIR}/table.md",

@@ -14,10 +14,9 @@ from analysis.studies.dispersion2 import plan as STUDY2
 
 DISP2_CFG = config.get("quasi2d_dispersion2") or {}
 DISP2_DIR = f"{RESULTS}/{DISP2_CFG.get('name', 'quasi2d_dispersion2')}"
-DISP2_POINTS = {p.id: p for p in STUDY2.plan(DISP2_CFG)} if DISP2_CFG.get("rows") else {}
-DISP2_PRED = {}
-for _p in DISP2_POINTS.values():
-    DISP2_PRED.setdefault(_p.prediction_id, _p.id)
+# planned only for a target of this study (common.smk, study_plan)
+disp2_points = study_plan(lambda: {p.id: p for p in STUDY2.plan(DISP2_CFG)} if DISP2_CFG.get("rows") else {})
+disp2_pred = study_plan(lambda: {p.prediction_id: p.id for p in reversed(list(disp2_points().values()))})
 
 
 rule quasi2d_dispersion2_prediction:
@@ -27,7 +26,7 @@ rule quasi2d_dispersion2_prediction:
         f"{DISP2_DIR}/logs/prediction_{{dpred}}.log",
     params:
         section=DISP2_CFG,
-        point=lambda w: DISP2_PRED[w.dpred],
+        point=lambda w: disp2_pred()[w.dpred],
     conda:
         "../envs/analysis.yaml"
     script:
@@ -36,7 +35,7 @@ rule quasi2d_dispersion2_prediction:
 
 rule quasi2d_dispersion2_point:
     input:
-        lambda w: f"{DISP2_DIR}/predictions/{DISP2_POINTS[w.dpoint].prediction_id}.json",
+        lambda w: f"{DISP2_DIR}/predictions/{disp2_points()[w.dpoint].prediction_id}.json",
     output:
         f"{DISP2_DIR}/points/{{dpoint}}/summary.json",
     log:

@@ -253,8 +253,13 @@ class RampError(ValueError):
     """A bad ramp; the message names the parameter."""
 
 
+#: Most steps of a Γ ramp (checked before a value is built: a step of 2**-30 is refused, never expanded).
+MAX_RAMP_STEPS = 1000
+
+
 def ramp_gammas(lo: float, hi: float, step: float) -> list[float]:
-    """Γ of every segment: lo .. hi by step, then back down to lo (hi appears once)."""
+    """Γ of every segment: lo .. hi by step, then back down to lo (hi appears once); at most
+    :data:`MAX_RAMP_STEPS` steps up."""
     for name, v in (("gamma_ramp[0]", lo), ("gamma_ramp[1]", hi), ("gamma_ramp[2]", step)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
                 or not v > 0:
@@ -262,6 +267,8 @@ def ramp_gammas(lo: float, hi: float, step: float) -> list[float]:
     if not hi > lo:
         raise RampError(f"gamma_ramp: the top {hi!r} must be above the start {lo!r}")
     n = (hi - lo) / step
+    if not n <= MAX_RAMP_STEPS:
+        raise RampError(f"gamma_ramp: (top - start)/step = {n:.3g} steps, at most {MAX_RAMP_STEPS}")
     if abs(n - round(n)) > 1e-9:
         raise RampError(f"gamma_ramp: (top - start)/step = {n:.6g} must be a whole number")
     up = [round(lo + i * step, 10) for i in range(int(round(n)) + 1)]

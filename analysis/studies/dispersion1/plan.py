@@ -189,10 +189,25 @@ def _values(row: dict, key: str, default=None) -> list:
     return list(v) if isinstance(v, (list, tuple)) else [v]
 
 
+#: Most points of a study, and of one row (seeds x N x omega x gamma, counted before any is made).
+MAX_POINTS = 10_000
+#: Most periods of one cell (transient + measure), most beads deep, widest cell (bead diameters).
+MAX_PERIODS = 1_000_000
+MAX_N = 10_000
+MAX_WIDTH = 100_000.0
+
+
 def check_point(p: Point) -> None:
     """Refuse, naming the parameter, what the study cannot run."""
     if p.N < 2:
         raise StudyError(f"quasi2d_dispersion: N must be >= 2 (layers of beads), got {p.N}")
+    if p.N > MAX_N:
+        raise StudyError(f"quasi2d_dispersion: N must be at most {MAX_N}, got {p.N}")
+    if not p.width <= MAX_WIDTH:
+        raise StudyError(f"quasi2d_dispersion: width must be at most {MAX_WIDTH:g}, got {p.width}")
+    if not (p.transient >= 0 and p.measure > 0 and p.transient + p.measure <= MAX_PERIODS):
+        raise StudyError(f"quasi2d_dispersion: transient + measure must be at most {MAX_PERIODS} periods "
+                         f"(transient >= 0, measure > 0), got {p.transient!r} + {p.measure!r}")
     if not p.gamma > 0:
         raise StudyError(f"quasi2d_dispersion: gamma must be > 0, got {p.gamma}")
     if not p.width > 0:
@@ -216,7 +231,14 @@ def plan(section: dict) -> list[Point]:
     win = tuple(sorted(win.items()))
     points, seen = [], set()
     for k, row in enumerate(section.get("rows") or []):
+        if not isinstance(row, dict):
+            raise StudyError(f"quasi2d_dispersion: rows[{k}] must be a mapping, got {row!r}")
         name = str(row.get("row", f"row{k + 1}"))
+        count = math.prod(len(_values(row, key, d)) for key, d in (("seeds", [1]), ("N", phys["N"]),
+                                                                    ("omega", None), ("gamma", None)))
+        if count + len(points) > MAX_POINTS:
+            raise StudyError(f"quasi2d_dispersion: rows[{k}]: seeds x N x omega x gamma = {count} points, "
+                             f"{count + len(points)} with the rows before: at most {MAX_POINTS}")
         seeds = _values(row, "seeds", [1])
         for seed in seeds:
             if isinstance(seed, bool) or not isinstance(seed, int):

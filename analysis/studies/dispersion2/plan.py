@@ -117,10 +117,10 @@ def _ramp_points(base: dict, row: dict, default_wl) -> list[disp.Point]:
         raise disp.StudyError(f"gamma_ramp must be [start, top, step], got {spec!r}")
     gammas = hy.ramp_gammas(*spec)
     pps = row.get("periods_per_step")
-    if isinstance(pps, bool) or not isinstance(pps, int) or pps < hy.MIN_PERIODS_PER_STEP:
-        raise disp.StudyError(f"periods_per_step must be a whole number >= "
-                              f"{hy.MIN_PERIODS_PER_STEP} ({hy.SKIP} transient periods + 2 "
-                              f"detector windows of {hy.WINDOW}), got {pps!r}")
+    if isinstance(pps, bool) or not isinstance(pps, int) or not hy.MIN_PERIODS_PER_STEP <= pps <= disp.MAX_PERIODS:
+        raise disp.StudyError(f"periods_per_step must be a whole number in [{hy.MIN_PERIODS_PER_STEP}, "
+                              f"{disp.MAX_PERIODS}] ({hy.SKIP} transient periods + 2 "
+                              f"detector windows of {hy.WINDOW} at least), got {pps!r}")
     sub = {k: v for k, v in row.items() if k not in ("gamma_ramp", "periods_per_step")}
     sub.update(gamma=max(gammas), measure=len(gammas) * pps)
     pts = disp.plan(dict(base, wavelengths=row.get("wavelengths", default_wl), rows=[sub]))
