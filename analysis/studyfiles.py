@@ -118,11 +118,13 @@ def read_summary(path: str | Path, folder: str | None = None) -> dict:
 
 #: The arrays of a stored cell file: name -> (dtype kinds, shape with "F" frames, "W" width,
 #: an int, or None for any).
-STROBE = {"h_centi_d": ("i", ("F", "W")), "scale": ("f", ()), "spp": ("iu", ()), "t": ("f", ("F",))}
-STROBE_OPTIONAL = {"h_robust_centi_d": ("i", ("F", "W")), "phase": ("iu", ()), "phase_robust": ("iu", ())}
+STROBE = {"h_centi_d": ("i", ("F", "W")), "scale": ("f", ()), "spp": ("iu", ()), "t": ("f", ("F",)),
+          "phase": ("iu", ())}
+STROBE_OPTIONAL = {"h_robust_centi_d": ("i", ("F", "W")), "phase_robust": ("iu", ())}
 HEIGHTS = {"z_centi_d": ("i", (None, "F", "W", None)), "scale": ("f", ()), "phases": ("iu", (None,)),
-           "spp": ("iu", ()), "t": ("f", ("F",)), "width": ("f", ())}
-HEIGHTS_OPTIONAL = {"missing": ("iu", ())}
+           "spp": ("iu", ()), "t": ("f", ("F",)), "width": ("f", ()), "missing": ("iu", ())}
+#: a ramp's Γ per stored frame: (frames,) or (phases, frames)
+HEIGHTS_OPTIONAL = {"gamma": ("f", None)}
 
 
 def read_npz(path: str | Path, arrays: Mapping[str, tuple], optional: Mapping[str, tuple] | None = None,
@@ -183,9 +185,11 @@ def _read_member(z: zipfile.ZipFile, info: zipfile.ZipInfo, path, name: str):
     return a.reshape(shape, order="F" if fortran else "C")
 
 
-def _check_array(a, name: str, kinds: str, shape: tuple, width, frames, path):
+def _check_array(a, name: str, kinds: str, shape: tuple | None, width, frames, path):
     if a.dtype.kind not in kinds:
         raise StudyFileError(path, f"{name} is of dtype {a.dtype}, not of kind {kinds!r}")
+    if shape is None:
+        return frames
     if len(a.shape) != len(shape):
         raise StudyFileError(path, f"{name} has shape {a.shape}, not {len(shape)}-dimensional")
     for n, want in zip(a.shape, shape):

@@ -96,7 +96,6 @@ missing or damaged is ``not analysable`` with its reason (:func:`analyse_point`)
 from __future__ import annotations
 
 import math
-import zipfile
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -496,17 +495,19 @@ def load_strobes(point_dir: str | Path) -> dict:
     First-study cells (strobe.npz): ``top`` (topmost bead) and ``rank3`` (3rd-highest bead),
     each at its own stored phase.  Raises FileNotFoundError or ValueError for a missing or
     damaged file."""
+    from analysis.studyfiles import StudyFileError, read_strobe
+
     path = Path(point_dir) / "strobe.npz"
     if not path.exists():
         raise FileNotFoundError(f"no strobe.npz in {point_dir}")
-    try:
-        with np.load(path) as f:
-            scale = float(f["scale"])
-            out = {"top": (int(f["phase"]), f["h_centi_d"].astype(float) / scale)}
-            if "h_robust_centi_d" in f.files:
-                out["rank3"] = (int(f["phase_robust"]), f["h_robust_centi_d"].astype(float) / scale)
-    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as exc:
-        raise ValueError(f"damaged strobe.npz in {point_dir}: {type(exc).__name__}: {exc}") from exc
+    try:  # bounded and checked (analysis.studyfiles)
+        f = read_strobe(path)
+        scale = float(f["scale"])
+        out = {"top": (int(f["phase"]), f["h_centi_d"].astype(float) / scale)}
+        if "h_robust_centi_d" in f:
+            out["rank3"] = (int(f["phase_robust"]), f["h_robust_centi_d"].astype(float) / scale)
+    except StudyFileError as exc:
+        raise ValueError(f"damaged strobe.npz in {point_dir}: {exc.reason}") from exc
     for name, (_, h) in out.items():
         if h.ndim != 2 or h.shape[0] < 1:
             raise ValueError(f"damaged strobe.npz in {point_dir}: {name} has shape {h.shape}")

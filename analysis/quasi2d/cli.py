@@ -205,6 +205,9 @@ def _dispersion_report(args, prog: str) -> int:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
     dirs = sorted(q.parent for q in Path(args.points).glob("*/summary.json"))
+    if args.check and not dirs:  # nothing to check the blocks against: never "agree"
+        print(f"{prog}: error: --check: no cell (<point-id>/summary.json) under {args.points}", file=sys.stderr)
+        return 1
     try:
         out = write_all(dirs, Path(args.out), planned=planned, figures=not args.check)
         changed = update_pages(args.readme, out, [pt.id for pt in planned], check=args.check) if args.readme else []

@@ -471,13 +471,16 @@ def run_point(p: Point, outdir: str | Path, cell_dir: str | Path, predictions: d
 
 
 def load_strobe(point_dir: str | Path) -> dict:
-    """The stored stroboscopic surface of a point: h (K, n_slices) in d, t, phase, spp."""
-    with np.load(Path(point_dir) / "strobe.npz") as f:
-        out = {"h": f["h_centi_d"].astype(float) / float(f["scale"]), "t": f["t"],
-               "phase": int(f["phase"]), "spp": int(f["spp"])}
-        if "h_robust_centi_d" in f.files:
-            out["h_robust"] = f["h_robust_centi_d"].astype(float) / float(f["scale"])
-            out["phase_robust"] = int(f["phase_robust"])
+    """The stored stroboscopic surface of a point: h (K, n_slices) in d, t, phase, spp (read
+    bounded and checked: analysis.studyfiles; StudyFileError, a ValueError, for a damaged file)."""
+    from analysis.studyfiles import read_strobe
+
+    f = read_strobe(Path(point_dir) / "strobe.npz")
+    out = {"h": f["h_centi_d"].astype(float) / float(f["scale"]), "t": f["t"],
+           "phase": int(f["phase"]), "spp": int(f["spp"])}
+    if "h_robust_centi_d" in f:
+        out["h_robust"] = f["h_robust_centi_d"].astype(float) / float(f["scale"])
+        out["phase_robust"] = int(f["phase_robust"])
     return out
 
 

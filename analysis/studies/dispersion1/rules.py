@@ -45,7 +45,6 @@ check (``saturation``) are computed from each cell's stored stroboscope
 
 from __future__ import annotations
 
-import json
 import math
 from collections import defaultdict
 from pathlib import Path
@@ -67,12 +66,28 @@ BETA_SIGMAS = 2.0
 AGREE_SIGMAS = 2.0
 
 
-def load_summaries(dirs) -> list[dict]:
-    out = []
+def load_summaries(dirs, refused: list | None = None) -> list[dict]:
+    """The cells' summaries, read bounded and checked (analysis.studyfiles: a damaged summary, or
+    one whose id is not its folder's name, or an id given twice, is left out, said in one line on
+    stderr, and added to ``refused`` when given)."""
+    import sys
+
+    from analysis.studyfiles import StudyFileError, read_summary
+
+    out, seen = [], set()
     for d in dirs:
         path = Path(d) / "summary.json"
-        if path.exists():
-            s = json.loads(path.read_text())
+        if path.exists() or path.is_symlink():
+            try:
+                s = read_summary(path, Path(d).name)
+                if s["id"] in seen:
+                    raise StudyFileError(path, f"cell {s['id']!r} given twice")
+            except StudyFileError as exc:
+                print(f"cell {Path(d).name} left out: {exc}", file=sys.stderr)
+                if refused is not None:
+                    refused.append(str(exc))
+                continue
+            seen.add(s["id"])
             s["_dir"] = str(Path(d))
             out.append(s)
     return out

@@ -48,6 +48,7 @@ import numpy as np
 from analysis.io import write_bytes_atomic, write_json_atomic
 from analysis.patterns import modes1d as det
 from analysis.studies.dispersion1 import plan as disp
+from analysis.studyfiles import read_summary
 from analysis.studies.dispersion2 import hysteresis as hy
 from analysis.cells.quasi2d.experiment import MIN_WAVELENGTHS
 
@@ -229,14 +230,20 @@ def heights_npz(frames, width: float, spp: int, t: np.ndarray, ranks: int = STOR
 
 
 def load_heights(path: str | Path) -> dict:
-    """heights.npz -> {phase index: zs[k, j, r] in d (NaN where missing)}, width, spp."""
-    with np.load(path) as f:
-        z = f["z_centi_d"].astype(float)
-        z[f["z_centi_d"] == int(f["missing"])] = np.nan
-        z /= float(f["scale"])
-        return {"zs": {int(ph): z[i] for i, ph in enumerate(f["phases"])},
-                "width": float(f["width"]), "spp": int(f["spp"]),
-                "gamma": f["gamma"] if "gamma" in f.files else None}
+    """heights.npz -> {phase index: zs[k, j, r] in d (NaN where missing)}, width, spp (read
+    bounded and checked: analysis.studyfiles; StudyFileError, a ValueError, for a damaged file)."""
+    from analysis.studyfiles import read_heights
+
+    f = read_heights(path)
+    z = f["z_centi_d"].astype(float)
+    z[f["z_centi_d"] == int(f["missing"])] = np.nan
+    z /= float(f["scale"])
+    if len(f["phases"]) != z.shape[0]:
+        from analysis.studyfiles import StudyFileError
+
+        raise StudyFileError(path, f"{len(f['phases'])} phases for {z.shape[0]} stored phases of heights")
+    return {"zs": {int(ph): z[i] for i, ph in enumerate(f["phases"])},
+            "width": float(f["width"]), "spp": int(f["spp"]), "gamma": f.get("gamma")}
 
 
 def dcd_frames(scene, dcd: str | Path):
@@ -366,8 +373,8 @@ def collect_rows(points: str | Path, section: dict | None = None) -> list[dict]:
     out = []
     for f in sorted(Path(points).glob("*/summary.json")):
         try:
-            s = json.loads(f.read_text())
-        except ValueError as exc:
+            s = read_summary(f, f.parent.name)
+        except ValueError as exc:  # a damaged or copied cell (analysis.studyfiles): left out, with why
             out.append({"id": f.parent.name, "status": "not analysable", "reason": str(exc)})
             continue
         d = s.get("detector") or {}
@@ -446,23 +453,42 @@ def main(argv=None) -> int:
     a.add_argument("--config", default="config.yaml")
     a.add_argument("--results", default=f"results/{SECTION}")
     args = ap.parse_args(argv)
-    section = study_section(args.config)
+    try:  # everything checked before any work: the config, the section, every point (one line)
+        if not Path(args.config).is_file():
+            raise disp.StudyError(f"--config: {args.config} is not a file (run from the repository root?)")
+        section = study_section(args.config)
+        planned = plan(section)
+        if args.cmd == "collect" and not Path(args.points).is_dir():
+            raise disp.StudyError(f"--points: {args.points} is not a folder")
+        if args.cmd == "run" and args.id not in {p.id for p in planned}:
+            raise disp.StudyError(f"id: {args.id!r} is not a point of {SECTION}")
+        if args.cmd == "run" and Path(args.results).exists() and not Path(args.results).is_dir():
+            raise disp.StudyError(f"--results: {args.results} exists and is not a folder")
+        return _command(args, section, planned)
+    except (disp.StudyError, ValueError, OSError) as exc:  # SceneError and YamlError are ValueErrors
+        import sys
+
+        text = f"{exc.filename}: {exc.strerror}" if isinstance(exc, OSError) and exc.strerror else exc
+        print(f"python -m analysis.quasi2d.study2: error: {' '.join(str(text).split())}", file=sys.stderr)
+        return 2
+
+
+def _command(args, section: dict, planned: list) -> int:
+    from analysis.studyfiles import read_json_object
+
     if args.cmd == "plan":
-        print("\n".join(p.id for p in plan(section)))
+        print("\n".join(p.id for p in planned))
     elif args.cmd == "collect":
         print(collect_table(collect_rows(args.points, section)))
     elif args.cmd == "table":
         print(plan_table(plan_rows(section, section.get("committed_first",
                                                         "studies/quasi2d_dispersion/points"))))
     else:
-        pts = {p.id: p for p in plan(section)}
-        if args.id not in pts:
-            ap.error(f"id: {args.id!r} is not a point of {SECTION}")
-        p = pts[args.id]
+        p = {q.id: q for q in planned}[args.id]
         res = Path(args.results)
         pred_path = res / "predictions" / f"{p.prediction_id}.json"
         if pred_path.exists():
-            pred = json.loads(pred_path.read_text())
+            pred = read_json_object(pred_path, "a prediction")
         else:
             pred = disp.predict(p)
             write_json_atomic(pred_path, pred)

@@ -15,13 +15,13 @@ strobe is missing or damaged is ``not analysable`` with its reason; a failed cel
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 
 from analysis.io import save_figure, write_json_atomic, write_text_atomic
 from analysis.patterns import modes1d as det
+from analysis.studyfiles import read_summary
 
 SURFACES = ("top", "rank3")
 
@@ -52,7 +52,7 @@ def reclassify_cell(point_dir: str | Path) -> dict:
     """One row: the first study's verdicts and the detector's on each stored surface."""
     d = Path(point_dir)
     try:
-        s = json.loads((d / "summary.json").read_text())
+        s = read_summary(d / "summary.json", d.name)  # bounded, checked, its id its folder's
     except (OSError, ValueError) as exc:
         return {"id": d.name, "status": "not analysable", "reason": f"summary.json: {exc}"}
     row = {"id": s.get("id", d.name), "row": s.get("row"), "status": s.get("status")}
@@ -168,7 +168,7 @@ def surface_figure(root: str | Path, cells=FIGURE_CELLS):
     fig, axes = plt.subplots(1, len(cells), figsize=(4.6 * len(cells), 4.0), squeeze=False)
     for ax, cid in zip(axes[0], cells):
         d = Path(root) / cid
-        s = json.loads((d / "summary.json").read_text())
+        s = read_summary(d / "summary.json", cid)
         W = float(s["params"]["width"])
         for surface, color in (("top", "tab:blue"), ("rank3", "tab:orange")):
             r = det.analyse_point(d, W, surface)

@@ -593,27 +593,58 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def main(argv=None) -> int:
-    ap = build_parser()
-    a = ap.parse_args(argv)
+def _refuse(text: str) -> int:
+    import sys
+
+    print(f"python -m analysis.quasi2d.verdicts2_report: error: {' '.join(str(text).split())}", file=sys.stderr)
+    return 2
+
+
+def _check_args(a) -> str:
+    """'' when every argument names what it must, else the one line that says which does not
+    (all checked before any work)."""
     if a.check and not a.readme:
-        ap.error("--check needs --readme")
+        return "--check needs --readme"
     if a.readme and not Path(a.readme).is_file():
-        ap.error(f"--readme: {a.readme} is not a file")
+        return f"--readme: {a.readme} is not a file"
     for name in ("points", "first"):
         if not Path(getattr(a, name)).is_dir():
-            ap.error(f"--{name}: {getattr(a, name)} is not a folder")
+            return f"--{name}: {getattr(a, name)} is not a folder"
     if not Path(a.reclassify).is_file():
-        ap.error(f"--reclassify: {a.reclassify} is not a file")
+        return f"--reclassify: {a.reclassify} is not a file"
+    if a.config != "config.yaml" and not Path(a.config).is_file():
+        return f"--config: {a.config} is not a file"
+    if not a.check:
+        out = Path(a.out)
+        if out.exists() and not out.is_dir():
+            return f"--out: {out} exists and is not a folder"
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            return f"--out: cannot create {out}: {exc.strerror or exc}"
+    return ""
+
+
+def main(argv=None) -> int:
+    import sys
+
+    a = build_parser().parse_args(argv)
+    why = _check_args(a)
+    if why:
+        return _refuse(why)
     try:
         pts = write_report(a.out, a.points, a.reclassify, a.first, readme=a.readme, check=a.check,
                            config=a.config)
-    except ValueError as exc:
-        ap.error(str(exc))
+    except (ValueError, OSError) as exc:  # a damaged file named (analysis.studyfiles), a full disk
+        return _refuse(getattr(exc, "strerror", None) and f"{exc.filename}: {exc.strerror}" or exc)
     if a.check:
-        differs = bool(pts) and pts[0].get("readme_differs")
+        if not pts:  # no cell loaded: there is nothing the block could be checked against
+            print(f"{a.readme}: nothing to check the quasi2d2-headline and quasi2d2-summary blocks against: "
+                  f"no cell of {a.points} or {a.first} was loaded", file=sys.stderr)
+            return 1
+        differs = pts[0].get("readme_differs")
         print(f"{a.readme}: the quasi2d2-headline and quasi2d2-summary blocks "
-              + ("differ" if differs else "match"))
+              + ("differ" if differs else "match") + f" ({len(pts)} points)")
         return 1 if differs else 0
     print(f"{sum(g['lambda_'] is not None for g in pts)} points with a row; wrote {a.out}/"
           "verdicts.md, dispersion.csv and 5 figures")

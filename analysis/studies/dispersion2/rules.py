@@ -45,7 +45,6 @@ analysable``.
 
 from __future__ import annotations
 
-import json
 import functools
 import math
 import warnings
@@ -57,6 +56,7 @@ import numpy as np
 from analysis.studies.dispersion1 import rules as col
 from analysis.patterns import modes1d as det
 from analysis.cells.quasi2d.experiment import EXP_A, EXP_B, EXP_EXPONENT, ONSET_F4, drive_frequency
+from analysis.studyfiles import StudyFileError, read_json, read_summary
 
 MIN_MODE = 5                 # V2
 PHASE_REL_ERR = 0.25         # V1
@@ -143,7 +143,7 @@ def new_cell(point_dir: str | Path) -> dict:
     """One cell of this study (its summary, detector block and heights.npz)."""
     d = Path(point_dir)
     try:
-        s = json.loads((d / "summary.json").read_text())
+        s = read_summary(d / "summary.json", d.name)  # bounded, checked, its id its folder's
     except (OSError, ValueError) as exc:
         return {"id": d.name, "study": 2, "status": "not analysable", "reason": f"summary.json: {exc}"}
     c = {"id": s.get("id", d.name), "study": 2, **_params(s), "status": s.get("status"),
@@ -228,11 +228,13 @@ def max_s_mode(heights: str | Path, phase) -> int:
 
 def first_cells(reclassify_json: str | Path, first_points: str | Path) -> list[dict]:
     """The first study's cells through their reclassification (top-bead surface)."""
-    rows = json.loads(Path(reclassify_json).read_text())
+    rows = read_json(reclassify_json)
+    if not isinstance(rows, list) or not all(isinstance(r, dict) and isinstance(r.get("id"), str) for r in rows):
+        raise StudyFileError(reclassify_json, "not a list of rows with an id each")
     out = []
     for r in rows:
         try:
-            s = json.loads((Path(first_points) / r["id"] / "summary.json").read_text())
+            s = read_summary(Path(first_points) / r["id"] / "summary.json", r["id"])
         except (OSError, ValueError) as exc:
             out.append({"id": r["id"], "study": 1, "status": "not analysable",
                         "reason": f"summary.json: {exc}"})

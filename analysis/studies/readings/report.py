@@ -117,21 +117,22 @@ def main(argv=None) -> int:
     ap.add_argument("--config", default="config.yaml", help="the config (default: %(default)s)")
     ap.add_argument("--check", action="store_true", help="only check; exit 1 when the page differs")
     args = ap.parse_args(argv)
-    cfg = resolve_data(read_config_file(Path(args.config)))
-    st = settings(cfg["paper_readings"], cfg["base"])
-    root = Path(args.results or f"results/{cfg['paper_readings']['name']}")
-    need = [root / f for f in ("rows.csv", "scores.csv", "curves.csv")]
-    missing = [str(p) for p in need if not p.exists()]
-    if missing:
-        print(f"analysis.readings_doc: no {missing[0]}: run `snakemake paper_readings` first", file=sys.stderr)
-        return 2
-    rows, scores, curves = (read_table(p) for p in need)
-    doc = Path(args.doc)
-    text = doc.read_text(encoding="utf-8")
-    try:
+    try:  # everything checked before any work, in one line naming the key or the file
+        st, root, doc, text = _arguments(args, read_config_file, resolve_data, settings)
+        need = [root / f for f in ("rows.csv", "scores.csv", "curves.csv")]
+        missing = [str(p) for p in need if not p.is_file()]
+        if missing:
+            print(f"analysis.readings_doc: no {missing[0]}: run `snakemake paper_readings` first", file=sys.stderr)
+            return 2
+        rows, scores, curves = (read_table(p) for p in need)
+        if rows.empty or scores.empty:
+            print(f"analysis.readings_doc: {root}: no rows or no scores were loaded; nothing to "
+                  f"{'check the block against' if args.check else 'write'}", file=sys.stderr)
+            return 1 if args.check else 2
         new = splice(text, BLOCK, block(rows, scores, curves, st))
-    except ValueError as exc:
-        print(f"analysis.readings_doc: {doc}: {exc}", file=sys.stderr)
+    except (ValueError, OSError, KeyError) as exc:  # SceneError and YamlError are ValueErrors
+        why = f"{exc.filename}: {exc.strerror}" if isinstance(exc, OSError) and exc.strerror else exc
+        print(f"analysis.readings_doc: {' '.join(str(why).split())}", file=sys.stderr)
         return 2
     if args.check:
         if new != text:
@@ -139,10 +140,38 @@ def main(argv=None) -> int:
             return 1
         print(f"{doc}: generated block agrees with {root}")
         return 0
-    if new != text:
-        write_text_atomic(doc, new)
+    try:
+        if new != text:
+            write_text_atomic(doc, new)
+    except OSError as exc:
+        print(f"analysis.readings_doc: {doc}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     print(f"{doc}: generated block {'updated' if new != text else 'unchanged'} from {root}")
     return 0
+
+
+def _arguments(args, read_config_file, resolve_data, settings):
+    """(settings, results folder, page, its text) from the command line; ValueError naming the
+    option or the key otherwise."""
+    from analysis.io import read_bytes_bounded
+
+    if not Path(args.config).is_file():
+        raise ValueError(f"--config: {args.config} is not a file (run from the repository root?)")
+    doc = Path(args.doc)
+    if not doc.is_file():
+        raise ValueError(f"--doc: {doc} is not a file")
+    try:
+        text = read_bytes_bounded(doc, 16 * 2**20).decode("utf-8")
+    except UnicodeDecodeError:
+        raise ValueError(f"--doc: {doc} is not UTF-8 text") from None
+    cfg = resolve_data(read_config_file(Path(args.config)))
+    if not cfg.get("paper_readings"):
+        raise ValueError(f"--config: {args.config} has no paper_readings section")
+    st = settings(cfg["paper_readings"], cfg["base"])
+    root = Path(args.results or f"results/{cfg['paper_readings']['name']}")
+    if args.results and not root.is_dir():
+        raise ValueError(f"--results: {root} is not a folder")
+    return st, root, doc, text
 
 
 if __name__ == "__main__":
