@@ -573,3 +573,92 @@ def test_study_plan_refuses_unbounded_counts_naming_the_key(row, says):
     with pytest.raises(StudyError) as exc:  # refused before a value is built (else: 1e9 values)
         P.plan(dict(section("quasi2d_dispersion2"), rows=[row]))
     assert says in str(exc.value) and str(exc.value).startswith("quasi2d_dispersion2: rows[0]: ")
+
+
+# --------------------------------------------------------------------------- 6, 7: study command lines
+
+
+def _module(args, cwd, module):
+    return subprocess.run([PY, "-m", module, *args], cwd=cwd, capture_output=True, text=True, timeout=300,
+                          env=_env())
+
+
+def test_verdicts2_check_that_loaded_nothing_fails(tmp_path):
+    (tmp_path / "points").mkdir()
+    (tmp_path / "first").mkdir()
+    (tmp_path / "reclassify.json").write_text("[]")
+    page = tmp_path / "README.md"
+    page.write_text((REPO / "README.md").read_text())
+    p = _module(["--points", "points", "--first", "first", "--reclassify", "reclassify.json", "--readme", "README.md",
+                 "--check"], tmp_path, "analysis.quasi2d.verdicts2_report")
+    assert p.returncode == 1 and "no cell of points or first was loaded" in one_line(p.stderr), p.stderr
+    assert page.read_text() == (REPO / "README.md").read_text()
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--out", "README.md"], "--out: README.md exists and is not a folder"),
+    (["--reclassify", "nothing.json"], "--reclassify: nothing.json is not a file"),
+    (["--config", "nothing.yaml"], "--config: nothing.yaml is not a file"),
+    (["--check"], "--check needs --readme"),
+])
+def test_verdicts2_report_refuses_bad_arguments_before_any_work(args, says):
+    p = _module(args, REPO, "analysis.quasi2d.verdicts2_report")
+    assert p.returncode == 2 and says in one_line(p.stderr), p.stderr
+
+
+def test_verdicts2_report_refuses_a_damaged_reclassification_in_one_line(tmp_path):
+    (tmp_path / "r.json").write_text('{"rows": 3}')
+    p = _module(["--reclassify", str(tmp_path / "r.json"), "--out", str(tmp_path / "out")], REPO,
+                "analysis.quasi2d.verdicts2_report")
+    assert p.returncode == 2 and "not a list of rows" in one_line(p.stderr), p.stderr
+    assert not (tmp_path / "out" / "verdicts.md").exists()
+
+
+def test_dispersion_report_check_of_no_cells_fails(tmp_path):
+    (tmp_path / "points").mkdir()
+    p = _module(["dispersion-report", "--points", str(tmp_path / "points"), "--out", str(tmp_path / "out"),
+                 "--readme", "README.md", "docs/quasi2d/first_study.md", "--check"], REPO, "analysis.quasi2d")
+    assert p.returncode == 1 and "--check: no cell" in one_line(p.stderr), p.stderr
+
+
+@pytest.mark.parametrize("args, says", [
+    (["plan", "--config", "nothing.yaml"], "--config: nothing.yaml is not a file"),
+    (["run", "N0_nothing", "--config", "config.yaml"], "id: 'N0_nothing' is not a point"),
+    (["collect", "--points", "nothing"], "--points: nothing is not a folder"),
+])
+def test_study2_refuses_bad_arguments_in_one_line(args, says):
+    p = _module(args, REPO, "analysis.quasi2d.study2")
+    assert p.returncode == 2 and says in one_line(p.stderr), p.stderr
+
+
+def test_study2_plan_refuses_what_a_later_stage_would_refuse(tmp_path):
+    (tmp_path / "c.yaml").write_text(
+        "quasi2d_dispersion2:\n  rows:\n    - {row: h, omega: 1.0, N: 10, width: 190, gamma_ramp: [2.0, 3.2, 0.1],"
+        " periods_per_step: 1e11}\n")
+    p = _module(["plan", "--config", str(tmp_path / "c.yaml")], REPO, "analysis.quasi2d.study2")
+    assert p.returncode == 2 and "rows[0]: periods_per_step must be a whole number in [24, 1000000]" in one_line(p.stderr)
+    p = _module(["plan"], tmp_path, "analysis.quasi2d.study2")  # outside the repository root
+    assert p.returncode == 2 and "run from the repository root" in one_line(p.stderr)
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--doc", "nothing.md"], "--doc: nothing.md is not a file"),
+    (["--config", "nothing.yaml"], "--config: nothing.yaml is not a file"),
+    (["--results", "nothing"], "--results: nothing is not a folder"),
+])
+def test_readings_doc_refuses_bad_arguments_in_one_line(args, says):
+    p = _module(args, REPO, "analysis.readings_doc")
+    assert p.returncode == 2 and says in one_line(p.stderr), p.stderr
+
+
+def test_readings_doc_refuses_an_unknown_reading_and_a_check_of_nothing(tmp_path):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text((REPO / "config.yaml").read_text() + "paper_readings:\n  readings: [no_such_reading]\n")
+    p = _module(["--config", str(cfg)], REPO, "analysis.readings_doc")
+    assert p.returncode == 2 and "no_such_reading" in one_line(p.stderr), p.stderr
+    res = tmp_path / "res"
+    res.mkdir()
+    for name in ("rows", "scores", "curves"):
+        (res / f"{name}.csv").write_text("scene_id,status\n")
+    p = _module(["--results", str(res), "--check"], REPO, "analysis.readings_doc")
+    assert p.returncode == 1 and "no rows or no scores were loaded" in one_line(p.stderr), p.stderr
