@@ -97,6 +97,8 @@ def check_summary(s: Any, path: str | Path, folder: str | None = None) -> dict:
     if folder is not None and sid != folder:
         raise StudyFileError(path, f"its id {sid!r} is not its folder's name {folder!r} (a copied cell folder?)")
     params = s.get("params")
+    if params is None and s.get("status") not in (None, "ok"):
+        params = {}  # a failed cell may have none; nothing is measured from it
     if not isinstance(params, dict):
         raise StudyFileError(path, f"no params object (params: {type(params).__name__})")
     for key, top, kind in (("width", MAX_WIDTH, "number"), ("N", MAX_N, "integer")):
@@ -118,11 +120,11 @@ def read_summary(path: str | Path, folder: str | None = None) -> dict:
 
 #: The arrays of a stored cell file: name -> (dtype kinds, shape with "F" frames, "W" width,
 #: an int, or None for any).
-STROBE = {"h_centi_d": ("i", ("F", "W")), "scale": ("f", ()), "spp": ("iu", ()), "t": ("f", ("F",)),
+STROBE = {"h_centi_d": ("i", ("F", "W")), "scale": ("fiu", ()), "spp": ("iu", ()), "t": ("fiu", ("F",)),
           "phase": ("iu", ())}
 STROBE_OPTIONAL = {"h_robust_centi_d": ("i", ("F", "W")), "phase_robust": ("iu", ())}
-HEIGHTS = {"z_centi_d": ("i", (None, "F", "W", None)), "scale": ("f", ()), "phases": ("iu", (None,)),
-           "spp": ("iu", ()), "t": ("f", ("F",)), "width": ("f", ()), "missing": ("iu", ())}
+HEIGHTS = {"z_centi_d": ("i", (None, "F", "W", None)), "scale": ("fiu", ()), "phases": ("iu", (None,)),
+           "spp": ("iu", ()), "t": ("fiu", ("F",)), "width": ("fiu", ()), "missing": ("iu", ())}
 #: a ramp's Γ per stored frame: (frames,) or (phases, frames)
 HEIGHTS_OPTIONAL = {"gamma": ("f", None)}
 

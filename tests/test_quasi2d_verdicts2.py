@@ -240,14 +240,14 @@ def test_report_on_committed_cells(tmp_path):
 
 
 def test_report_refuses_missing_inputs(tmp_path, capsys):
-    with pytest.raises(SystemExit) as exc:
-        rep.main(["--points", str(tmp_path / "nope"), "--out", str(tmp_path / "o")])
-    assert exc.value.code == 2
-    assert "--points" in capsys.readouterr().err
+    # one line each, before any work (issue 34: no usage text, no traceback)
+    assert rep.main(["--points", str(tmp_path / "nope"), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "--points" in err and err.count("\n") == 1
     assert not (tmp_path / "o").exists()
-    with pytest.raises(SystemExit) as exc:
-        rep.main(["--check", "--out", str(tmp_path / "o")])
-    assert exc.value.code == 2 and "--check needs --readme" in capsys.readouterr().err
+    assert rep.main(["--check", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "--check needs --readme" in err and err.count("\n") == 1
 
 
 def _wave_heights(tmp_path, amp_of_period, W=64, rows=10, K=48, mode=4, spp=4):
