@@ -288,3 +288,32 @@ def test_the_shift_of_the_maxima_is_judged_by_students_t():
     d = (k + 0.05) * se
     assert shift([2.0 + d, 2.2 + d, 2.4 + d]) == "agrees"
     assert shift([2.0 - d, 2.2 - d, 2.4 - d]) == "differs"
+
+
+def test_no_fig3_sentence_when_no_fig3_point_is_in_the_campaign():
+    """A campaign without the paper's Fig. 3 points (examples/small_campaign.yaml) once read "as the
+    paper says at 0 of 0"; the sentence is left out, and the maps' one stays."""
+    rows = [dict(id="fig3_a", verdict="inconclusive", ours="not in this campaign"),
+            dict(id="regular_N~10", verdict="differs", ours="T cells: 0")]
+    df = pd.DataFrame(rows)
+    assert R._regime_line(df) == ["Regular motion with both periods T and 2T appears in 0 of 1 (ω, a) maps."]
+    assert R._regime_line(df.iloc[:1]) == []
+
+
+def test_a_marker_quoted_inside_a_line_is_no_marker(tmp_path):
+    """docs/paper/findings.md includes the README's findings with a MyST include whose
+    `:start-after:` / `:end-before:` quote the markers; the generator once took those quotes for
+    the block and wrote the findings over the directive.  Only marker lines count."""
+    from analysis.blocks import BEGIN, END, find_marker, update_blocks
+
+    b, e = BEGIN.format(name="findings"), END.format(name="findings")
+    page = tmp_path / "p.md"
+    directive = f"```{{include}} ../README.md\n:start-after: {b}\n:end-before: {e}\n```\n"
+    page.write_text(directive + f"\n{b}\nold\n{e}\n", encoding="utf-8")
+    assert find_marker(page.read_text(), b) == len(directive) + 1
+    assert update_blocks([page], {"findings": (b, e, "new")}) == [page]
+    assert page.read_text() == directive + f"\n{b}\nnew\n{e}\n"
+    only_quoted = tmp_path / "q.md"
+    only_quoted.write_text(directive, encoding="utf-8")
+    with pytest.raises(ValueError):
+        update_blocks([only_quoted], {"findings": (b, e, "new")})
