@@ -637,6 +637,14 @@ def _check_args(a) -> str:
             return f"--{name}: {getattr(a, name)} is not a folder"
     if not Path(a.reclassify).is_file():
         return f"--reclassify: {a.reclassify} is not a file"
+    from analysis.studyfiles import StudyFileError, read_json
+
+    try:
+        rows = read_json(a.reclassify)
+    except StudyFileError as exc:
+        return str(exc)
+    if not isinstance(rows, list) or not all(isinstance(r, dict) and isinstance(r.get("id"), str) for r in rows):
+        return f"--reclassify: {a.reclassify} is not a list of rows with an id each"
     if a.config != "config.yaml" and not Path(a.config).is_file():
         return f"--config: {a.config} is not a file"
     if not a.check:
