@@ -37,7 +37,7 @@ run: $(STAMP)
 	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES) paper_readings
 	@$(PY) -m analysis where
 	@echo "results/default/comparison.html  (our results against the paper's claims)"
-	-@$(MAKE) --no-print-directory checks  # strict again once the readings block is checked against the rerun study
+	@$(MAKE) --no-print-directory checks
 
 # The generated blocks of the README and the docs against the results (each check exits 1 on a
 # difference, and so does make); the write mode of each command refreshes them.
