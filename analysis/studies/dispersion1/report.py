@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from analysis import fmt as F
 from analysis.io import write_csv_atomic, write_text_atomic
 from analysis.studies.dispersion1.rules import cell_row, group_rows, load_summaries, scaling_claims, table_markdown
 from analysis.studies.dispersion1.figures import write_figures
@@ -69,7 +70,7 @@ def readme_block(out: dict, planned: list[str]) -> str:
             lines.append(f"- `{c['id']}`: {c['wall_seconds']:.0f} s, {c['ranks']} rank, "
                          f"{c['bead_steps']:.3g} bead-steps.")
         for c in failed:
-            lines.append(f"- `{c['id']}` failed: {c['reason']}")
+            lines.append(f"- `{c['id']}` failed: {F.failure(c['reason'])}")
     if todo:
         lines += ["", f"Still to run ({len(todo)}): " + ", ".join(f"`{t}`" for t in todo) + "."]
     return "\n".join(lines) + "\n"
@@ -123,6 +124,12 @@ def headline_block(out: dict) -> str:
             text += ("; " if too_long else "") + ("the converged 1D hard-sphere column (cluster "
                                                   "regularization) is a rigid block and predicts no wavelength")
         lines.append(text + ".")
+    post = [c for c in out["claims"] if c.startswith("Post hoc, issue-31 statistics (")]
+    if post:
+        n = post[0].split("): ", 1)[1].split(" points change")[0]
+        lines.append(f"- These are the pre-registered rules' verdicts. With the statistics of issue 31 (post hoc: "
+                     f"seeds pooled by inverse variance, Student-t at each error's degrees of freedom), {n} points "
+                     "change a verdict; the results block lists them beside the pre-registered ones.")
     return "\n".join(lines) + "\n"
 
 

@@ -15,13 +15,15 @@ strobe is missing or damaged is ``not analysable`` with its reason; a failed cel
 from __future__ import annotations
 
 import argparse
-import json
+import math
 from pathlib import Path
 
 import numpy as np
 
+from analysis import fmt as F
 from analysis.io import save_figure, write_json_atomic, write_text_atomic
 from analysis.patterns import modes1d as det
+from analysis.studyfiles import read_summary
 
 SURFACES = ("top", "rank3")
 
@@ -52,7 +54,7 @@ def reclassify_cell(point_dir: str | Path) -> dict:
     """One row: the first study's verdicts and the detector's on each stored surface."""
     d = Path(point_dir)
     try:
-        s = json.loads((d / "summary.json").read_text())
+        s = read_summary(d / "summary.json", d.name)  # bounded, checked, its id its folder's
     except (OSError, ValueError) as exc:
         return {"id": d.name, "status": "not analysable", "reason": f"summary.json: {exc}"}
     row = {"id": s.get("id", d.name), "row": s.get("row"), "status": s.get("status")}
@@ -91,8 +93,11 @@ def reclassify(root: str | Path) -> list[dict]:
 
 
 def _lam(v, e) -> str:
+    """λ ± its error; an error as large as λ itself (a peak fit that failed) is no measurement."""
     if v is None:
         return "–"
+    if e is not None and not (math.isfinite(e) and e < abs(v)):
+        return f"{v:.3g} (error undetermined)"
     return f"{v:.3g} ± {e:.2g}" if e is not None else f"{v:.3g}"
 
 
@@ -109,7 +114,7 @@ def table_md(rows: list[dict]) -> str:
     for r in rows:
         if r.get("status") != "ok":
             out.append(f"| `{r['id']}` | " + " | ".join(["–"] * (len(head) - 2))
-                       + f" | {r.get('status')}: {r.get('reason')} |")
+                       + f" | {r.get('status')}: {F.failure(r.get('reason'))} |")
             continue
         old = (("ripple, " if r["old_ripple"] else "no ripple, ")
                + (f"{_lam(r['old_lambda'], r['old_lambda_err'])} ({r['old_mode']})"
@@ -168,7 +173,7 @@ def surface_figure(root: str | Path, cells=FIGURE_CELLS):
     fig, axes = plt.subplots(1, len(cells), figsize=(4.6 * len(cells), 4.0), squeeze=False)
     for ax, cid in zip(axes[0], cells):
         d = Path(root) / cid
-        s = json.loads((d / "summary.json").read_text())
+        s = read_summary(d / "summary.json", cid)
         W = float(s["params"]["width"])
         for surface, color in (("top", "tab:blue"), ("rank3", "tab:orange")):
             r = det.analyse_point(d, W, surface)

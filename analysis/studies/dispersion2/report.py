@@ -14,10 +14,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import textwrap
 from pathlib import Path
 
 import numpy as np
 
+from analysis import fmt as F
 from analysis.io import save_figure, write_csv_atomic, write_text_atomic
 from analysis.studies.dispersion2 import rules as v2
 from analysis.cells.quasi2d.experiment import drive_frequency
@@ -38,8 +40,9 @@ def _yes(a) -> str:
 
 
 def short_reason(r: str, n: int = 140) -> str:
-    """A failure's reason cut to its first clause (the summary keeps it whole)."""
-    r = r.split(" (log: ", 1)[0]
+    """A failure's reason in plain words (a LAMMPS halt as the guard that stopped it, no log
+    pointer, no '|'), cut to ``n`` characters (the summary keeps it whole)."""
+    r = F.failure(r)
     return r if len(r) <= n else r[: n - 1] + "…"
 
 
@@ -244,6 +247,12 @@ def headline(cells, points) -> str:
            "measured λ).",
            f"- λ(N) saturation at ω = 1, Γ = 3: {sa['verdict']['Nd']}; the f/4 onset: "
            f"{f4[1.0]['verdict']} at ω = 1, {f4[1.2]['verdict']} at ω = 1.2."]
+    ph = v2.pool(cells, v2.POST)
+    fp, sp = v2.follows(ph), v2.saturation(ph)
+    out.append(f"- These are the pre-registered rules' verdicts. With the statistics of issue 31 (post hoc: "
+               f"seeds pooled by inverse variance, Student-t at each error's degrees of freedom) experiment "
+               f"agrees at {fp['Nd']['agree']} of {fp['Nd']['of']} points ({fp['Nd']['verdict']}) and "
+               f"λ(N) {sp['verdict']['Nd']}.")
     return "\n".join(out) + "\n"
 
 
@@ -260,37 +269,47 @@ SATURATION_VERDICT = {"saturates": "**agrees**",
 
 def summary_table(cells, points) -> str:
     """The README's first table: claim, verdict, error, evidence, in plain words, from the same
-    verdicts (V4, V5, V6, V8) as the headline."""
+    verdicts (V4, V5, V6, V8) as the headline; beside each verdict, the same rule with the
+    statistics of issue 31 (post hoc)."""
     pts = [g for g in points if g["lambda_"] is not None]
     if not pts:
         return "The second study has no cell with a ripple yet.\n"
     rows = [c for c in cells if v2.is_row(c)]
     res = _span([c["err"] / c["lambda_"] * 100 for c in rows])
     fo, ex, sa, f4 = v2.follows(points), v2.exponent(points), v2.saturation(points), v2.f4_onset(points, cells)
+    ph = v2.pool(cells, v2.POST)
+    fp, ep, sp = v2.follows(ph), v2.exponent(ph), v2.saturation(ph)
     link = f"[second study]({STUDY_PAGE})"
     beta = [g[k] / g["lambda_"] for g in pts for k in v2.BETA_KEYS if g[k]]
-    out = ["| claim | verdict | error | evidence |", "|---|---|---|---|"]
+    out = ["| claim | verdict (pre-registered rule) | error | evidence | with the statistics of issue 31 "
+           "(post hoc) |", "|---|---|---|---|---|"]
     if beta:
         word = "differs" if fo["beta_verdict"].startswith("no ") else "partly"
+        wp = "differs" if fp["beta_verdict"].startswith("no ") else "partly"
         out.append(f"| Sano: the ripple wavelength is λ = 2πd/β of the 1D column | **{word}**: 2πd/β is "
-                   f"{_span(beta)} × the measured λ | λ measured to {res} % (1σ) | {link} |")
-    nd = fo["Nd"]
+                   f"{_span(beta)} × the measured λ | λ measured to {res} % (1σ) | {link} | {wp} |")
+    nd, npd = fo["Nd"], fp["Nd"]
     out.append(f"| Experiment: λ follows the dispersion relation of Umbanhowar & Swinney | "
                f"**{V4_VERDICT[nd['verdict']]}**: λ is {_span([g['lambda_'] / g['exp_Nd'] for g in pts])} × "
                f"the relation, within 2σ at {nd['agree']} of {nd['of']} points | 2σ of λ and of the "
-               f"relation's exponent (± 0.03) | {link} |")
-    e = ex["Nd"]
+               f"relation's exponent (± 0.03) | {link} | {V4_VERDICT[npd['verdict']]}: within 2σ at "
+               f"{npd['agree']} of {npd['of']} points |")
+    e, e2 = ex["Nd"], ep["Nd"]
     if "p" in e:
         out.append(f"| Experiment: the relation's exponent in the frequency, 1.32 ± 0.03 | **{e['verdict']}**: "
-                   f"{e['p']:.2f} | ± {e['p_err']:.2f} (1σ, {e['points']} frequencies) | {link} |")
+                   f"{e['p']:.2f} | ± {e['p_err']:.2f} (1σ, {e['points']} frequencies) | {link} | "
+                   + (f"{e2['verdict']}: {e2['p']:.2f} ± {e2['p_err']:.2f} |" if "p" in e2 else f"{e2['verdict']} |"))
     if "r" in sa and "r_exp_Nd" in sa:
         word = SATURATION_VERDICT.get(sa["verdict"]["Nd"], f"**{sa['verdict']['Nd']}**")
+        post = (f"{sp['verdict']['Nd']}: r = {sp['r']:.2f} ± {sp['r_err']:.2f}" if "r" in sp
+                else sp["verdict"]["Nd"])
         out.append(f"| Sano: λ stops growing with the depth N | {word} | "
                    f"λ(N = {sa['N2']}) / λ(N = {sa['N1']}) = {sa['r']:.2f} ± {sa['r_err']:.2f} against "
-                   f"{sa['r_exp_Nd']:.2f} by experiment | {link} |")
+                   f"{sa['r_exp_Nd']:.2f} by experiment | {link} | {post} |")
     lo, hi = f4["range"]
     out.append(f"| Experiment: f/4 waves appear near Γ ≈ {v2.ONSET_F4[0]:g}–{v2.ONSET_F4[1]:g} | **{f4[1.0]['verdict']}** at ω = 1; "
-               f"**{f4[1.2]['verdict']}** at ω = 1.2 | Γ in steps of 0.5 (accepted {lo:g}–{hi:g}) | {link} |")
+               f"**{f4[1.2]['verdict']}** at ω = 1.2 | Γ in steps of 0.5 (accepted {lo:g}–{hi:g}) | {link} | "
+               "the same (no error enters) |")
     return "\n".join(out) + "\n"
 
 
@@ -323,9 +342,49 @@ def cost_markdown(new_points, config: str | Path | None) -> str:
     return line + ".\n\n" + study2.collect_table(rows)
 
 
+def post_hoc_lines(cells, points, ph=None) -> list[str]:
+    """V2-V7 again with the statistics of issue 31 (post hoc, :data:`analysis.quasi2d.verdicts2.POST`),
+    each beside the pre-registered verdict of ``points``."""
+    ph = v2.pool(cells, v2.POST) if ph is None else ph
+    lines = ["- **Post hoc: the same rules with the statistics of issue 31** (analysis.inference: "
+             "seeds pooled by inverse variance where they agree, random effects where they scatter; "
+             "Student-t at each error's degrees of freedom). The verdicts above are the pre-registered "
+             "ones and stay the study's; these stand beside them."]
+    pre = {tuple(g["ids"]): g for g in points}
+    multi = [(g, pre[tuple(g["ids"])]) for g in ph if g["lambda_"] is not None and g["seeds_row"] > 1]
+    if multi:
+        lines.append("  V2, seeds pooled: " + "; ".join(
+            f"`{g['ids'][0].rsplit('_s', 1)[0]}` {_pm(g['lambda_'], g['err'])} ({g['pool_method']}; "
+            f"pre-registered {_pm(q['lambda_'], q['err'])})" for g, q in multi) + ".")
+    fo, fo0 = v2.follows(ph), v2.follows(points)
+    for w in v2.DEPTHS:
+        r, r0 = fo[w], fo0[w]
+        lines.append(f"  V4, {DEPTH_WORDS[w]}: **{r['verdict']}**, the relation agrees at {r['agree']} of "
+                     f"{r['of']} points (pre-registered: {r0['verdict']}, {r0['agree']} of {r0['of']}).")
+    beta = "; ".join(f"{BETA_WORDS[k]} at {a} of {n}" for k, (a, n) in fo["beta"].items())
+    lines.append(f"  V4, 2πd/β: {fo['beta_verdict']} ({beta}).")
+    ex, ex0 = v2.exponent(ph), v2.exponent(points)
+    for w in v2.DEPTHS:
+        r, r0 = ex[w], ex0[w]
+        if "p" in r:
+            lines.append(f"  V5, {DEPTH_WORDS[w]}: **{r['verdict']}**, p = {r['p']:.3g} ± {r['p_err']:.2g} "
+                         f"(scaled: ± {r['p_err_scaled']:.2g}, {r['verdict_scaled']}; pre-registered: "
+                         f"{r0.get('verdict')}, p = {r0.get('p', math.nan):.3g} ± {r0.get('p_err', math.nan):.2g}).")
+    sa, sa0 = v2.saturation(ph), v2.saturation(points)
+    if "r" in sa:
+        for w in v2.DEPTHS:
+            lines.append(f"  V6, {DEPTH_WORDS[w]}: **{sa['verdict'][w]}**, r = λ({sa['N2']})/λ({sa['N1']}) = "
+                         f"{sa['r']:.3g} ± {sa['r_err']:.2g} ({sa['r_dof']:.2g} dof) against "
+                         f"{sa.get(f'r_exp_{w}', math.nan):.3g} (pre-registered: {sa0['verdict'][w]}, "
+                         f"r = {sa0.get('r', math.nan):.3g} ± {sa0.get('r_err', math.nan):.2g}).")
+    for r, r0 in zip(v2.undulation(ph), v2.undulation(points)):
+        lines.append(f"  V7, N = {r['N']}: **{r['verdict']}** (pre-registered: {r0['verdict']}).")
+    return lines
+
+
 def report_markdown(cells, points, cost: str = "") -> str:
-    return ("\n".join(verdict_lines(cells, points)) + "\n\n" + points_table(points)
-            + ("\n" + cost if cost else ""))
+    return ("\n".join(verdict_lines(cells, points) + post_hoc_lines(cells, points)) + "\n\n"
+            + points_table(points) + ("\n" + cost if cost else ""))
 
 
 # --------------------------------------------------------------------------- figures
@@ -346,7 +405,7 @@ def fig_lambda_over_H(points: list[dict]):
         ys += list(1 + 1.1 * x ** -1.32)
         for p, ls in ((1.32, "-"), (1.29, ":"), (1.35, ":")):
             ax.plot(x, 1 + 1.1 * x ** -p, "k", ls=ls, lw=1.2 if ls == "-" else 0.8,
-                    label=("experiment, λ/H = 1 + 1.1 (f√(H/g))^−1.32" if ls == "-" else
+                    label=(r"experiment, $\lambda/H = 1 + 1.1\,(f\sqrt{H/g})^{-1.32}$" if ls == "-" else
                            ("exponent ± 0.03" if p == 1.29 else None)))
         for key in ("lammps_1d", "ref_tc", "layers"):
             pts = [(drive_frequency(g["omega"]) * math.sqrt(g[f"H_{w}"]), g[key] / g[f"H_{w}"],
@@ -386,13 +445,14 @@ def fig_lambda_vs_N(points: list[dict]):
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 4.6))
     pts = [g for g in points if g["omega"] == 1.0 and g["gamma"] == 3.0 and v2.default_knobs(g)]
-    N = np.linspace(3, 32, 100)
+    Ns = [g["N"] for g in pts] or [5, 20]
+    N = np.linspace(max(1.0, min(Ns) - 2), max(Ns) + 2, 100)  # the axis spans the cells, no more
     ax.plot(N, [v2.experimental(1.0, n)[0] for n in N], "k-", lw=1.2, label="experiment, H = N d")
     nr = [g["n_rest"] for g in pts if g.get("n_rest")]
     if nr:
         n0 = float(np.median(nr))
         ax.plot(N, [v2.experimental(1.0, n / n0)[0] for n in N], "k--", lw=1.0,
-                label=f"experiment, packed depth (n_rest = {n0:.3g} per d²)")
+                label=f"experiment, packed depth H = N d / {n0:.3g} (beads per d² at rest)")
     for study, col in ((1, "0.45"), (2, "C0")):
         for robust, mk in ((False, "o"), (True, "s")):
             s = [g for g in pts if g["study"] == study and (g["row"] == "robust") == robust
@@ -402,10 +462,16 @@ def fig_lambda_vs_N(points: list[dict]):
                             yerr=[g["err"] for g in s], fmt=mk, color=col, capsize=3, ms=6,
                             label=("first study" if study == 1 else "new cells")
                             + (", robustness widths (2W)" if robust else ""))
-    none = {(g["N"], g["width"]): g for g in pts if g["lambda_"] is None}.values()
-    for g in none:
-        ax.annotate(f"N = {g['N']}, W = {g['width']:g}: no row", (g["N"], 5), fontsize=7,
-                    rotation=90, va="bottom", color="C3")
+    none = sorted({(g["N"], g["width"]): g for g in pts if g["lambda_"] is None}.values(),
+                  key=lambda g: (g["N"], g["width"]))
+    if none:  # cells with no row: a red cross on the axis floor, labelled with their width
+        floor = ax.get_xaxis_transform()  # x in data, y in axes fractions
+        for k, g in enumerate(none):
+            x = g["N"] + 0.25 * (k - [h["N"] for h in none].index(g["N"]))
+            ax.plot(x, 0.04, "x", color="C3", ms=7, mew=1.5, transform=floor,
+                    label=None if k else f"no row (no f/2 ripple at mode ≥ {v2.MIN_MODE}), W in d")
+            ax.annotate(f"W = {g['width']:g}", (x, 0.07), xycoords=floor, fontsize=7, rotation=90,
+                        ha="center", va="bottom", color="C3")
     ax.set_xlabel("N (layers)")
     ax.set_ylabel("λ (d)")
     ax.set_title("λ against the depth at ω = 1, Γ = 3 (1σ error bars)", fontsize=9)
@@ -422,21 +488,27 @@ def fig_onsets(cells: list[dict]):
     """Every new cell's verdict in the (Γ, ω) plane, with the experimental onsets."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 3.8))
-    new = [c for c in cells if c.get("study") == 2 and c.get("N") == 10]
-    seen = set()
+    # the ramp cell sweeps Γ (fig_hysteresis shows it); every other cell sits at one (Γ, ω)
+    new = [c for c in cells if c.get("study") == 2 and c.get("N") == 10 and c.get("row") != "hysteresis"]
+    seen, at = set(), {}
     for c in new:
-        vv = c.get("verdict") if c.get("status") == "ok" else "failed"
-        mk, col = VERDICT_STYLE.get(vv, ("X", "m"))
-        off = {1e4: 0.0, 1e5: 0.012, 3e5: 0.024}.get(c.get("kn"), 0.0)
-        ax.plot(c["gamma"], c["omega"] + off, mk, color=col, ms=7, mfc="none" if vv == "none" else col,
-                label=None if vv in seen else vv)
-        seen.add(vv)
+        at.setdefault((c["gamma"], c["omega"], c.get("kn")), []).append(c)
+    for (gamma, omega, kn), group in at.items():
+        for k, c in enumerate(group):  # cells of one point (seeds, one-knob checks) side by side
+            vv = (c.get("verdict") or "no verdict") if c.get("status") == "ok" else "failed"
+            mk, col = VERDICT_STYLE.get(vv, ("X", "m"))
+            off = {1e4: 0.0, 1e5: 0.012, 3e5: 0.024}.get(kn, 0.0)
+            ax.plot(gamma + 0.07 * (k - (len(group) - 1) / 2), omega + off, mk, color=col, ms=7,
+                    mfc="none" if vv == "none" else col, label=None if vv in seen else vv)
+            seen.add(vv)
     ax.axvspan(2.4, 2.5, color="C0", alpha=0.15, label="experiment: f/2 onset")
     ax.axvspan(5.7, 6.0, color="C3", alpha=0.15, label="experiment: f/4 onset")
     ax.set_xlabel("Γ")
-    ax.set_ylabel("ω (kn = 10⁵ and 3 × 10⁵ drawn slightly higher)")
+    ax.set_ylabel("ω")
     ax.set_title("Detector verdicts of the new cells, N = 10", fontsize=9)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.text(0.01, 0.01, "Cells of one point (seeds, one-knob checks) side by side; kn = 10⁵ and "
+             "3 × 10⁵ drawn slightly higher than kn = 10⁴.", fontsize=7, color="0.3")
     fig.tight_layout()
     return fig
 
@@ -466,7 +538,7 @@ def fig_spectra(cells: list[dict], new_points: str | Path):
         return fig
     cols = 4
     rows = math.ceil(len(new) / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.3 * cols, 2.6 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.3 * rows), squeeze=False)
     for ax, c in zip(axes.flat, new):
         try:
             sp = _cell_spectra(Path(new_points) / c["id"], c["phase"])
@@ -480,22 +552,30 @@ def fig_spectra(cells: list[dict], new_points: str | Path):
         ax.plot(n, sp["f2"]["C"], color="C0", ls="--", lw=0.8, label="A₂ continuum")
         ax.plot(n, sp["f4"]["P"], color="C3", lw=0.7, alpha=0.7, label="A₄ (f/4 field)")
         ax.axvline(c["width"] / v2.experimental(c["omega"], c["N"])[0], color="k", lw=0.8,
-                   ls=":", label="W/λ_exp")
+                   ls=":", label=r"W/$\lambda_\mathrm{exp}$ (H = N d)")
         if c.get("mode") and c.get("verdict") in ("f/2", "f/4"):
             ax.axvline(c["mode"], color="r", lw=0.8, alpha=0.6, label="mode of the verdict")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_title(f"{c['id']}\n{c.get('verdict')}"
-                     + (f", λ = {c['lambda_']:.3g} ± {c['err']:.2g} d" if c.get("lambda_") else ""),
-                     fontsize=7)
-        ax.tick_params(labelsize=6)
+                     + (f", λ = {F.pm_determined(c['lambda_'], c['err'], v2.PHASE_REL_ERR, 'd')}"
+                        if c.get("lambda_") else ""), fontsize=9)
+        ax.tick_params(labelsize=8)
     for ax in list(axes.flat)[len(new):]:
         ax.set_axis_off()
-    axes.flat[0].legend(fontsize=5.5, loc="lower left", frameon=False)
-    fig.supxlabel("mode n (λ = W/n)", fontsize=8)
-    fig.supylabel("power (d²)", fontsize=8)
-    fig.tight_layout()
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.supxlabel("mode n (λ = W/n)", fontsize=10)
+    fig.supylabel("power (d²)", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.45 / (3.3 * rows)))
+    fig.legend(handles, labels, loc="upper center", ncol=len(labels), fontsize=9, frameon=False)
     return fig
+
+
+#: the ramp's hysteresis verdict (analysis.quasi2d.hysteresis, rule 5) in words, for the figure
+HYSTERESIS_WORDS = {"hysteretic": "hysteretic (the wave persists going down below its onset going up)",
+                    "none": "no hysteresis at the ramp's step",
+                    "reversed": "reversed (the wave stops going down above the Γ where it started going up)",
+                    "undecided": "undecided (a branch has no f/2 segment)"}
 
 
 def fig_hysteresis(cells: list[dict]):
@@ -530,7 +610,8 @@ def fig_hysteresis(cells: list[dict]):
     ax.set_yscale("log")
     ax.set_xlabel(f"Γ (stepped every {ramps[0].get('periods_per_step') or '?'} periods)")
     ax.set_ylabel("A₂ power, summed over the band (d²)")
-    ax.set_title(f"Hysteresis ramp {ramps[0]['id']}: {h.get('hysteresis')}", fontsize=9)
+    words = HYSTERESIS_WORDS.get(h.get("hysteresis"), h.get("hysteresis"))
+    ax.set_title(textwrap.fill(f"Hysteresis ramp {ramps[0]['id']}, by the rules: {words}", 66), fontsize=9)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     fig.tight_layout()
     return fig
@@ -548,11 +629,13 @@ def cells_frame(cells: list[dict]):
 
 
 def write_report(out: str | Path, new_points, reclassify_json, first_points, readme=None,
-                 check: bool = False, config: str | Path | None = "config.yaml") -> list[dict]:
+                 check: bool = False, config: str | Path | None = "config.yaml", figures: bool = True,
+                 cells: list[dict] | None = None) -> list[dict]:
     """Write the report into ``out``; with ``readme``, also its headline block (``check``: only
-    compare it, and write nothing at all; the points' ``readme_differs`` says the answer)."""
+    compare it, and write nothing at all; the points' ``readme_differs`` says the answer).
+    ``figures=False``: verdicts.md and dispersion.csv only; ``cells``: already loaded ones."""
     out = Path(out)
-    cells = v2.load_cells(new_points, reclassify_json, first_points)
+    cells = v2.load_cells(new_points, reclassify_json, first_points) if cells is None else cells
     points = v2.pool(cells)
     if readme:
         differs = update_readme(readme, cells, points, check=check)
@@ -565,6 +648,8 @@ def write_report(out: str | Path, new_points, reclassify_json, first_points, rea
     write_csv_atomic(out / "dispersion.csv", cells_frame(cells),
                      comment="one row per cell of both quasi-2D studies; rules V1-V10 of "
                              "docs/quasi2d/second_study.md (analysis/quasi2d/verdicts2.py)")
+    if not figures:
+        return points
     save_figure(out / "lambda_over_H.png", fig_lambda_over_H(points))
     save_figure(out / "lambda_vs_N.png", fig_lambda_vs_N(points))
     save_figure(out / "onsets.png", fig_onsets(cells))
@@ -593,27 +678,66 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def main(argv=None) -> int:
-    ap = build_parser()
-    a = ap.parse_args(argv)
+def _refuse(text: str) -> int:
+    import sys
+
+    print(f"python -m analysis.quasi2d.verdicts2_report: error: {' '.join(str(text).split())}", file=sys.stderr)
+    return 2
+
+
+def _check_args(a) -> str:
+    """'' when every argument names what it must, else the one line that says which does not
+    (all checked before any work)."""
     if a.check and not a.readme:
-        ap.error("--check needs --readme")
+        return "--check needs --readme"
     if a.readme and not Path(a.readme).is_file():
-        ap.error(f"--readme: {a.readme} is not a file")
+        return f"--readme: {a.readme} is not a file"
     for name in ("points", "first"):
         if not Path(getattr(a, name)).is_dir():
-            ap.error(f"--{name}: {getattr(a, name)} is not a folder")
+            return f"--{name}: {getattr(a, name)} is not a folder"
     if not Path(a.reclassify).is_file():
-        ap.error(f"--reclassify: {a.reclassify} is not a file")
+        return f"--reclassify: {a.reclassify} is not a file"
+    from analysis.studyfiles import StudyFileError, read_json
+
+    try:
+        rows = read_json(a.reclassify)
+    except StudyFileError as exc:
+        return str(exc)
+    if not isinstance(rows, list) or not all(isinstance(r, dict) and isinstance(r.get("id"), str) for r in rows):
+        return f"--reclassify: {a.reclassify} is not a list of rows with an id each"
+    if a.config != "config.yaml" and not Path(a.config).is_file():
+        return f"--config: {a.config} is not a file"
+    if not a.check:
+        out = Path(a.out)
+        if out.exists() and not out.is_dir():
+            return f"--out: {out} exists and is not a folder"
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            return f"--out: cannot create {out}: {exc.strerror or exc}"
+    return ""
+
+
+def main(argv=None) -> int:
+    import sys
+
+    a = build_parser().parse_args(argv)
+    why = _check_args(a)
+    if why:
+        return _refuse(why)
     try:
         pts = write_report(a.out, a.points, a.reclassify, a.first, readme=a.readme, check=a.check,
                            config=a.config)
-    except ValueError as exc:
-        ap.error(str(exc))
+    except (ValueError, OSError) as exc:  # a damaged file named (analysis.studyfiles), a full disk
+        return _refuse(getattr(exc, "strerror", None) and f"{exc.filename}: {exc.strerror}" or exc)
     if a.check:
-        differs = bool(pts) and pts[0].get("readme_differs")
+        if not pts:  # no cell loaded: there is nothing the block could be checked against
+            print(f"{a.readme}: nothing to check the quasi2d2-headline and quasi2d2-summary blocks against: "
+                  f"no cell of {a.points} or {a.first} was loaded", file=sys.stderr)
+            return 1
+        differs = pts[0].get("readme_differs")
         print(f"{a.readme}: the quasi2d2-headline and quasi2d2-summary blocks "
-              + ("differ" if differs else "match"))
+              + ("differ" if differs else "match") + f" ({len(pts)} points)")
         return 1 if differs else 0
     print(f"{sum(g['lambda_'] is not None for g in pts)} points with a row; wrote {a.out}/"
           "verdicts.md, dispersion.csv and 5 figures")
