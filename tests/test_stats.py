@@ -1,5 +1,6 @@
 """The one statistics code path: profile, block errors, beta, regime -- on synthetic data with known answers."""
 
+import functools
 import math
 
 import numpy as np
@@ -401,6 +402,7 @@ def test_total_error_counts_independent_sampling_noise_once(iid_ensemble):
     assert np.mean(lam) == pytest.approx(NOMINAL, abs=tol(n))
 
 
+@functools.lru_cache(maxsize=None)  # built once per process: two tests read it
 def correlated_ensemble():
     """N = 10, K = 2000: every bead's noise correlated with its neighbour's (rho = 0.9 along the
     column) and in time (AR(1), phi = 0.8).  The sampling errors of ln sigma_i are correlated
