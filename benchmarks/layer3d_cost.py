@@ -12,6 +12,8 @@ then run on for ``--periods`` periods in each configuration:
 * ``2 ranks``: ``mpirun -np 2`` (the box cut in two along its longer side);
 * ``1 rank × 2 threads``: ``-sf omp -pk omp 2`` (OPENMP styles where they exist: nve/sphere/omp,
   gravity/omp; pair granular and fix wall/gran have none);
+* ``2 threads, passive``: the same with ``OMP_WAIT_POLICY=PASSIVE`` (threads sleep at barriers
+  instead of spinning);
 * ``dt = t_c/10``: one rank at a larger time step (its own settled start: dt is in the restart).
 
 Printed: the loop's ns per bead-step (wall and CPU), the speed-up against ``1 rank`` measured in
@@ -44,14 +46,16 @@ _CPU = re.compile(r"([\d.]+)% CPU use with (\d+) MPI tasks x (\d+) OpenMP thread
 BIZON_BEADS, BIZON_PERIODS = 60000, 200
 
 
-def _run(scene, wd: Path, resume: int, threads: int = 1, segment_periods: int = 1) -> list[dict]:
+def _run(scene, wd: Path, resume: int, threads: int = 1, segment_periods: int = 1,
+         env_extra: dict | None = None) -> list[dict]:
     text = cell.compose_input(scene, segment_periods=segment_periods, resume_segment=resume,
                               check_box=False, performance={"threads": threads},
                               overrides={"ke_settle": 1e-3})
     (wd / "in.lmp").write_text(text)
     log = f"log.{resume}.{scene.lammps.nprocs}.{threads}.lammps"
+    env = {**child_env(threads), **(env_extra or {})}
     subprocess.run(lmp_command(scene, "in.lmp", log, threads=threads), cwd=wd,
-                   env=child_env(threads), check=True, stdout=subprocess.DEVNULL)
+                   env=env, check=True, stdout=subprocess.DEVNULL)
     out, seg = [], False
     for line in (wd / log).read_text().splitlines():
         if "layer3d: segment" in line and "steps" in line and "done" not in line:
@@ -66,11 +70,12 @@ def _run(scene, wd: Path, resume: int, threads: int = 1, segment_periods: int = 
     return out
 
 
-def measure(scene, base: Path, name: str, periods: int, threads: int = 1) -> dict:
+def measure(scene, base: Path, name: str, periods: int, threads: int = 1,
+            env_extra: dict | None = None) -> dict:
     wd = base / name
     shutil.copytree(base / "start", wd)
     sc = scene.replace(measure=1 + periods)
-    segs = _run(sc, wd, resume=1, threads=threads)
+    segs = _run(sc, wd, resume=1, threads=threads, env_extra=env_extra)
     wall = sum(s["wall"] for s in segs)
     cpu = sum(s["wall"] * s.get("cpu_pct", 100.0) / 100.0 for s in segs)
     bead_steps = sum(s["steps"] * s["atoms"] for s in segs)
@@ -95,7 +100,9 @@ def main(argv=None) -> int:
               f"({sc1.n_beads} beads, load {os.getloadavg()[0]:.1f})")
         rows = [measure(sc1, base, "1 rank", args.periods),
                 measure(sc1.replace(lammps={"nprocs": 2}), base, "2 ranks", args.periods),
-                measure(sc1, base, "1 rank × 2 threads", args.periods, threads=2)]
+                measure(sc1, base, "1 rank × 2 threads", args.periods, threads=2),
+                measure(sc1, base, "2 threads, passive", args.periods, threads=2,
+                        env_extra={"OMP_WAIT_POLICY": "PASSIVE"})]
         fresh = sc1.replace(lammps={"dt_fraction": 10.0})
         (base / "dt10").mkdir()
         segs = _run(fresh.replace(measure=1 + args.periods), base / "dt10", resume=0)[1:]
