@@ -279,3 +279,14 @@ def test_study_plan_cells_are_valid_scenes():
             assert s.Gamma == pytest.approx(c["a"] * c["omega"] ** 2, rel=1e-9)
     a = [c for c in cells if c["id"] == "a_s1"][0]
     assert a["omega"] == pytest.approx(benchmark.case("a").omega, abs=1e-6)
+
+
+def test_stored_surface_round_trip(tmp_path):
+    rng = np.random.default_rng(3)
+    h = 5.0 + rng.normal(0.0, 1.0, (6, 8, 8))
+    h[2, 3, 4] += 20.0  # a heap beyond the int8 range: kept exactly
+    np.savez_compressed(tmp_path / "s.npz", **runner.quantise(h))
+    back = runner.load_surface(tmp_path / "s.npz")["h"]
+    assert back.shape == h.shape
+    assert np.max(np.abs(back - h)) <= runner.HEIGHT_QUANTUM / 2 + 1e-5
+    assert abs(back[2, 3, 4] - h[2, 3, 4]) < 1e-4

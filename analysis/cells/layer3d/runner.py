@@ -41,8 +41,8 @@ from . import cell as c
 CELL_FILE = "cell.json"
 SEGMENT_SURFACE = "surface.seg.{k}.npz"
 SURFACE_FILE = "surface.npz"
-#: the stored surface is quantised to this step (units d) and kept as uint16 with an offset
-HEIGHT_QUANTUM = 0.01
+#: the stored surface's relief about each frame's mean is quantised to this step (units d)
+HEIGHT_QUANTUM = 0.1
 
 _ERROR = re.compile(r"^(ERROR.*|.*layer3d: ERROR.*|.*Fix halt condition.*|.*impact_law: ERROR.*)$")
 _ON_STEP = re.compile(r"(?:on|at) step (\d+)")
@@ -247,23 +247,34 @@ def assemble(wd: Path, tm: c.Timing) -> dict:
     return {n: np.concatenate([p[n] for p in parts]) for n in parts[0]}
 
 
-def quantise(h: np.ndarray) -> tuple[np.ndarray, float]:
-    """h as uint16 steps of HEIGHT_QUANTUM above its floor (NaN: 65535), and the floor."""
-    finite = np.isfinite(h)
-    floor = float(np.floor(np.min(h[finite]))) if finite.any() else 0.0
-    q = np.round((h - floor) / HEIGHT_QUANTUM)
-    q = np.where(finite, np.clip(q, 0, 65534), 65535).astype(np.uint16)
-    return q, floor
+def quantise(h: np.ndarray) -> dict:
+    """h (K, n_y, n_x) as stored: each frame's mean (float32), the relief about it in steps of
+    HEIGHT_QUANTUM as int8 (±127 steps: ±12.7 d), and the relief of the few columns beyond that
+    range exactly (flat indices and float32 values: early transients throw a layer into heaps).
+
+    The stored heights are within HEIGHT_QUANTUM / 2 of h (σ = 0.029 d, against the surface's own
+    noise of ~0.2 d), and a 300-period 100 d cell at 8 phases stays below 5 MB compressed."""
+    h = np.asarray(h, dtype=np.float64)
+    mean = h.mean(axis=(1, 2)).astype(np.float32)
+    relief = h - mean[:, None, None]
+    steps = np.round(relief / HEIGHT_QUANTUM)
+    over = np.abs(steps) > 127
+    q = np.where(over, 0, steps).astype(np.int8)
+    idx = np.flatnonzero(over)
+    return {"mean": mean, "relief_q": q, "over_idx": idx.astype(np.int64),
+            "over_val": relief.ravel()[idx].astype(np.float32), "quantum": HEIGHT_QUANTUM}
 
 
 def load_surface(path) -> dict:
-    """The stored surface of a cell: h (K, n_y, n_x) float32 (NaN where empty), t, phase, ... ."""
+    """The stored surface of a cell: h (K, n_y, n_x) float32, t, phase, step, ... (:func:`quantise`)."""
     with np.load(Path(path)) as f:
         d = {n: f[n] for n in f.files}
-    q = d.pop("h_q")
-    h = q.astype(np.float32) * np.float32(d["quantum"]) + np.float32(d["floor"])
-    h[q == 65535] = np.nan
-    d["h"] = h
+    q, mean = d.pop("relief_q"), d.pop("mean")
+    relief = q.astype(np.float32) * np.float32(d["quantum"])
+    flat = relief.reshape(-1)
+    flat[d.pop("over_idx")] = d.pop("over_val")
+    d["h"] = relief + mean[:, None, None]
+    d["frame_mean"] = mean
     return d
 
 
@@ -275,9 +286,9 @@ def finish(scene: Scene, wd: Path, tm: c.Timing, lid: float, perf: dict, runs: l
     s = assemble(wd, tm)
     t = tm.scene_time(s["step"])
     phase = np.mod(scene.omega * t, 2.0 * math.pi)
-    q, floor = quantise(s["h"])
-    ny, nx = q.shape[1:]
-    _save_npz(wd / SURFACE_FILE, h_q=q, floor=floor, quantum=HEIGHT_QUANTUM, t=t, step=s["step"],
+    stored_h = quantise(s["h"])
+    ny, nx = stored_h["relief_q"].shape[1:]
+    _save_npz(wd / SURFACE_FILE, **stored_h, t=t, step=s["step"],
               phase=phase, zmax=s["zmax"].astype(np.float32), zmean=s["zmean"].astype(np.float32),
               Lx=scene.width, Ly=scene.length, samples_per_period=scene.samples_per_period,
               omega=scene.omega, plate_law=scene.plate_law)
