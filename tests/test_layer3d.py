@@ -212,7 +212,7 @@ def test_a_folder_of_another_cell_is_refused(tmp_path):
 
 
 def test_killed_run_resumes_from_its_restart(tmp_path):
-    s = tiny(measure=6)
+    s = tiny(measure=20)  # 10 segments of 2 periods: the kill falls well before the end, even under load
     whole = runner.run_cell(s, tmp_path / "whole", progress=False, segment_periods=2,
                             check_box=False, keep_dumps=True)
     # the same cell in a child process, killed once its first segment's surface is on disk
@@ -230,7 +230,7 @@ def test_killed_run_resumes_from_its_restart(tmp_path):
     child.wait()
     assert not (wd / "summary.json").exists()
     done = runner.completed_segments(wd, cell.timing(s, 2))
-    assert 1 <= done < 3
+    assert 1 <= done < 10
     kept = {k: np.load(wd / f"surface.seg.{k}.npz")["h"] for k in range(done)}
     rec = runner.run_cell(s, wd, progress=False, segment_periods=2, check_box=False)
     assert rec["runs"][-1]["from_segment"] == done

@@ -46,13 +46,15 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from ..errors import SceneError
-from ..scene import LammpsSettings, ReferenceSettings, Scene, canon
+from ..scene import LAYER3D_FIELDS, LammpsSettings, ReferenceSettings, Scene, canon
 from .config import CAMPAIGN_NAME, ConfigError, resolve_data
 
 # --------------------------------------------------------------------------- columns
 
 _SCENE_FIELDS = [f.name for f in dataclasses.fields(Scene)]
-TOP_COLUMNS = tuple(n for n in _SCENE_FIELDS if n not in ("reference", "lammps", "effects"))
+#: (a campaign runs the column and the quasi-2D cell; the 3D layer's own fields are no columns)
+TOP_COLUMNS = tuple(n for n in _SCENE_FIELDS
+                    if n not in ("reference", "lammps", "effects") and n not in LAYER3D_FIELDS)
 REFERENCE_COLUMNS = tuple("reference_" + f.name for f in dataclasses.fields(ReferenceSettings))
 LAMMPS_COLUMNS = tuple("lammps_" + f.name for f in dataclasses.fields(LammpsSettings))
 #: Every column a grid may vary, in the canonical order used in identifiers.

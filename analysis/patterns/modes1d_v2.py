@@ -57,7 +57,8 @@ VERSION = 2
 POST_HOC = "post hoc (after the re-detection of issue 31)"
 #: the fit's lowest mode: 1, the cell's longest mode anchors the continuum (point 1)
 FIT_MODE_MIN = 1
-#: C(n) <= CAP_MULTIPLE x max(P(n - 1), P(n), P(n + 1)) at n <= CAP_MODES (point 1: why 10 and 3)
+#: the continuum at the modes up to CAP_MODES is capped at this many times the largest power of
+#: the mode and its two neighbours (point 1 of the module docstring says why 10 and 3)
 CAP_MULTIPLE = 10.0
 CAP_MODES = 3
 #: family-wise alpha over every component, mode and phase (point 3)

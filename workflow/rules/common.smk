@@ -155,6 +155,11 @@ def traj_attempt(wildcards):
     return C.attempt_token(f"{CDIR}/trajectories/{wildcards.traj}/trajectory.csv", RETRY)
 
 
+def numbered_inputs(folder, plan, suffix):
+    """An input function: folder/000<suffix>.csv .. for each item of the lazy ``plan()``."""
+    return lambda w: [f"{folder}/{i:03d}{suffix}.csv" for i in range(len(plan()))]
+
+
 def study_plan(fn):
     """A study's plan, made the first time a job of that study needs it: a target that does not
     need the study never plans it (so a bad or huge study section never slows or stops an

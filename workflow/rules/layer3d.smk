@@ -13,6 +13,7 @@
 # cases, seeds, the friction control and the dispersion, in order of value) the same way, into
 # results/bizon3d/cells/<id>/; on a cluster: snakemake --executor slurm --profile
 # workflow/profiles/slurm bizon3d (one job per cell, plan.NPROCS ranks each).
+from analysis.cells.layer3d import cell as L3D
 from analysis.studies.bizon3d import plan as BIZON3D_PLAN
 
 L3D_CFG = config.get("layer3d") or {}
@@ -26,15 +27,6 @@ if len(L3D_SETS[L3D_NAME][0]) != len(L3D_CFG.get("cells") or []):
     raise WorkflowError("layer3d.cells: each id at most once")
 if L3D_NAME == "bizon3d":
     raise WorkflowError("layer3d.name: bizon3d is the study's own folder; choose another name")
-
-
-def _l3d_entry(wildcards):
-    cells, defaults = L3D_SETS[wildcards.l3d_set]
-    return {**defaults, **cells[wildcards.l3d_cell]}
-
-
-def _l3d_nprocs(wildcards):
-    return int(_l3d_entry(wildcards).get("nprocs", 1))
 
 
 wildcard_constraints:
@@ -57,16 +49,16 @@ rule layer3d_cell:
     benchmark:
         f"{RESULTS}/{{l3d_set}}/benchmarks/{{l3d_cell}}.tsv"
     params:
-        entry=_l3d_entry,
+        entry=lambda w: L3D.set_entry(L3D_SETS, w.l3d_set, w.l3d_cell),
         defaults={},
         segment_periods=int(L3D_CFG.get("segment_periods", 10)),
-    threads: lambda w: _l3d_nprocs(w)
+    threads: lambda w: L3D.entry_nprocs(L3D.set_entry(L3D_SETS, w.l3d_set, w.l3d_cell))
     resources:
         mem_mb=L3D_CFG.get("mem_mb", 4000),
         runtime=L3D_CFG.get("runtime", 600),
-        tasks=lambda w: _l3d_nprocs(w),
+        tasks=lambda w: L3D.entry_nprocs(L3D.set_entry(L3D_SETS, w.l3d_set, w.l3d_cell)),
         cpus_per_task=1,
-        mpi=lambda w: "mpiexec" if _l3d_nprocs(w) > 1 else "",
+        mpi=lambda w: "mpiexec" if L3D.entry_nprocs(L3D.set_entry(L3D_SETS, w.l3d_set, w.l3d_cell)) > 1 else "",
     conda:
         "../envs/analysis.yaml"
     script:

@@ -22,10 +22,6 @@ pr_batches = study_plan(lambda: PR.plan(PR_ST) if PR_ST else [])  # only for a t
 PR_DIR = f"{RESULTS}/{PR_CFG['name']}" if PR_CFG else f"{RESULTS}/paper_readings"
 
 
-def pr_inputs(suffix):
-    return lambda w: [f"{PR_DIR}/batches/{i:03d}{suffix}.csv" for i in range(len(pr_batches()))]
-
-
 wildcard_constraints:
     pr_batch=r"[0-9]{3}",
 
@@ -59,9 +55,9 @@ rule paper_readings_batch:
 
 rule paper_readings_table:
     input:
-        rows=pr_inputs(""),
-        profiles=pr_inputs("_profiles"),
-        curves=pr_inputs("_curves"),
+        rows=numbered_inputs(f"{PR_DIR}/batches", pr_batches, ""),
+        profiles=numbered_inputs(f"{PR_DIR}/batches", pr_batches, "_profiles"),
+        curves=numbered_inputs(f"{PR_DIR}/batches", pr_batches, "_curves"),
     output:
         rows=f"{PR_DIR}/rows.csv",
         profiles=f"{PR_DIR}/profiles.csv",

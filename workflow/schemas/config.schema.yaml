@@ -103,6 +103,9 @@ $defs:
       measure: {type: number, exclusiveMinimum: 0, description: "periods measured, a number > 0"}
       samples_per_period: {type: integer, minimum: 1, description: "samples per period, an integer >= 1"}
       seed: {type: integer, minimum: 0, maximum: 2147483647, description: "random seed, an integer in [0, 2^31-1]"}
+      length: {type: number, minimum: 2, description: "geometry layer3d only (run by snakemake layer3d, not by campaigns): box side L_y (d)"}
+      depth: {type: number, exclusiveMinimum: 0, description: "geometry layer3d only: beads per unit plate area (d⁻²)"}
+      polydispersity: {type: number, minimum: 0, maximum: 0.2, description: "geometry layer3d only: relative standard deviation of the diameters"}
       initial: {enum: [touching, random], description: "touching or random"}
       initial_gap: {type: number, minimum: 0, description: "largest random initial gap (units d), a number >= 0"}
       width: {type: number, minimum: 2, description: "quasi2d cell width (units d), a number >= 2"}

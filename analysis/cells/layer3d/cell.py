@@ -359,3 +359,14 @@ def scene_from_entry(entry: dict, defaults: dict | None = None) -> Scene:
     if merged.get("box_walls", False):
         effects.append("box_walls")
     return default_scene(effects=effects, lammps=lmp, **fields)
+
+
+def set_entry(sets: dict, set_name: str, cell_id: str) -> dict:
+    """A cell entry of workflow/rules/layer3d.smk's cell sets: {set: (cells by id, defaults)}."""
+    cells, defaults = sets[set_name]
+    return {**defaults, **cells[cell_id]}
+
+
+def entry_nprocs(entry: dict) -> int:
+    """MPI ranks of a cell entry (1 unless it says otherwise)."""
+    return int(entry.get("nprocs", 1))
