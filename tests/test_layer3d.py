@@ -290,3 +290,14 @@ def test_stored_surface_round_trip(tmp_path):
     assert back.shape == h.shape
     assert np.max(np.abs(back - h)) <= runner.HEIGHT_QUANTUM / 2 + 1e-5
     assert abs(back[2, 3, 4] - h[2, 3, 4]) < 1e-4
+
+
+@pytest.mark.parametrize("perf,field", [({"skin": 1e3}, "performance.skin"),
+                                        ({"skin": 0.0}, "performance.skin"),
+                                        ({"sort_bin": 0.5}, "performance"),
+                                        ({"neigh_every": 0}, "performance.neigh_every")])
+def test_performance_knobs_are_checked(perf, field):
+    with pytest.raises(SceneError) as exc:
+        cell.performance_settings(perf)
+    assert exc.value.field == field
+    assert cell.performance_settings({"skin": 999.0})["skin"] == 999.0

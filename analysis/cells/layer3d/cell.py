@@ -25,7 +25,6 @@ squares).  Tests of exact physics in tiny boxes pass ``check_box=False``; the re
 from __future__ import annotations
 
 import math
-import os
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -254,27 +253,21 @@ PERFORMANCE = {"skin": 0.3, "neigh_every": 1, "sort_every": 1000, "guard_per_tc"
                "thermo_per_period": 4, "threads": 1}
 
 
+#: the 3D layer's bound on the skin and the guard rate (a larger skin makes neighbour lists of
+#: the whole box)
+PERFORMANCE_MAX = 1e3
+
+
 def performance_settings(performance: dict | None = None) -> dict:
-    """The performance knobs over :data:`PERFORMANCE`, checked (one SceneError naming the knob)."""
-    given = dict(performance or {})
-    unknown = sorted(set(given) - set(PERFORMANCE))
-    if unknown:
-        raise SceneError("performance", unknown[0], f"one of {', '.join(PERFORMANCE)}")
-    out = {**PERFORMANCE, **given}
-    for k in ("neigh_every", "sort_every", "thermo_per_period", "threads"):
-        v = out[k]
-        lo = 0 if k == "sort_every" else 1
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not float(v).is_integer() or v < lo:
-            raise SceneError(f"performance.{k}", v, f"an integer ≥ {lo}")
-        out[k] = int(v)
+    """The performance knobs over :data:`PERFORMANCE`, checked as the quasi-2D cell's are
+    (:func:`analysis.cells.quasi2d.cell.performance_settings`), and skin and guard_per_tc below
+    PERFORMANCE_MAX (one SceneError naming the knob)."""
+    from ..quasi2d.cell import performance_settings as checked
+
+    out = checked(performance, PERFORMANCE)
     for k in ("skin", "guard_per_tc"):
-        v = out[k]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (0 < v < 1e3):
-            raise SceneError(f"performance.{k}", v, "a finite number > 0")
-        out[k] = float(v)
-    if out["threads"] > (os.cpu_count() or 1):
-        raise SceneError("performance.threads", out["threads"],
-                         f"at most the machine's {os.cpu_count() or 1} cores")
+        if not out[k] < PERFORMANCE_MAX:
+            raise SceneError(f"performance.{k}", out[k], f"a finite number > 0 and < {PERFORMANCE_MAX:g}")
     return out
 
 

@@ -219,24 +219,30 @@ PERFORMANCE = {"skin": 0.3, "neigh_every": 1, "sort_every": 1000, "sort_bin": 0.
                "guard_per_tc": 1.0, "thermo_per_period": 4, "threads": 1}
 
 
-def performance_settings(performance: dict | None = None) -> dict:
-    """The full set of performance knobs: ``performance`` over :data:`PERFORMANCE`, checked.
+def performance_settings(performance: dict | None = None, defaults: dict | None = None) -> dict:
+    """The full set of performance knobs: ``performance`` over ``defaults`` (:data:`PERFORMANCE`
+    unless given: the 3D layer has its own table, without ``sort_bin``), checked.
 
     Raises SceneError naming the knob for an unknown knob, a value out of range or an OpenMP
     thread count above the machine's cores (``os.cpu_count()``)."""
+    table = PERFORMANCE if defaults is None else defaults
     given = dict(performance or {})
-    unknown = sorted(set(given) - set(PERFORMANCE))
+    unknown = sorted(set(given) - set(table))
     if unknown:
-        raise SceneError("performance", unknown[0], f"one of {', '.join(PERFORMANCE)}")
-    out = {**PERFORMANCE, **given}
+        raise SceneError("performance", unknown[0], f"one of {', '.join(table)}")
+    out = {**table, **given}
     ints = {"neigh_every": 1, "sort_every": 0, "thermo_per_period": 1, "threads": 1}
     for k, lo in ints.items():
+        if k not in out:
+            continue
         v = out[k]
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not float(v).is_integer() \
                 or v < lo:
             raise SceneError(f"performance.{k}", v, f"an integer >= {lo}")
         out[k] = int(v)
     for k, lo in (("skin", 0.0), ("sort_bin", 0.0), ("guard_per_tc", 0.0)):
+        if k not in out:
+            continue
         v = out[k]
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= lo \
                 or v != v or v == float("inf") or (k != "sort_bin" and v == lo):
