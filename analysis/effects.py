@@ -114,7 +114,7 @@ EFFECTS: Mapping[str, EffectSpec] = MappingProxyType(
             EffectSpec(
                 "side_walls",
                 "Frictionless front and back walls of a thin quasi-2D cell, gap in units of d.",
-                {"gap": Param(float, 1.1, 1.0, 2.0, doc="wall-to-wall gap (units of d)")},
+                {"gap": Param(float, 1.1, 1.0, 10.0, doc="wall-to-wall gap (units of d)")},
                 geometries=("quasi2d",),
             ),
             EffectSpec(

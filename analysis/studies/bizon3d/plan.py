@@ -65,10 +65,15 @@ def layer_cells() -> list[dict]:
     return cells
 
 
-#: the geometry question's cells (issue 33, item 5): quasi-2D cells and one 3D layer
+#: the geometry question's cells (issue 33, item 5; rules: analysis.studies.bizon3d.geometry):
+#: quasi-2D cells at ω = 1, Γ = 3, W = 380 with the side walls' gap widened and the depth held
+#: (N = round(10 gap / 1.1) layers of W beads: the beads per plate area of the 1.1 d cell), in
+#: the order they run: seed 1 (its 1.1 d cell is the second study's committed N10_w1_G3_W380_s1),
+#: the widest gap first, then seed 2
 GEOMETRY = (
-    [{"id": f"q2d_gap{g:g}_s{s}", "kind": "quasi2d", "N": 10, "W": 380, "omega": 1.0, "Gamma": 3.0,
-      "gap": g, "seed": s} for g in (1.1, 2.0, 3.0, 5.0) for s in (1, 2)]
+    [{"id": f"q2d_gap{g:g}_s{s}", "kind": "quasi2d", "N": round(10 * g / 1.1), "W": 380,
+      "omega": 1.0, "Gamma": 3.0, "gap": g, "seed": s}
+     for s, gaps in ((1, (1.1, 5.0, 2.0, 3.0)), (2, (1.1, 5.0, 2.0, 3.0))) for g in gaps]
 )
 
 

@@ -12,4 +12,4 @@ the runs (:mod:`analysis.quasi2d.detector`), storing heights so a later detector
 """
 
 #: the modules other studies may import
-FACES = ("plan", "rules")
+FACES = ("plan", "rules", "sensitivity")
