@@ -26,3 +26,24 @@ paper_readings:
     - {name: "Fig. 3(b)", N: 10, omega: 0.925, a: 2.5}
     - {name: "Fig. 3(c)", N: 10, omega: 1.15, a: 2.0}
   batches: 8                 # jobs (one process each, ~300 scenes per process)
+  combos:                    # the readings in combination (issue 35, analysis/studies/readings/combos.py):
+    #   snakemake --profile workflow/profiles/local paper_combos      (make combos)
+    # results: results/<name>/<combos.name>/; the second table of docs/paper/readings.md
+    name: combos             # results folder under results/<paper_readings.name>/
+    physics:                 # e, e_wall (default e), model: cluster (today's), tc (base.reference.tc), stepped
+      - {e: 0.95}
+      - {e: 0.9}
+      - {e: 0.85}
+      - {e: 0.8}
+      - {e: 0.95, e_wall: 0.8}
+      - {e: 0.95, e_wall: 0.7}
+      - {e: 0.85, model: tc}
+      - {e: 0.8, model: tc}
+      - {e: 0.85, model: stepped}
+      - {e: 0.8, model: stepped}
+    phase: [all, fixed, impact, max]
+    z: [height, index]
+    fit: [paper, top, lower]   # beads 3..N-2, N/2+1..N, 1..N/2
+    omega: {start: 0.8, stop: 1.29, step: 0.12}   # 5 frequencies: every other one of the study's
+    a: {start: 0.99, stop: 5.07, step: 0.68}      # 7 amplitudes: every other one of the study's
+    batches: 6

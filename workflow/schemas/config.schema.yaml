@@ -494,6 +494,30 @@ properties:
             omega: {type: number, exclusiveMinimum: 0}
             a: {type: number, minimum: 0}
       batches: {type: integer, minimum: 1, default: 8, description: "jobs of the study (many scenes per process), an integer >= 1"}
+      combos:
+        description: "the readings in combination (issue 35, `snakemake paper_combos`, analysis/studies/readings/combos.py)"
+        type: object
+        additionalProperties: false
+        properties:
+          name: {type: string, pattern: '^[A-Za-z0-9][A-Za-z0-9_-]*\Z', default: combos, description: "results folder under results/<paper_readings.name>/"}
+          physics:
+            description: "the physics readings: a list of {e, e_wall (default e), model (cluster, tc or stepped; default cluster)}"
+            type: array
+            minItems: 1
+            items:
+              type: object
+              additionalProperties: false
+              required: [e]
+              properties:
+                e: {type: number, exclusiveMinimum: 0, maximum: 1}
+                e_wall: {type: number, exclusiveMinimum: 0, maximum: 1}
+                model: {type: string, enum: [cluster, tc, stepped]}
+          phase: {type: array, minItems: 1, items: {type: string, enum: [all, fixed, impact, max]}, description: "the phase readings"}
+          z: {type: array, minItems: 1, items: {type: string, enum: [height, index]}, description: "the z of the fit"}
+          fit: {type: array, minItems: 1, items: {type: string, enum: [paper, top, lower]}, description: "the fit ranges"}
+          omega: *pr_values
+          a: *pr_values
+          batches: {type: integer, minimum: 1, default: 6, description: "jobs (one process each), an integer >= 1"}
   accuracy:
     description: >
       what accuracy costs in time (issue 5): scenes, ladders of methods and settings, and modes for

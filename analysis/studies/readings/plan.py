@@ -131,7 +131,8 @@ class Settings:
     base: dict  # the campaign's base scene (today's default)
 
 
-def _values(spec, where):
+def grid_values(spec, where):
+    """A list of numbers, or a range {start, stop, step} (SceneError naming ``where``)."""
     if isinstance(spec, dict):
         start, stop, step = (float(spec[k]) for k in ("start", "stop", "step"))
         if not step > 0 or stop < start:
@@ -155,8 +156,8 @@ def settings(cfg: dict, base: dict) -> Settings:
     for N in Ns:
         check_fit_range(first, last, N)
     points = tuple((str(p["name"]), int(p["N"]), float(p["omega"]), float(p["a"])) for p in cfg["points"])
-    return Settings(readings=tuple(readings), Ns=Ns, omegas=_values(cfg["omega"], "paper_readings.omega"),
-                    amps=_values(cfg["a"], "paper_readings.a"),
+    return Settings(readings=tuple(readings), Ns=Ns, omegas=grid_values(cfg["omega"], "paper_readings.omega"),
+                    amps=grid_values(cfg["a"], "paper_readings.a"),
                     fig3=tuple((lab, w, a) for lab, w, a, *_ in FIG3), points=points,
                     transient=float(cfg["transient"]), measure=float(cfg["measure"]),
                     samples_per_period=int(cfg["samples_per_period"]), dt=float(cfg.get("dt", PAPER_DT)),
@@ -280,7 +281,7 @@ def impact_phase(z, t, scene) -> float:
     return TWO_PI * int(np.argmin(means)) / scene.samples_per_period
 
 
-def _with_means(x, means):
+def with_means(x, means):
     """x[k, i] shifted so that column i has the mean ``means[i]`` (spreads unchanged)."""
     return x - x.mean(axis=0) + np.asarray(means, dtype=float)[None, :]
 
@@ -310,12 +311,12 @@ def analyse(z, t, scene, reading: str, st: Settings) -> dict:
         x, x_spp = z[phase_bins(t, scene.omega, spp) == j], 1
     elif reading == "gaps":
         mid = 0.5 * (z[:, 1:] + z[:, :-1])
-        x = _with_means(np.diff(z, axis=1), mid.mean(axis=0))  # pairs (i, i+1), i = 1 .. N-1:
+        x = with_means(np.diff(z, axis=1), mid.mean(axis=0))  # pairs (i, i+1), i = 1 .. N-1:
         # first .. (N-1) - last_from_top = 3 .. N-3, both beads of each pair inside 3 .. N-2
     elif reading == "top_half":
         first, last = top_half(N)
     elif reading == "bead_index":
-        x = _with_means(z, np.arange(1, N + 1))
+        x = with_means(z, np.arange(1, N + 1))
     elif reading == "log10":
         scale = 1.0 / math.log(10.0)
     res = summarize(x, x_spp, first=first, last_from_top=last)
