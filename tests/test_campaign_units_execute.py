@@ -11,6 +11,7 @@ import json
 import os
 import re
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -615,3 +616,87 @@ def test_run_batch_hands_its_checkout_and_folder_choice_to_every_scene(tmp_path,
     monkeypatch.chdir(tmp_path)
     E.run_batch(items[:1], tmp_path / "res2", tmp_path / "m2.json", campaign="c", batch="b")
     assert seen == ["."] and (tmp_path / "res2" / "lammps/k0" / "lammps").is_dir()  # defaults: ".", kept
+
+
+def test_a_parse_does_not_read_a_record_its_listing_stamps_and_the_batch_still_does(tmp_path, stub, monkeypatch):
+    """The listing notes each record's size and mtime (of the bytes it hashed); check_campaign (every
+    Snakemake parse) then reads no record that still has them (issue 37: no re-hash at every parse),
+    and reads in full every other one: a touched, edited or re-checksummed record, or a listing
+    written under other record rules.  The batch job's first step hashes every record regardless."""
+    items = items_of([1.0, 1.1, 1.2, 1.3])
+    ids = [it["scene_id"] for it in items]
+    scenes = {it["scene_id"]: Scene.from_dict(it["scene"]) for it in items}
+    key = "reference-000000000000"
+    manifest = tmp_path / "batches" / key / "manifest.json"
+    E.run_batch(items, tmp_path, manifest, campaign="c", batch=key, repo=tmp_path)
+    listing = json.loads((manifest.parent / R.LISTING).read_text())
+    assert listing["rules_sha256"] == hashlib.sha256(
+        R.RECORD_FORMAT.encode() + b"\0" + R.RECORD_SCHEMA.read_bytes()).hexdigest()
+    for sid in ids:
+        p = tmp_path / sid / "result.json"
+        st = os.stat(p)
+        assert listing["scenes"][sid] == {"file_sha256": hashlib.sha256(p.read_bytes()).hexdigest(),
+                                          "physics_sha256": json.loads(p.read_text())["physics_sha256"],
+                                          "size": st.st_size, "mtime_ns": st.st_mtime_ns}
+    read = []
+    real = R.inspect_file
+
+    def counting(path, *a, **kw):
+        read.append(Path(path).parent.relative_to(tmp_path).as_posix())
+        return real(path, *a, **kw)
+
+    monkeypatch.setattr(R, "inspect_file", counting)
+    batches = [(key, ids)]
+    assert R.check_campaign(batches, scenes, tmp_path) == ({key: "new"}, []) and read == []  # nothing read
+    p0, p1, p2, p3 = (tmp_path / sid / "result.json" for sid in ids)
+    st0 = os.stat(p0)
+    os.utime(p0, ns=(st0.st_atime_ns, st0.st_mtime_ns + 10**9))  # touched: same bytes, read again, valid
+    text = p1.read_text()
+    assert text.count('"attempt": 1,') == 1
+    p1.write_text(text.replace('"attempt": 1,', '"attempt": 2,'))  # same size, new bytes (valid): changed
+    assert len(p1.read_bytes()) == len(text.encode())
+    R.sidecar_path(p2).write_text("0" * 64 + "\n")  # its checksum file no longer names the listed bytes
+    t, damaged = R.check_campaign(batches, scenes, tmp_path)
+    assert read == ids[:3] and [(d[0], d[1]) for d in damaged] == [(ids[1], "changed"), (ids[2], "changed")]
+    # the same listing under other record rules: its stamps count for nothing, every record is read
+    read.clear()
+    (manifest.parent / R.LISTING).write_text(json.dumps({**listing, "rules_sha256": "0" * 64}))
+    assert R.check_campaign(batches, scenes, tmp_path)[1] == damaged and read == ids
+    # an edit that keeps size and mtime (a forgery, touch -r) passes the parse; the batch's first
+    # step, which hashes every record, still moves it aside and recomputes it
+    (manifest.parent / R.LISTING).write_text(json.dumps(listing))
+    st3, text3 = os.stat(p3), p3.read_text()
+    p3.write_text(text3.replace('"attempt": 1,', '"attempt": 2,'))
+    os.utime(p3, ns=(st3.st_atime_ns, st3.st_mtime_ns))
+    read.clear()
+    assert (ids[3], "changed") not in [(d[0], d[1]) for d in R.check_campaign(batches, scenes, tmp_path)[1]]
+    assert ids[3] not in read
+    stub.calls.clear()
+    s = E.run_batch(items, tmp_path, manifest, campaign="c", batch=key, repo=tmp_path)
+    assert sorted(c[0] for c in stub.calls) == [1.1, 1.2, 1.3] and s["kept"] == 1
+    assert len(R.quarantine_history(p3)) == 1 and json.loads(p3.read_text())["provenance"]["attempt"] == 1
+    read.clear()
+    assert R.check_campaign(batches, scenes, tmp_path)[1] == [] and read == []  # all stamped again
+
+
+def test_file_stamp_stamps_only_the_bytes_it_is_given(tmp_path):
+    p = tmp_path / "r.json"
+    p.write_bytes(b'{"a": 1}')
+    st = os.stat(p)
+    digest = hashlib.sha256(b'{"a": 1}').hexdigest()
+    assert R.file_stamp(p, digest) == {"size": 8, "mtime_ns": st.st_mtime_ns}
+    assert R.file_stamp(p, "0" * 64) == {}  # other bytes than the listed ones: no stamp
+    assert R.file_stamp(tmp_path / "none.json", digest) == {}
+    assert R.file_stamp(tmp_path, digest) == {}  # not a regular file
+    listed = {"file_sha256": digest, "size": 8, "mtime_ns": st.st_mtime_ns}
+    assert R.unchanged_since_listing(p, listed)
+    for bad in ({**listed, "size": 9}, {**listed, "mtime_ns": st.st_mtime_ns + 1}, {"file_sha256": digest},
+                {**listed, "size": True}, {**listed, "size": "8"}, {k: listed[k] for k in ("size", "mtime_ns")}, None):
+        assert not R.unchanged_since_listing(p, bad)
+    assert not R.unchanged_since_listing(tmp_path / "none.json", listed)
+    # a listing's stamps are kept only under the current rules, and only beside a file checksum
+    R.write_listing(tmp_path / "b", {"x": listed, "y": {"physics_sha256": "1" * 64, "size": 8, "mtime_ns": 1}})
+    assert R.read_listing(tmp_path / "b") == {"x": listed, "y": {"physics_sha256": "1" * 64}}
+    raw = json.loads((tmp_path / "b" / R.LISTING).read_text())
+    (tmp_path / "b" / R.LISTING).write_text(json.dumps({**raw, "rules_sha256": "0" * 64}))
+    assert R.read_listing(tmp_path / "b") == {"x": {"file_sha256": digest}, "y": {"physics_sha256": "1" * 64}}

@@ -26,8 +26,8 @@ from typing import Any, Mapping, Sequence
 
 from ..io import sync_to_disk, write_json_atomic, write_text_atomic
 from ..scene import Scene
-from .records import (classify, failure_history, make_record, quarantine, read_listing_checked, record_text,
-                      write_listing, write_record)
+from .records import (classify, failure_history, file_stamp, make_record, quarantine, read_listing_checked,
+                      record_text, write_listing, write_record)
 
 
 @functools.lru_cache(maxsize=8)
@@ -272,6 +272,8 @@ def run_batch(scenes: Sequence[Mapping], results_dir: str | Path, manifest: str 
           file=sys.stderr, flush=True)
     if broken:
         raise RuntimeError(f"batch {batch}: {len(broken)} scene(s) without a record: {', '.join(broken[:5])}")
+    for sid, entry in listing.items():  # size and mtime of the listed bytes: what a parse compares
+        entry.update(file_stamp(results_dir / sid / "result.json", entry["file_sha256"]))
     write_listing(Path(manifest).parent, listing)  # what the next check compares the records with
     write_json_atomic(manifest, summary)
     return summary

@@ -32,7 +32,12 @@ shows a record its batch did not write.  This catches edits, not forgeries: whoe
 
 :func:`check_campaign` (at every Snakemake parse) only reads: it decides which records are
 damaged and gives their batches a new token; the batch job then moves them aside first
-(:func:`.execute.run_batch`).  No Snakemake in here.
+(:func:`.execute.run_batch`).  A parse does not read and hash a record that is still the one its
+batch listed: the listing notes each record's size and mtime (:func:`file_stamp`, taken from the
+bytes the batch hashed), and a record with that size and mtime whose checksum file agrees is
+taken as checked (:func:`unchanged_since_listing`), as long as the record format and schema are
+those the listing was written under.  Every other reader (the batch job's first step, the
+aggregate, the publisher, ``--check``) reads and hashes every record.  No Snakemake in here.
 """
 
 from __future__ import annotations
@@ -41,6 +46,7 @@ import functools
 import hashlib
 import json
 import os
+import stat
 import time
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -62,6 +68,8 @@ PROBLEMS = ("missing", "unreadable", "garbled", "invalid", "tampered", "incomple
 MAX_RECORD_BYTES = 64 * 2**20
 #: The file of a batch that lists its records' SHA-256 (written by the batch, beside its manifest).
 LISTING = "checksums.json"
+#: The listing's stamp of a record's bytes (:func:`file_stamp`): what a parse compares instead of reading.
+STAMP_KEYS = ("size", "mtime_ns")
 #: The second copy of a record's checksum, beside it (``result.json.sha256``): written by the job
 #: just before the record, and like it never a declared output, so Snakemake never deletes it.
 SIDECAR_SUFFIX = ".sha256"
@@ -201,11 +209,63 @@ def read_listing(batch_dir: str | Path) -> dict[str, dict]:
     return read_listing_checked(batch_dir)[0]
 
 
-def _entry(v) -> dict | None:
+def _entry(v, stamped: bool = False) -> dict | None:
     if not isinstance(v, dict):
         return None
     out = {k: v[k] for k in ("file_sha256", "physics_sha256") if isinstance(v.get(k), str)}
+    if out and stamped and "file_sha256" in out:
+        out.update({k: v[k] for k in STAMP_KEYS if type(v.get(k)) is int})
     return out or None
+
+
+@functools.lru_cache(maxsize=1)
+def rules_sha256() -> str:
+    """SHA-256 of what decides a record's validity beside its bytes: :data:`RECORD_FORMAT` and the
+    record schema's file.  A listing's size-and-mtime stamps count only under the rules they were
+    taken under (a listing of older rules sends each record through the full check again)."""
+    return hashlib.sha256(RECORD_FORMAT.encode() + b"\0" + RECORD_SCHEMA.read_bytes()).hexdigest()
+
+
+def file_stamp(path: str | Path, digest: str) -> dict:
+    """{"size", "mtime_ns"} of the record at ``path`` if its bytes are those of SHA-256 ``digest``
+    (read and hashed once more, with the stamp taken from the same open file), else {}: the
+    listing stamps only the bytes it lists."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except OSError:
+        return {}
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode) or st.st_size > MAX_RECORD_BYTES:
+            return {}
+        h = hashlib.sha256()
+        while chunk := os.read(fd, 1 << 20):
+            h.update(chunk)
+        after = os.fstat(fd)
+    except OSError:
+        return {}
+    finally:
+        os.close(fd)
+    if h.hexdigest() != digest or (after.st_size, after.st_mtime_ns) != (st.st_size, st.st_mtime_ns):
+        return {}
+    return {"size": st.st_size, "mtime_ns": st.st_mtime_ns}
+
+
+def unchanged_since_listing(path: str | Path, listed: Mapping | None) -> bool:
+    """True when the record at ``path`` is, by the cheap check, the one its batch listed: a regular
+    file of the listing's size and mtime (to the nanosecond), and its checksum file, if any,
+    names the listed SHA-256.  False (read it in full) for anything else, a listing without
+    stamps included.  Only an edit that keeps size and mtime (``touch -r``: a forgery) passes."""
+    if not listed or "file_sha256" not in listed or any(type(listed.get(k)) is not int for k in STAMP_KEYS):
+        return False
+    try:
+        st = os.stat(path)
+    except OSError:
+        return False
+    if not stat.S_ISREG(st.st_mode) or st.st_size != listed["size"] or st.st_mtime_ns != listed["mtime_ns"]:
+        return False
+    side = read_sidecar(path)
+    return side is None or side == listed["file_sha256"]
 
 
 def read_listing_checked(batch_dir: str | Path, scene_ids: Sequence[str] = ()) -> tuple[dict[str, dict], str]:
@@ -228,9 +288,10 @@ def read_listing_checked(batch_dir: str | Path, scene_ids: Sequence[str] = ()) -
         except (ValueError, RecursionError) as exc:
             return {}, f"its listing {path} is garbled (not JSON: {type(exc).__name__})"
         entries = data.get("scenes") if isinstance(data, dict) else None
+        stamped = name == LISTING and data.get("rules_sha256") == rules_sha256()
         out: dict[str, dict] = {}
         if isinstance(entries, dict):
-            out = {str(k): e for k, v in entries.items() if (e := _entry(v)) is not None}
+            out = {str(k): e for k, v in entries.items() if (e := _entry(v, stamped)) is not None}
         elif isinstance(entries, list):
             out = {str(v["scene_id"]): {"physics_sha256": e["physics_sha256"]} for v in entries
                    if isinstance(v, dict) and "scene_id" in v and (e := _entry(v)) and "physics_sha256" in e}
@@ -286,7 +347,10 @@ def write_record(path: str | Path, rec: Mapping, *, durable: bool = True) -> str
 
 
 def write_listing(batch_dir: str | Path, entries: Mapping[str, Mapping]) -> None:
-    write_json_atomic(Path(batch_dir) / LISTING, {"scenes": {k: dict(v) for k, v in entries.items()}})
+    """The batch's listing: scene id -> {"file_sha256", "physics_sha256"}, and "size" and
+    "mtime_ns" where the entry has them (:func:`file_stamp`), under the current rules."""
+    write_json_atomic(Path(batch_dir) / LISTING, {"rules_sha256": rules_sha256(),
+                                                  "scenes": {k: dict(v) for k, v in entries.items()}})
 
 
 def compare_listing(rec: Mapping, digest: str | None, listed: Mapping | None) -> str:
@@ -445,7 +509,8 @@ def check_campaign(batches: Sequence[tuple[str, Sequence[str]]], scenes: Mapping
 
     ``batches``: (key, scene ids) per batch; ``scenes``: scene id -> Scene; ``cdir``:
     ``results/<campaign>``.  Every record is inspected (with bounds) and compared with its batch's
-    listing (:func:`classify`): a damaged, stale or changed record, or the absence of one its batch
+    listing (:func:`classify`; a record its listing stamps with its present size and mtime is not
+    read: :func:`unchanged_since_listing`): a damaged, stale or changed record, or the absence of one its batch
     had written, is pending; its batch gets the token it will have once its job has moved the
     record aside (:func:`batch_token`), so Snakemake reruns that batch, which moves it and
     recomputes only what is missing or invalid.  ``tokens``: batch key -> token; ``damaged``:
@@ -462,6 +527,8 @@ def check_campaign(batches: Sequence[tuple[str, Sequence[str]]], scenes: Mapping
         for sid in ids:
             path = cdir / sid / "result.json"
             paths.append(path)
+            if not fault and unchanged_since_listing(path, listed.get(sid)):
+                continue  # the bytes its batch listed, checked then under these rules
             _, problem, detail, _ = classify(path, scenes[sid], sid, listed, fault)
             if problem is not None:
                 damaged.append((sid, problem, detail))
