@@ -73,7 +73,7 @@ def layer_cells() -> list[dict]:
 GEOMETRY = (
     [{"id": f"q2d_gap{g:g}_s{s}", "kind": "quasi2d", "N": round(10 * g / 1.1), "W": 380,
       "omega": 1.0, "Gamma": 3.0, "gap": g, "seed": s}
-     for s, gaps in ((1, (1.1, 5.0, 2.0, 3.0)), (2, (1.1, 5.0, 2.0, 3.0))) for g in gaps]
+     for s in (1, 2) for g in (1.1, 2.0, 3.0, 5.0)]
 )
 
 
