@@ -6,7 +6,8 @@
 
 A point's files (``summary.json``, and ``strobe.npz`` / ``heights.npz`` where the cell wrote
 them) go from ``results/<study>/points/<id>/`` to ``CHECKOUT/studies/<study>/points/<id>/``,
-committed there alone.
+committed there alone.  The 3D study's cells (``--study bizon3d [--ranks K]``) go the same way
+from ``results/bizon3d/cells/<id>/`` (``summary.json``, ``surface.npz``, ``surface.png``).
 
 **Published** means committed and intact: every file of the point is in the checkout's ``HEAD``
 with the blob of the source's bytes (``git hash-object``, so the checkout's own filters apply), the
@@ -44,11 +45,30 @@ from pathlib import Path
 
 from .io import UnsafeFile, read_bytes_bounded, write_bytes_atomic
 
-#: The studies run this way: config section -> the module whose ``plan --config`` lists its
-#: point ids in the order of value.
-STUDIES = {"quasi2d_dispersion": "analysis.quasi2d", "quasi2d_dispersion2": "analysis.quasi2d.study2"}
 #: The files of a point, in the order they are copied (summary.json last: it marks a whole point).
 FILES = ("strobe.npz", "heights.npz", "summary.json")
+
+
+@dataclass(frozen=True)
+class Study:
+    """How a study is run point by point: ``plan`` is the module whose ``plan --config`` lists its
+    point ids in the order of value; a point's files live in ``results/<study>/<folder>/<id>/``
+    and are published to ``studies/<study>/<folder>/<id>/``; ``ranks`` says whether ``--ranks``
+    (MPI ranks per cell, a resource) applies."""
+
+    plan: str
+    folder: str = "points"
+    files: tuple = FILES
+    ranks: bool = False
+
+
+#: The studies run this way, by their config section / results folder.
+STUDIES = {"quasi2d_dispersion": Study("analysis.quasi2d"),
+           "quasi2d_dispersion2": Study("analysis.quasi2d.study2"),
+           # the 3D study's cells (issue 33): its surface, the picture of it, the summary
+           "bizon3d": Study("analysis.studies.bizon3d", folder="cells",
+                            files=("surface.npz", "surface.png", "summary.json"), ranks=True)}
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 #: Largest file of a point read (a cell's heights.npz is a few MB).
 MAX_FILE_BYTES = 512 * 2**20
 #: Largest total that a point's .npz may decompress to (a zip bomb is not intact).
@@ -73,15 +93,20 @@ class Runner:
     config: str = "config.yaml"
     python: str = sys.executable
     snakemake: str | None = None
+    ranks: int | None = None
     failed: list[str] = field(default_factory=list)
     unlanded: str | None = None
 
     @property
+    def spec(self) -> Study:
+        return STUDIES[self.study]
+
+    @property
     def dest(self) -> str:
-        return f"studies/{self.study}/points"
+        return f"studies/{self.study}/{self.spec.folder}"
 
     def source(self, pid: str) -> Path:
-        return Path("results") / self.study / "points" / pid
+        return Path("results") / self.study / self.spec.folder / pid
 
 
 def say(text: str) -> None:
@@ -130,6 +155,8 @@ def dirty(checkout: Path, folder: str) -> list[str]:
 
 def intact(name: str, data: bytes) -> str:
     """'' if the bytes of a point file are whole, else why not (one phrase)."""
+    if name.endswith(".png"):
+        return "" if data.startswith(PNG_SIGNATURE) and data.endswith(b"IEND\xaeB`\x82") else "not a whole PNG file"
     if name.endswith(".json"):
         try:
             value = json.loads(data.decode("utf-8"))
@@ -255,7 +282,7 @@ def publish_point(r: Runner, pid: str) -> str:
     (without one) first."""
     assert r.publish is not None
     folder = f"{r.dest}/{pid}"
-    files, why = read_point(r.source(pid))
+    files, why = read_point(r.source(pid), r.spec.files)
     source = None if why else files
     state = published(r.publish, folder, source)
     if not state:
@@ -271,7 +298,7 @@ def publish_point(r: Runner, pid: str) -> str:
         say(f"{pid}: publishing it again ({state})")
     out = r.publish / folder
     try:
-        for name in FILES:
+        for name in r.spec.files:
             if name in source:
                 write_bytes_atomic(out / name, source[name])
             elif (out / name).exists():
@@ -327,8 +354,10 @@ def run_point(r: Runner, pid: str) -> None:
     log = Path("results") / f"{r.study}_point_{pid}.log"
     smk = r.snakemake or str(Path(r.python).parent / "snakemake")
     with open(log, "w") as fh:
-        code = subprocess.run([smk, "--profile", "workflow/profiles/local", "--cores", "1",
-                               str(r.source(pid) / "summary.json")], stdout=fh, stderr=subprocess.STDOUT).returncode
+        extra = [] if r.ranks is None else ["--config", f"layer3d={{study_nprocs: {r.ranks}}}"]
+        code = subprocess.run([smk, "--profile", "workflow/profiles/local", "--cores", str(r.ranks or 1), *extra,
+                               "--", str(r.source(pid) / "summary.json")], stdout=fh,
+                              stderr=subprocess.STDOUT).returncode
     say(f"{pid}: snakemake exit {code}")
     if r.publish is None:
         if code != 0:
@@ -341,7 +370,7 @@ def run_point(r: Runner, pid: str) -> None:
 
 
 def plan(r: Runner) -> list[str]:
-    p = subprocess.run([r.python, "-m", STUDIES[r.study], "plan", "--config", r.config], capture_output=True,
+    p = subprocess.run([r.python, "-m", r.spec.plan, "plan", "--config", r.config], capture_output=True,
                        text=True, timeout=600, env={**os.environ, "PYTHONPATH": os.getcwd()})
     if p.returncode != 0:
         lines = (p.stderr.strip() or p.stdout.strip()).splitlines()
@@ -360,6 +389,10 @@ def check(r: Runner) -> None:
     for what, d in (("the checkout to publish into", r.publish), ("LAND", r.land)):
         if d is not None and git(d, "rev-parse", "--is-inside-work-tree", check=False).stdout.strip() != "true":
             raise PublishError(f"{what}, {d}, is not a git work tree")
+    if r.ranks is not None and not r.spec.ranks:
+        raise PublishError(f"--ranks: the cells of {r.study} run on one rank (only {', '.join(k for k, v in STUDIES.items() if v.ranks)} take ranks)")
+    if r.ranks is not None and not 1 <= r.ranks <= 4096:
+        raise PublishError(f"--ranks must be a whole number of MPI ranks from 1 to 4096, got {r.ranks}")
     if r.land is not None and r.publish is None:
         raise PublishError("LAND needs a checkout to publish into (the first argument)")
     if r.lock is not None and r.publish is None:
@@ -402,13 +435,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--only", help="just these point ids (space-separated), in this order")
     p.add_argument("--config", default="config.yaml", help="the config holding the study's section")
     p.add_argument("--snakemake", help="the snakemake program (default: beside this Python)")
+    p.add_argument("--ranks", type=int, help="MPI ranks per cell (bizon3d: default the plan's)")
     return p
 
 
 def main(argv=None) -> int:
     a = build_parser().parse_args(argv)
     r = Runner(study=a.study, publish=a.publish, lock=a.lock, land=a.land, stop_at=a.stop_at,
-               only=a.only.split() if a.only is not None else None, config=a.config, snakemake=a.snakemake)
+               only=a.only.split() if a.only is not None else None, config=a.config, snakemake=a.snakemake, ranks=a.ranks)
     try:
         return run(r)
     except PublishError as exc:

@@ -12,6 +12,7 @@ layer3d:
   runtime: 600               # minutes per cell job (scheduler)
   mem_mb: 4000
   segment_periods: 5         # a restart file every 5 periods: a stopped cell resumes from it
+  # study_nprocs: 1          # MPI ranks of each cell of `snakemake bizon3d` here (default: the plan's 2)
   defaults: {nprocs: 2}
   cells:
     - {id: bizon_a_look, omega: 0.7287, a: 5.65, measure: 16}   # 16: the detector needs 2 windows of 8 periods

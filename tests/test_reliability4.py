@@ -298,6 +298,45 @@ def test_publish_commits_a_point_and_a_rerun_runs_and_commits_nothing(study, cap
     assert dirty(study[1], "studies") == []
 
 
+STUB_3D = STUB.replace('(target.parent / "heights.npz")', '(target.parent / "surface.npz")') + '''
+(target.parent / "surface.png").write_bytes(b"\\x89PNG\\r\\n\\x1a\\n" + b"x" * 50 + b"IEND\\xaeB`\\x82")
+(target.parent / "argv.txt").write_text(" ".join(sys.argv[1:]))
+'''
+
+
+def test_publish_of_3d_cells_commits_their_surface_and_picture_with_the_ranks_asked(study):
+    """The 3D study's cells (bizon3d): results/bizon3d/cells/<id>/ -> studies/bizon3d/cells/<id>/,
+    the surface, its picture and the summary; --ranks reaches Snakemake as the plan's ranks."""
+    from analysis import publish
+    from analysis.publish import committed
+
+    root, checkout = study
+    (root / "stub.py").write_text(STUB_3D)
+    argv = ["--study", "bizon3d", "--publish", str(checkout), "--only", "g_s1", "--snakemake",
+            str(root / "snakemake"), "--ranks", "1"]
+    assert publish.main(argv) == 0
+    assert set(committed(checkout, "studies/bizon3d/cells/g_s1")) == {"summary.json", "surface.npz", "surface.png"}
+    called = (root / "results" / "bizon3d" / "cells" / "g_s1" / "argv.txt").read_text()
+    assert "--config layer3d={study_nprocs: 1}" in called and called.endswith("results/bizon3d/cells/g_s1/summary.json")
+    # a truncated picture is not intact: nothing new is committed, the run fails in one line
+    png = root / "results" / "bizon3d" / "cells" / "g_s1" / "surface.png"
+    png.write_bytes(png.read_bytes()[:20])
+    (root / "results" / "bizon3d" / "cells" / "g_s1" / "summary.json").write_text('{"id": "g_s1", "v": 2}')
+    assert publish.main(argv) == 0  # already published: the committed files are intact
+    assert committed(checkout, "studies/bizon3d/cells/g_s1")["surface.png"]
+
+
+@pytest.mark.parametrize("study_name, ranks, why", [("quasi2d_dispersion2", "2", "run on one rank"),
+                                                      ("bizon3d", "0", "from 1 to 4096")])
+def test_publish_refuses_ranks_it_cannot_use(study, capsys, study_name, ranks, why):
+    from analysis import publish
+
+    root, checkout = study
+    assert publish.main(["--study", study_name, "--publish", str(checkout), "--only", "x",
+                         "--ranks", ranks]) == 2
+    assert why in capsys.readouterr().err.splitlines()[-1]
+
+
 def test_publish_on_a_full_disk_fails_in_one_line_and_commits_nothing(study, capsys, monkeypatch):
     import errno
 

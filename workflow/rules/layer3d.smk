@@ -20,9 +20,11 @@ L3D_CFG = config.get("layer3d") or {}
 L3D_NAME = L3D_CFG.get("name", "layer3d")
 L3D_DIR = f"{RESULTS}/{L3D_NAME}"
 L3D_DEFAULTS = L3D_CFG.get("defaults") or {}
-# cell sets: the config's cells, and the study's plan (a fixed table of a dozen cells)
+# cell sets: the config's cells, and the study's plan (a fixed table of a dozen cells); the plan's
+# MPI ranks can be set for this machine (layer3d.study_nprocs: a resource, recorded, not physics)
+L3D_STUDY_NPROCS = L3D_CFG.get("study_nprocs")
 L3D_SETS = {L3D_NAME: ({c["id"]: c for c in (L3D_CFG.get("cells") or [])}, L3D_DEFAULTS),
-            "bizon3d": ({c["id"]: c for c in BIZON3D_PLAN.layer_cells()}, {})}
+            "bizon3d": ({c["id"]: L3D.with_nprocs(c, L3D_STUDY_NPROCS) for c in BIZON3D_PLAN.layer_cells()}, {})}
 if len(L3D_SETS[L3D_NAME][0]) != len(L3D_CFG.get("cells") or []):
     raise WorkflowError("layer3d.cells: each id at most once")
 if L3D_NAME == "bizon3d":

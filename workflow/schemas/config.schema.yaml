@@ -595,6 +595,7 @@ properties:
       runtime: {type: number, exclusiveMinimum: 0, maximum: 100000, description: "minutes per cell job (scheduler)"}
       mem_mb: {type: number, exclusiveMinimum: 0, maximum: 10000000, description: "MB per cell job"}
       segment_periods: {type: integer, minimum: 1, maximum: 100000, description: "periods between restart files"}
+      study_nprocs: {type: integer, minimum: 1, maximum: 100000, description: "MPI ranks of each cell of the 3D study's plan (`snakemake bizon3d`) here, instead of the plan's (a resource, not physics: recorded in the summary)"}
       defaults: {$ref: "#/$defs/layer3d_cell", description: "settings every cell starts from (the benchmark's otherwise)"}
       cells:
         type: array

@@ -363,3 +363,13 @@ def set_entry(sets: dict, set_name: str, cell_id: str) -> dict:
 def entry_nprocs(entry: dict) -> int:
     """MPI ranks of a cell entry (1 unless it says otherwise)."""
     return int(entry.get("nprocs", 1))
+
+
+def with_nprocs(entry: dict, nprocs: int | None) -> dict:
+    """The entry with ``nprocs`` MPI ranks (unchanged when None): ranks are a resource of the
+    machine that runs a cell, not its physics (the summary records them)."""
+    if nprocs is None:
+        return entry
+    if isinstance(nprocs, bool) or not isinstance(nprocs, int) or nprocs < 1:
+        raise SceneError("layer3d.study_nprocs", nprocs, "a whole number of MPI ranks ≥ 1")
+    return {**entry, "nprocs": nprocs}

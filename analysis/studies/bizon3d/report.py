@@ -1,0 +1,159 @@
+r"""The 3D study's generated text (issue 33): the benchmark's cases with this project's patterns,
+from the committed cells alone.
+
+A committed cell is ``studies/bizon3d/cells/<id>/`` with ``summary.json`` and ``surface.npz``
+(published by ``python -m analysis.publish --study bizon3d``).  Each cell's verdict input is
+:func:`analysis.studies.bizon3d.rules.settle` on its stored surface (the rule committed before
+the first cell: blocks of 32 periods, settled after 3 agreeing blocks, measured on the stable
+run); the case verdicts are :func:`~analysis.studies.bizon3d.rules.case_verdict` over the seeds
+that have run.  Nothing is typed: a case without a committed cell says so.
+
+    python -m analysis.studies.bizon3d report            # write the blocks of docs/layer3d/
+    python -m analysis.studies.bizon3d report --check    # exit 1 when a block differs
+
+Pure Python (reads the committed files, bounded; writes only the pages through
+:mod:`analysis.blocks`).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from analysis import blocks
+from analysis.studyfiles import read_json_object
+
+from . import benchmark, plan, rules
+
+CELLS = plan.STUDY_DIR / "cells"
+DOCS = Path(__file__).resolve().parents[3] / "docs" / "layer3d"
+#: largest committed surface read (the publisher's budget is 5 MB per file)
+MAX_SURFACE_BYTES = 8 * 2**20
+#: seeds of a benchmark case in the plan (``<case>_s<seed>``)
+SEEDS = (1, 2)
+
+
+def _case_id(c: benchmark.Case, seed: int) -> str:
+    return f"{c.name.replace('/', '')}_s{seed}"
+
+
+def load_cell(cell_id: str, cells: Path | None = None) -> dict | None:
+    """A committed cell: its summary, its stored surface's shape facts and the settling rule's
+    result on it; None when the cell has not been committed."""
+    from analysis.cells.layer3d.runner import load_surface
+
+    d = Path(CELLS if cells is None else cells) / cell_id
+    if not (d / "summary.json").is_file():
+        return None
+    s = read_json_object(d / "summary.json", f"the 3D cell {cell_id}'s summary")
+    surf = d / "surface.npz"
+    if not surf.is_file():
+        raise ValueError(f"{d}: summary.json without surface.npz (a partial publish)")
+    if surf.stat().st_size > MAX_SURFACE_BYTES:
+        raise ValueError(f"{surf}: {surf.stat().st_size} bytes, more than {MAX_SURFACE_BYTES}")
+    st = load_surface(surf)
+    spp = int(st["samples_per_period"])
+    h = st["h"]
+    settled = rules.settle(h, spp, float(st["Lx"]), float(st["Ly"]))
+    return {"id": cell_id, "summary": s, "settle": settled, "periods": h.shape[0] // spp,
+            "cpu_h": float(s["cost"]["cpu_seconds"]) / 3600.0}
+
+
+def load_all(cells: Path | None = None) -> dict[str, dict]:
+    """Every committed cell of the plan, by id (cells not yet run are absent)."""
+    out = {}
+    for e in plan.layer_cells():
+        c = load_cell(e["id"], cells)
+        if c is not None:
+            out[e["id"]] = c
+    return out
+
+
+def _lam(r: dict | None) -> str:
+    if not r or r.get("lambda") is None:
+        return "—"
+    err = r.get("lambda_err")
+    return f"{r['lambda']:.1f}" if err is None or not math.isfinite(err) else f"{r['lambda']:.1f} ± {err:.1f}"
+
+
+def _seed_text(cell: dict) -> str:
+    st = cell["settle"]
+    m = st["measured"] if st["settled"] else st["last_block"]
+    tag = (f"settled from period {st['settled_from']}" if st["settled"]
+           else f"not settled ({st['stable_blocks']} of {rules.SETTLE_BLOCKS} blocks)")
+    return f"{m['pattern']}, {m['period'] or 'no period'}, λ {_lam(m)} ({tag})"
+
+
+def case_rows(loaded: dict[str, dict]) -> list[dict]:
+    """One row per benchmark case: the paper's pattern, the committed seeds and the verdict."""
+    rows = []
+    for c in benchmark.CASES:
+        seeds = [loaded[i] for i in (_case_id(c, s) for s in SEEDS) if i in loaded]
+        row = {"case": c, "seeds": seeds, "verdict": None}
+        if seeds:
+            row["verdict"] = rules.case_verdict([s["settle"] for s in seeds], c)
+        rows.append(row)
+    return rows
+
+
+def cases_markdown(rows: list[dict]) -> str:
+    lines = ["| case | Γ | f* | Bizon et al.: pattern, λ (d) | seeds run | this project: pattern, period, λ (d) | verdict |",
+             "|---|---:|---:|---|---:|---|---|"]
+    for r in rows:
+        c = r["case"]
+        paper = f"{c.pattern}, {c.period}, {c.wavelength:.3g}"
+        if not r["seeds"]:
+            lines.append(f"| {c.name} | {c.gamma:g} | {c.fstar:.2f} | {paper} | 0 | not run yet | — |")
+            continue
+        v = r["verdict"]
+        if v.get("pooled"):
+            ours = f"{v['pattern']}, {v['period']}, {_lam(v['pooled'])} (seeds pooled)"
+        else:
+            ours = "; ".join(f"s{s['summary'].get('scene', {}).get('seed', '?')}: {_seed_text(s)}" for s in r["seeds"])
+        lines.append(f"| {c.name} | {c.gamma:g} | {c.fstar:.2f} | {paper} | {len(r['seeds'])} | {ours} | "
+                     f"**{v['verdict']}** |")
+    lines.append("")
+    lines.append("λ ± its 1σ error (the detector's, with its degrees of freedom); a case's verdict "
+                 "needs every run seed settled (rules: docs/layer3d/detector.md). Bizon et al.'s λ is "
+                 "read as 100 d / n in their 100 d box.")
+    return "\n".join(lines)
+
+
+def status_line(loaded: dict[str, dict]) -> str:
+    n = len(plan.layer_cells())
+    if not loaded:
+        return f"**Status: 0 of {n} plan cells committed.**"
+    spent = sum(c["cpu_h"] for c in loaded.values())
+    ids = ", ".join(sorted(loaded))
+    return (f"**Status: {len(loaded)} of {n} plan cells committed ({ids}); "
+            f"{spent:.1f} CPU h measured.**")
+
+
+def page_blocks(loaded: dict[str, dict] | None = None) -> dict:
+    loaded = load_all() if loaded is None else loaded
+    rows = case_rows(loaded)
+    out = {}
+    for name, body in (("bizon3d-status", status_line(loaded)), ("bizon3d-cases", cases_markdown(rows))):
+        out[name] = (f"<!-- {name}:begin -->", f"<!-- {name}:end -->", body)
+    return out
+
+
+def main(argv=None) -> int:
+    import argparse
+    import sys
+
+    p = argparse.ArgumentParser(prog="python -m analysis.studies.bizon3d report", allow_abbrev=False,
+                                description="the 3D study's generated blocks, from its committed cells")
+    p.add_argument("--check", action="store_true", help="only compare; exit 1 when a block differs")
+    a = p.parse_args(argv)
+    try:
+        bl = page_blocks()
+        bl["bizon3d-plan"] = ("<!-- bizon3d-plan:begin -->", "<!-- bizon3d-plan:end -->", plan.table_markdown())
+        changed = blocks.update_blocks(sorted(DOCS.glob("*.md")), bl, check=a.check)
+    except (OSError, ValueError) as exc:
+        print(f"python -m analysis.studies.bizon3d report: {exc}", file=sys.stderr)
+        return 2
+    for path in changed:
+        print(f"{path}: {'differs from the committed cells' if a.check else 'updated'}",
+              file=sys.stderr if a.check else sys.stdout)
+    return 1 if (a.check and changed) else 0
