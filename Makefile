@@ -51,6 +51,7 @@ checks: $(STAMP)
 		--readme README.md docs/quasi2d/first_study.md --check
 	@echo "checks 4/4: the second quasi-2D study (README.md)"
 	@$(PY) -m analysis.quasi2d.verdicts2_report --readme README.md --check
+	@echo "checks: the geometry question (docs/layer3d/geometry.md), from its committed cells" && $(PY) -m analysis.studies.bizon3d.geometry docs --check
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n $(CORES) --dist loadfile

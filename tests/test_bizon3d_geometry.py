@@ -181,3 +181,73 @@ def test_the_relation_error_decides_whether_the_widest_gap_reaches_it():
     assert v["verdict"] == G.V_SHORT
     v = G.verdict(_rows([0.80, 0.85, 0.9, 1.0 - 1.5 * rel], err=0.002), LAM_EXP, LAM_EXP_ERR)
     assert v["verdict"] == G.V_REACHES
+
+
+# --------------------------------------------------------------------------- the table, the page
+
+
+def _write(study, s):
+    from analysis.io import write_json_atomic
+
+    write_json_atomic(study / s["id"] / "summary.json", s)
+
+
+def _fixture(study, five=0.98):
+    cells = [_summary(1.1, 1, lam=30.0, err=0.6), _summary(1.1, 2, lam=31.0, err=0.8),
+             _summary(2.0, 1, lam=33.0, err=0.7),
+             _summary(2.0, 2, lam=40.0, err=0.7, marginal=["λ 40.0 (8/0.01/1) vs 33.0 (20/0.05/2): 7.1σ"]),
+             _summary(3.0, 1, verdict="none", lam=None, err=None)]
+    if five is not None:
+        cells.append(_summary(5.0, 1, lam=five * LAM_EXP, err=0.7))
+    for s in cells:
+        _write(study, s)
+
+
+def test_table_from_fixture_summaries(tmp_path):
+    _fixture(tmp_path)
+    c = G.collect(tmp_path)
+    rows = {r["gap"]: r for r in c["rows"]}
+    w = np.array([1 / 0.6 ** 2, 1 / 0.8 ** 2])
+    pooled = float(np.sum(w * [30.0, 31.0]) / w.sum())
+    assert rows[1.1]["lambda"] == pytest.approx(pooled)
+    assert rows[2.0]["n_wave"] == 1 and rows[2.0]["lambda"] == 33.0  # the marginal seed is out
+    assert rows[3.0]["state"] == G.NO_WAVE and rows[3.0]["lambda"] is None
+    md = G.table_markdown(c)
+    line = {ln.split(" | ")[0].strip("| "): ln for ln in md.splitlines()[2:]}
+    assert f"{pooled:.1f} ± " in line["1.1"] and "inverse-variance, 2 of 2" in line["1.1"]
+    assert "marginal (40.0 ± 0.7" in line["2"] and "33.0 ± 0.7" in line["2"]
+    assert "no wave (verdict none)" in line["3"] and "not run" in line["3"]
+    assert f"{33.0 / LAM_EXP:.2f} ± {0.7 / LAM_EXP:.2f}" in line["2"]
+    # 4 gaps, 3 with λ, the widest agreeing with the relation: towards, reaching it
+    assert c["verdict"]["verdict"] == G.V_REACHES
+    assert "**towards, reaching the relation**" in G.answer(c)
+    assert "no f/2 wave at 3 d" in G.answer(c)
+
+
+def test_answer_is_undecided_without_the_widest_gap(tmp_path):
+    _fixture(tmp_path, five=None)
+    c = G.collect(tmp_path)
+    assert c["verdict"]["verdict"] == G.V_UNDECIDED
+    assert "**undecided**" in G.answer(c) and "5 d" in G.answer(c)
+
+
+def _page(tmp_path):
+    page = tmp_path / "geometry.md"
+    page.write_text("".join(f"x\n{G.BEGIN.format(name=n)}\nold\n{G.END.format(name=n)}\n" for n in G.BLOCKS))
+    return page
+
+
+def test_stale_block_is_found_and_a_fresh_one_is_not(tmp_path):
+    study = tmp_path / "cells"
+    _fixture(study)
+    page = _page(tmp_path)
+    assert G.write_docs(page, study, check=True) == [page]  # "old" is stale
+    assert G.write_docs(page, study) == [page]
+    assert G.write_docs(page, study, check=True) == []
+    _write(study, _summary(5.0, 1, lam=0.85 * LAM_EXP, err=0.7))  # a new committed summary
+    assert G.write_docs(page, study, check=True) == [page]
+    assert G.main(["docs", "--check", "--page", str(page), "--studies", str(study)]) == 1
+
+
+def test_the_committed_page_is_not_stale():
+    assert G.write_docs(G.PAGE, G.STUDY_DIR, check=True) == []
