@@ -51,6 +51,8 @@ checks: $(STAMP)
 		--readme README.md docs/quasi2d/first_study.md --check
 	@echo "checks 4/4: the second quasi-2D study (README.md)"
 	@$(PY) -m analysis.quasi2d.verdicts2_report --readme README.md --check
+	@echo "checks: the 3D study (docs/layer3d/patterns.md, docs/layer3d/study.md), from its committed cells"
+	@$(PY) -m analysis.studies.bizon3d report --check
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n $(CORES) --dist loadfile

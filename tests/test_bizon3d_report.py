@@ -22,14 +22,14 @@ XC = (np.arange(NG) + 0.5) * BOX / NG
 X, Y = np.meshgrid(XC, XC)
 
 
-def _commit(cells: Path, cell_id: str, kind: str, n: int, period: str, seed: int) -> None:
+def _commit(cells: Path, cell_id: str, kind: str, n: int, period: str, seed: int, params=None) -> None:
     rng = np.random.default_rng(seed)
     a = pattern(vectors(kind, n, rng), rng, box=BOX, x=X, y=Y)
     h = 3.0 + a[None] * time_factor(period, PERIODS) + rng.normal(0, 0.7, (PERIODS, NG, NG))
     d = cells / cell_id
     d.mkdir(parents=True)
     np.savez_compressed(d / "surface.npz", **runner.quantise(h), samples_per_period=1, Lx=BOX, Ly=BOX)
-    (d / "summary.json").write_text(json.dumps({"id": cell_id, "scene": {"seed": seed},
+    (d / "summary.json").write_text(json.dumps({"id": cell_id, "scene": {"seed": seed}, "params": params or {},
                                                 "cost": {"cpu_seconds": 3600.0}}))
 
 
@@ -81,7 +81,9 @@ def test_the_page_check_fails_when_stale_and_passes_after_writing(study, capsys)
     page = docs / "patterns.md"
     page.write_text("# 3D patterns\n\n<!-- bizon3d-status:begin -->\nold\n<!-- bizon3d-status:end -->\n\n"
                     "<!-- bizon3d-cases:begin -->\n<!-- bizon3d-cases:end -->\n\n"
-                    "<!-- bizon3d-plan:begin -->\n<!-- bizon3d-plan:end -->\n")
+                    "<!-- bizon3d-plan:begin -->\n<!-- bizon3d-plan:end -->\n"
+                    "<!-- bizon3d-dispersion:begin -->\n<!-- bizon3d-dispersion:end -->\n"
+                    "<!-- bizon3d-surfaces:begin -->\n<!-- bizon3d-surfaces:end -->\n")
     assert report.main(["--check"]) == 1
     assert "differs from the committed cells" in capsys.readouterr().err
     assert "old" in page.read_text()
@@ -93,3 +95,20 @@ def test_the_page_check_fails_when_stale_and_passes_after_writing(study, capsys)
 
 def test_the_committed_pages_match_the_committed_cells():
     assert report.main(["--check"]) == 0
+
+
+def test_a_dispersion_cell_is_judged_against_the_experimental_relation_and_drawn(study):
+    from analysis.studies.bizon3d import rules
+
+    cells, docs = study
+    lam_exp = rules.experimental_lambda(1.0)  # 11.4 d at f* = 1: 9 wavelengths in 100 d is 11.1 d
+    _commit(cells, "disp_f1_L70_s1", "stripes", 9, "f/2", 9, params={"f_star": 1.0, "Gamma": 3.0})
+    pts = report.dispersion_points(report.load_all(cells))
+    assert len(pts) == 1 and pts[0]["counts"] and pts[0]["verdict"] == "agrees"
+    assert 10.0 < pts[0]["lambda"] < 12.0  # |m| ≈ 9 on the box's lattice at a random orientation
+    assert abs(pts[0]["ratio"] - pts[0]["lambda"] / lam_exp) < 1e-12
+    md = report.dispersion_markdown(pts)
+    assert "1 of the plan's 4 dispersion cells committed" in md and "too few points: 1 resolved" in md
+    out = report.draw(report.load_all(cells), docs / "figures")
+    assert [p.name for p in out] == ["pattern_diagram.png", "dispersion.png"]  # no surface.png committed
+    assert all(p.read_bytes().startswith(b"\x89PNG") for p in out)

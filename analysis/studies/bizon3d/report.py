@@ -129,12 +129,101 @@ def status_line(loaded: dict[str, dict]) -> str:
             f"{spent:.1f} CPU h measured.**")
 
 
+def _shown(cell: dict) -> dict:
+    st = cell["settle"]
+    return st["measured"] if st["settled"] else st["last_block"]
+
+
+def cell_points(loaded: dict[str, dict]) -> list[dict]:
+    """Every committed cell as a point of the pattern diagram: f*, Γ and what it shows."""
+    out = []
+    for cid, cell in loaded.items():
+        p = cell["summary"].get("params") or {}
+        m = _shown(cell)
+        out.append({"id": cid, "fstar": p.get("f_star"), "gamma": p.get("Gamma"), "pattern": m["pattern"],
+                    "period": m["period"], "settled": cell["settle"]["settled"]})
+    return out
+
+
+def dispersion_points(loaded: dict[str, dict]) -> list[dict]:
+    """The plan's dispersion cells (Γ = 3, boxes for λ to 5 %) that have been committed, judged by
+    :func:`~analysis.studies.bizon3d.rules.dispersion_point`."""
+    out = []
+    for e in plan.layer_cells():
+        if not e["id"].startswith("disp_") or e["id"] not in loaded:
+            continue
+        cell = loaded[e["id"]]
+        fstar = float(cell["summary"]["params"]["f_star"])
+        pt = rules.dispersion_point(fstar, cell["settle"])
+        pt.update(id=e["id"], box=e.get("Lx", benchmark.BOX))
+        out.append(pt)
+    return out
+
+
+def dispersion_markdown(points: list[dict]) -> str:
+    n_plan = sum(1 for e in plan.layer_cells() if e["id"].startswith("disp_"))
+    lines = ["| cell | f* | box (d) | λ(exp) (d) | λ (d) | λ / λ(exp) | verdict |",
+             "|---|---:|---:|---:|---:|---:|---|"]
+    for p in points:
+        ratio = (f"{p['ratio']:.3f} ± {p['ratio_err']:.3f}" if p.get("counts") else "—")
+        lines.append(f"| {p['id']} | {p['fstar']:.2f} | {p['box']:g} | {p['lambda_exp']:.2f} | {_lam(p)} | "
+                     f"{ratio} | {p['verdict']} |")
+    v = rules.dispersion_verdict(points)
+    lines = lines if points else []
+    lines.append("")
+    if "ratio" in v:
+        tail = f": pooled λ / λ(exp) = {v['ratio']:.3f} ± {v['ratio_err']:.3f}"
+    else:
+        tail = ""
+    lines.append(f"{len(points)} of the plan's {n_plan} dispersion cells committed. Verdict: "
+                 f"**{v['verdict']}**{tail}.")
+    return "\n".join(lines)
+
+
+def surfaces_markdown(loaded: dict[str, dict]) -> str:
+    """A picture per committed cell (copied next to the page by the write mode), beside the
+    paper's description of its case."""
+    if not loaded:
+        return "No cell committed yet."
+    out = []
+    by_id = {_case_id(c, s): c for c in benchmark.CASES for s in SEEDS}
+    for cid in sorted(loaded):
+        c = by_id.get(cid)
+        m = _shown(loaded[cid])
+        paper = (f"Bizon et al., case {c.name}: {c.pattern}, {c.period}, λ = {c.wavelength:.3g} d"
+                 if c else "a dispersion cell (no panel of Bizon et al.)")
+        out.append(f"```{{figure}} figures/{cid}_surface.png\n:width: 90%\n\n{cid}: {m['pattern']}, "
+                   f"{m['period'] or 'no period'}, λ {_lam(m)} d. {paper}.\n```")
+    return "\n\n".join(out)
+
+
 def page_blocks(loaded: dict[str, dict] | None = None) -> dict:
     loaded = load_all() if loaded is None else loaded
     rows = case_rows(loaded)
     out = {}
-    for name, body in (("bizon3d-status", status_line(loaded)), ("bizon3d-cases", cases_markdown(rows))):
+    for name, body in (("bizon3d-status", status_line(loaded)), ("bizon3d-cases", cases_markdown(rows)),
+                       ("bizon3d-dispersion", dispersion_markdown(dispersion_points(loaded))),
+                       ("bizon3d-surfaces", surfaces_markdown(loaded))):
         out[name] = (f"<!-- {name}:begin -->", f"<!-- {name}:end -->", body)
+    return out
+
+
+def draw(loaded: dict[str, dict], figures: Path) -> list[Path]:
+    """The page's figures (write mode only): the pattern diagram, the dispersion, each cell's
+    surface picture copied next to the page."""
+    from analysis.io import write_bytes_atomic
+    from analysis.plots import bizon3d as figs
+
+    figures = Path(figures)
+    cases = [c.as_dict() | {"name": c.name} for c in benchmark.CASES]
+    out = [figures / "pattern_diagram.png", figures / "dispersion.png"]
+    figs.pattern_diagram(cases, cell_points(loaded), out[0])
+    figs.dispersion(dispersion_points(loaded), benchmark.H, out[1])
+    for cid in loaded:
+        src = CELLS / cid / "surface.png"
+        if src.is_file():
+            write_bytes_atomic(figures / f"{cid}_surface.png", src.read_bytes())
+            out.append(figures / f"{cid}_surface.png")
     return out
 
 
@@ -147,9 +236,12 @@ def main(argv=None) -> int:
     p.add_argument("--check", action="store_true", help="only compare; exit 1 when a block differs")
     a = p.parse_args(argv)
     try:
-        bl = page_blocks()
+        loaded = load_all()
+        bl = page_blocks(loaded)
         bl["bizon3d-plan"] = ("<!-- bizon3d-plan:begin -->", "<!-- bizon3d-plan:end -->", plan.table_markdown())
         changed = blocks.update_blocks(sorted(DOCS.glob("*.md")), bl, check=a.check)
+        if not a.check:
+            draw(loaded, DOCS / "figures")
     except (OSError, ValueError) as exc:
         print(f"python -m analysis.studies.bizon3d report: {exc}", file=sys.stderr)
         return 2
