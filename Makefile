@@ -53,6 +53,7 @@ checks: $(STAMP)
 	@$(PY) -m analysis.quasi2d.verdicts2_report --readme README.md --check
 	@echo "checks: the 3D study (docs/layer3d/patterns.md, docs/layer3d/study.md), from its committed cells"
 	@$(PY) -m analysis.studies.bizon3d report --check
+	@echo "checks: the geometry question (docs/layer3d/geometry.md), from its committed cells" && $(PY) -m analysis.studies.bizon3d.geometry docs --check
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n $(CORES) --dist loadfile
