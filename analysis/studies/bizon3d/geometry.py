@@ -351,8 +351,9 @@ def verdict(rows: list[dict], lam_exp: float, lam_exp_err: float, gaps=GAPS) -> 
     lost = [r["gap"] for r in rows if r.get("state") == NO_WAVE]
     out["no_wave_gaps"] = lost
     if len(pts) < MIN_GAPS or pts[0]["gap"] != min(gaps) or pts[-1]["gap"] != max(gaps):
-        out["reason"] = (f"{len(pts)} gaps with a pooled λ (need {MIN_GAPS}, with the narrowest "
-                         f"{min(gaps):g} d and the widest {max(gaps):g} d among them)")
+        out["reason"] = (f"{len(pts)} of {len(gaps)} gaps have a pooled λ; the verdict needs "
+                         f"{MIN_GAPS}, the narrowest {min(gaps):g} d and the widest {max(gaps):g} d "
+                         "among them")
         return out
     try:  # descriptive only
         t = trend([r["gap"] for r in pts], [r["ratio"] for r in pts],
@@ -554,7 +555,7 @@ def answer(c: dict) -> str:
     """The one-sentence answer of this first test, from the verdict."""
     v, rows = c["verdict"], c["rows"]
     have = [r for r in rows if r["ratio"] is not None]
-    vals = "; ".join(f"{r['gap']:g} d: {r['ratio']:.2f} ± {r['ratio_err']:.2f}" for r in have)
+    vals = "; ".join(f"{r['ratio']:.2f} ± {r['ratio_err']:.2f} at {r['gap']:g} d" for r in have)
     lost = ", ".join(f"{g:g} d" for g in v["no_wave_gaps"])
     head = (f"At ω = 1, Γ = 3, W = 380 d and a held depth (H = 10 d, λ_exp = "
             f"{c['lam_exp']:.1f} ± {c['lam_exp_err']:.1f} d), λ/λ_exp is {vals or 'not measured'}")
@@ -562,8 +563,8 @@ def answer(c: dict) -> str:
         head += f" (no f/2 wave at {lost})"
     if v["verdict"] == V_UNDECIDED:
         missing = [f"{r['gap']:g} d" for r in rows if r["ratio"] is None]
-        return (f"{head}: the first test is **undecided** so far, because the gaps "
-                f"{', '.join(missing)} have no pooled λ yet ({v['reason']}).")
+        return (f"{head}; no λ at {', '.join(missing)}: the first test is **undecided** "
+                f"({v['reason']}).")
     e = v["ends"]
     return (f"{head}: from {min(GAPS):g} d to {max(GAPS):g} d it changes by {e['diff']:+.2f} ± "
             f"{e['err']:.2f} ({e['sigmas']:.1f}σ), so λ moves **{v['verdict']}**.")
@@ -616,7 +617,7 @@ def figure(c: dict, path: str | Path = FIGURE) -> None:
     ax.axhline(c["lam_exp"], color="0.4", lw=1)
     for r in c["readings"]:
         if r.get("lambda") is not None and r["state"] in (WAVE, MARGINAL):
-            ax.errorbar(r["gap"] + 0.04 * (r["seed"] - 1.5), r["lambda"], yerr=r["err"], fmt="o",
+            ax.errorbar(r["gap"] + 0.08 * (r["seed"] - 1.5) - 0.1, r["lambda"], yerr=r["err"], fmt="o",
                         mfc="white" if r["state"] == MARGINAL else "tab:blue", color="tab:blue",
                         ms=5, capsize=2)
     pooled = [r for r in c["rows"] if r["lambda"] is not None]
@@ -627,7 +628,11 @@ def figure(c: dict, path: str | Path = FIGURE) -> None:
     ax.errorbar([], [], fmt="o", color="tab:blue", label="one seed (open: marginal)")
     ax.set_xlabel("gap between the front and back walls (d)")
     ax.set_ylabel("λ (d)")
-    ax.set_xticks(list(GAPS))
+    ax.set_xticks(list(GAPS), [f"{g:g}" for g in GAPS])
+    ax.set_xlim(0.7, max(GAPS) + 0.4)
+    lo = min([c["lam_exp"]] + [r["lambda"] - r["err"] for r in c["readings"]
+                               if r.get("lambda") is not None and r.get("err") is not None])
+    ax.set_ylim(0.9 * lo, 1.08 * (c["lam_exp"] + c["lam_exp_err"]))
     ax.set_title("quasi-2D cell, ω = 1, Γ = 3, W = 380 d, depth held", fontsize=10)
     ax.legend(fontsize=8, loc="lower right")
     save_figure(path, fig)
