@@ -17,7 +17,7 @@ from analysis.studies.bizon3d import report
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from patterns2d_fixture import pattern, time_factor, vectors  # noqa: E402
 
-BOX, NG, PERIODS = 100.0, 50, 128
+BOX, NG, PERIODS = 100.0, 50, 96  # 96 periods: the 3 blocks the settling rule needs
 XC = (np.arange(NG) + 0.5) * BOX / NG
 X, Y = np.meshgrid(XC, XC)
 
@@ -39,6 +39,8 @@ def study(tmp_path, monkeypatch):
     docs.mkdir()
     monkeypatch.setattr(report, "CELLS", cells)
     monkeypatch.setattr(report, "DOCS", docs)
+    monkeypatch.setattr(report, "README", docs / "README.md")
+    (docs / "README.md").write_text("<!-- bizon3d-findings:begin -->\n<!-- bizon3d-findings:end -->\n")
     return cells, docs
 
 
@@ -59,6 +61,8 @@ def test_cases_from_committed_cells(study):
     assert "| c/d | 4 | 0.38 | alternating hexagons, f/2, 25 | 0 | not run yet | — |" in md
     assert "(seeds pooled)" in md.split("| b |")[1].split("\n")[0]
     assert "4 of 13 plan cells committed (a_s1, b_s1, b_s2, g_s1); 4.0 CPU h" in report.status_line(report.load_all(cells))
+    f = report.findings_markdown(report.load_all(cells))
+    assert "case b (stripes, f/2): reproduced" in f and "case c/d" not in f and "no point yet" in f
 
 
 def test_seeds_with_different_patterns_differ(study):

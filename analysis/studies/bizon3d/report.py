@@ -8,7 +8,7 @@ the first cell: blocks of 32 periods, settled after 3 agreeing blocks, measured 
 run); the case verdicts are :func:`~analysis.studies.bizon3d.rules.case_verdict` over the seeds
 that have run.  Nothing is typed: a case without a committed cell says so.
 
-    python -m analysis.studies.bizon3d report            # write the blocks of docs/layer3d/
+    python -m analysis.studies.bizon3d report            # write the blocks of docs/layer3d/ and README.md
     python -m analysis.studies.bizon3d report --check    # exit 1 when a block differs
 
 Pure Python (reads the committed files, bounded; writes only the pages through
@@ -27,6 +27,7 @@ from . import benchmark, plan, rules
 
 CELLS = plan.STUDY_DIR / "cells"
 DOCS = Path(__file__).resolve().parents[3] / "docs" / "layer3d"
+README = Path(__file__).resolve().parents[3] / "README.md"
 #: largest committed surface read (the publisher's budget is 5 MB per file)
 MAX_SURFACE_BYTES = 8 * 2**20
 #: seeds of a benchmark case in the plan (``<case>_s<seed>``)
@@ -197,13 +198,29 @@ def surfaces_markdown(loaded: dict[str, dict]) -> str:
     return "\n\n".join(out)
 
 
+def findings_markdown(loaded: dict[str, dict]) -> str:
+    """The README's lines on the 3D study (generated like the page)."""
+    n = len(plan.layer_cells())
+    rows = [r for r in case_rows(loaded) if r["seeds"]]
+    cases = "; ".join(f"case {r['case'].name} ({r['case'].pattern}, {r['case'].period}): "
+                      f"{r['verdict']['verdict']}" for r in rows) or "no benchmark case has run yet"
+    pts = dispersion_points(loaded)
+    disp = "; ".join(f"f* = {p['fstar']:.2f}: λ = {_lam(p)} d against {p['lambda_exp']:.1f} d "
+                     f"({p['verdict']})" for p in pts) or "no point yet"
+    return (f"- The 3D layer against Bizon et al. 1998 ([page](docs/layer3d/patterns.md)): {len(loaded)} of "
+            f"{n} planned cells committed, judged by rules fixed before the first cell. Benchmark: {cases}.\n"
+            f"- The 3D dispersion at Γ = 3 (boxes for λ to 5 %): {disp}; "
+            f"{rules.dispersion_verdict(pts)['verdict']}.")
+
+
 def page_blocks(loaded: dict[str, dict] | None = None) -> dict:
     loaded = load_all() if loaded is None else loaded
     rows = case_rows(loaded)
     out = {}
     for name, body in (("bizon3d-status", status_line(loaded)), ("bizon3d-cases", cases_markdown(rows)),
                        ("bizon3d-dispersion", dispersion_markdown(dispersion_points(loaded))),
-                       ("bizon3d-surfaces", surfaces_markdown(loaded))):
+                       ("bizon3d-surfaces", surfaces_markdown(loaded)),
+                       ("bizon3d-findings", findings_markdown(loaded))):
         out[name] = (f"<!-- {name}:begin -->", f"<!-- {name}:end -->", body)
     return out
 
@@ -239,7 +256,7 @@ def main(argv=None) -> int:
         loaded = load_all()
         bl = page_blocks(loaded)
         bl["bizon3d-plan"] = ("<!-- bizon3d-plan:begin -->", "<!-- bizon3d-plan:end -->", plan.table_markdown())
-        changed = blocks.update_blocks(sorted(DOCS.glob("*.md")), bl, check=a.check)
+        changed = blocks.update_blocks(sorted(DOCS.glob("*.md")) + [README], bl, check=a.check)
         if not a.check:
             draw(loaded, DOCS / "figures")
     except (OSError, ValueError) as exc:
