@@ -28,6 +28,7 @@ include: "workflow/rules/quasi2d_dispersion.smk"  # quasi-2D dispersion (not in 
 include: "workflow/rules/quasi2d_dispersion2.smk"  # its second study, issue 24 (not in the default target)
 include: "workflow/rules/layer3d.smk"  # the 3D vibrated layer (not in the default target)
 include: "workflow/rules/paper_readings.smk"  # why our beta differs from the paper's: the readings study (not in the default target)
+include: "workflow/rules/readings_phase.smk"  # the phase-resolved beta and the two-part column, issue 35 (not in the default target)
 
 
 rule all:

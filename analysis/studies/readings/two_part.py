@@ -179,7 +179,7 @@ def decide_point(rows, max_miss: float = MAX_MISS, min_yes: int = MIN_YES,
     n = len(ok)
     out = dict(n=n, n_yes=0, n_x=None, x_star=math.nan, direction="", n_N=None, n_e=None, verdict=NONE,
                wall_diff=0, wall_pairs=0, wall_matters=False, rms_x=math.nan, rms_N=math.nan,
-               collapses=False, yes=[])
+               collapses=False, yes=[], degenerate=False)
     if n == 0:
         return out
     f = ok["two_part"].astype(bool).to_numpy()
@@ -190,6 +190,8 @@ def decide_point(rows, max_miss: float = MAX_MISS, min_yes: int = MIN_YES,
     nN = threshold_rule(ok["N"], f)[0]
     ne = threshold_rule(ok["e"], f)[0]
     out.update(n_x=nx, x_star=xs, direction=dr, n_N=nN, n_e=ne)
+    # reported, not part of the verdict: a cut outside the data predicts one answer for every run
+    out["degenerate"] = bool(xs < float(ok["x"].min()) or xs > float(ok["x"].max()))
     wd, wp = wall_matters(ok)
     out.update(wall_diff=wd, wall_pairs=wp, wall_matters=bool(wp and wd > max_miss * wp))
     frac = ok["solid_fraction"].astype(float).to_numpy()
