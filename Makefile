@@ -29,7 +29,8 @@ quick: $(STAMP)
 
 run: $(STAMP)
 	@echo "make run: 1. the default campaign (config.yaml: 7548 reference scenes, 2 LAMMPS cross-checks, figures),"
-	@echo "          2. its report, 3. the paper-readings study (config/paper_readings.yaml: 2506 scenes, the longest step),"
+	@echo "          2. its report, 3. the paper-readings study (config/paper_readings.yaml: 2506 scenes, the longest step)"
+	@echo "          and its phase-resolved β (readings_phase: 1432 + 150 runs, about 1-2 CPU minutes),"
 	@echo "          4. the checks of every generated block of the README and the docs against these results."
 	@echo "          Times: docs/getting_started.md (measured by tools/timings.py)."
 	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES)
@@ -43,16 +44,19 @@ run: $(STAMP)
 # The generated blocks of the README and the docs against the results (each check exits 1 on a
 # difference, and so does make); the write mode of each command refreshes them.
 checks: $(STAMP)
-	@echo "checks 1/5: the campaign's blocks (README.md, docs/paper/findings.md)"
+	@echo "checks 1/4: the campaign's blocks (README.md, docs/paper/findings.md)"
 	@$(PY) -m analysis.report readme --check
-	@echo "checks 2/5: the paper-readings page (docs/paper/readings.md)"
+	@echo "checks 2/4: the paper-readings page (docs/paper/readings.md)"
 	@$(PY) -m analysis.readings_doc --check
-	@echo "checks 3/5: the first quasi-2D study (README.md, docs/quasi2d/first_study.md), from its committed cells"
+	@echo "checks 3/4: the first quasi-2D study (README.md, docs/quasi2d/first_study.md), from its committed cells"
 	@$(PY) -m analysis.quasi2d dispersion-report --out results/quasi2d_dispersion_check \
 		--readme README.md docs/quasi2d/first_study.md --check
-	@echo "checks 4/5: the second quasi-2D study (README.md)"
+	@echo "checks 4/4: the second quasi-2D study (README.md)"
 	@$(PY) -m analysis.quasi2d.verdicts2_report --readme README.md --check
-	@echo "checks 5/5: the phase-resolved block of the readings page (docs/paper/readings.md, issue 35)"
+	@echo "checks: the 3D study (docs/layer3d/patterns.md, docs/layer3d/study.md), from its committed cells"
+	@$(PY) -m analysis.studies.bizon3d report --check
+	@echo "checks: the geometry question (docs/layer3d/geometry.md), from its committed cells" && $(PY) -m analysis.studies.bizon3d.geometry docs --check
+	@echo "checks: the phase-resolved block of the readings page (docs/paper/readings.md, issue 35)"
 	@$(PY) -m analysis.studies.readings.phase_report --check
 
 test: $(STAMP)
