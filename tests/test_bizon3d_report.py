@@ -113,6 +113,7 @@ def test_a_dispersion_cell_is_judged_against_the_experimental_relation_and_drawn
     assert abs(pts[0]["ratio"] - pts[0]["lambda"] / lam_exp) < 1e-12
     md = report.dispersion_markdown(pts)
     assert "1 of the plan's 4 dispersion cells committed" in md and "too few points: 1 resolved" in md
+    assert "| disp_f1_L70_s1 | 1.00 | 70 | from 0 of 96 | stripes, f/2 |" in md
     out = report.draw(report.load_all(cells), docs / "figures")
     assert [p.name for p in out] == ["pattern_diagram.png", "dispersion.png"]  # no surface.png committed
     assert all(p.read_bytes().startswith(b"\x89PNG") for p in out)

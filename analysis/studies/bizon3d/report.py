@@ -156,19 +156,22 @@ def dispersion_points(loaded: dict[str, dict]) -> list[dict]:
         cell = loaded[e["id"]]
         fstar = float(cell["summary"]["params"]["f_star"])
         pt = rules.dispersion_point(fstar, cell["settle"])
-        pt.update(id=e["id"], box=e.get("Lx", benchmark.BOX))
+        pt.update(id=e["id"], box=e.get("Lx", benchmark.BOX), settled_from=cell["settle"]["settled_from"],
+                  periods=cell["periods"])
         out.append(pt)
     return out
 
 
 def dispersion_markdown(points: list[dict]) -> str:
     n_plan = sum(1 for e in plan.layer_cells() if e["id"].startswith("disp_"))
-    lines = ["| cell | f* | box (d) | λ(exp) (d) | λ (d) | λ / λ(exp) | verdict |",
-             "|---|---:|---:|---:|---:|---:|---|"]
+    lines = ["| cell | f* | box (d) | settled (periods) | pattern | λ(exp) (d) | λ (d) | λ / λ(exp) | verdict |",
+             "|---|---:|---:|---|---|---:|---:|---:|---|"]
     for p in points:
         ratio = (f"{p['ratio']:.3f} ± {p['ratio_err']:.3f}" if p.get("counts") else "—")
-        lines.append(f"| {p['id']} | {p['fstar']:.2f} | {p['box']:g} | {p['lambda_exp']:.2f} | {_lam(p)} | "
-                     f"{ratio} | {p['verdict']} |")
+        settled = ("no" if p.get("settled_from") is None else f"from {p['settled_from']} of {p['periods']}")
+        shown = f"{p['pattern']}, {p['period']}" if p.get("pattern") else "—"
+        lines.append(f"| {p['id']} | {p['fstar']:.2f} | {p['box']:g} | {settled} | {shown} | {p['lambda_exp']:.2f} | "
+                     f"{_lam(p)} | {ratio} | {p['verdict']} |")
     v = rules.dispersion_verdict(points)
     lines = lines if points else []
     lines.append("")
