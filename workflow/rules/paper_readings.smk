@@ -11,6 +11,7 @@
 #                          statements.csv, block.md (the generated block of docs/paper/readings.md)
 #   paper_readings         the target (does no work itself)
 # The page is refreshed (or checked, --check) from the tables by `python -m analysis.readings_doc`.
+from analysis.studies.readings import combos as PC
 from analysis.studies.readings import plan as PR
 
 PR_CFG = config.get("paper_readings")
@@ -84,3 +85,81 @@ rule paper_readings:
     input:
         f"{PR_DIR}/scores.csv",
         f"{PR_DIR}/block.md",
+
+
+# The readings in combination (issue 35): `snakemake paper_combos` (make combos).  Every combination of
+# analysis/studies/readings/combos.py (physics x phase x z x fit range), its runs in batches (one run per physics
+# reading and cell; its analysis readings read that run in the process that ran it), then the score of
+# analysis/studies/readings/rules.py, unchanged.  Under results/<paper_readings.name>/<combos.name>/:
+#   paper_combos_batch   batch i: rows (one per combination a run feeds), position profiles
+#   paper_combos_table   rows.csv, profiles.csv, scores.csv, statements.csv, block.md
+#   paper_combos         the target (does no work itself)
+try:
+    PC_CS = PC.settings(PR_CFG, config["base"]) if PR_CFG and PR_CFG.get("combos") else None
+except SceneError as _exc:
+    raise WorkflowError(str(_exc)) from None
+pc_batches = study_plan(lambda: PC.plan(PC_CS) if PC_CS else [])
+PC_DIR = f"{PR_DIR}/{PC_CS.name if PC_CS else 'combos'}"
+
+
+wildcard_constraints:
+    pc_batch=r"[0-9]{3}",
+
+
+localrules:
+    paper_combos,
+
+
+rule paper_combos_batch:
+    output:
+        rows=f"{PC_DIR}/batches/{{pc_batch}}.csv",
+        profiles=f"{PC_DIR}/batches/{{pc_batch}}_profiles.csv",
+    log:
+        f"{PC_DIR}/logs/batch_{{pc_batch}}.log",
+    benchmark:
+        f"{PC_DIR}/logs/batch_{{pc_batch}}.benchmark.tsv"
+    params:
+        tasks=lambda w: PR.batch_of(pc_batches(), w.pc_batch),
+        study=PR_CFG,
+        base=config["base"],
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=30,
+    conda:
+        "../envs/analysis.yaml"
+    script:
+        "../scripts/paper_combos_batch.py"
+
+
+rule paper_combos_table:
+    input:
+        rows=numbered_inputs(f"{PC_DIR}/batches", pc_batches, ""),
+        profiles=numbered_inputs(f"{PC_DIR}/batches", pc_batches, "_profiles"),
+    output:
+        rows=f"{PC_DIR}/rows.csv",
+        profiles=f"{PC_DIR}/profiles.csv",
+        scores=f"{PC_DIR}/scores.csv",
+        statements=f"{PC_DIR}/statements.csv",
+        block=f"{PC_DIR}/block.md",
+    log:
+        f"{PC_DIR}/logs/table.log",
+    benchmark:
+        f"{PC_DIR}/logs/table.benchmark.tsv"
+    params:
+        study=PR_CFG,
+        base=config["base"],
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=60,
+    conda:
+        "../envs/analysis.yaml"
+    script:
+        "../scripts/paper_combos_table.py"
+
+
+rule paper_combos:
+    input:
+        f"{PC_DIR}/scores.csv",
+        f"{PC_DIR}/block.md",
