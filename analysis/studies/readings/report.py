@@ -1,9 +1,13 @@
-"""The generated block of docs/paper/readings.md ("Why our β differs from the paper's", issue 25).
+"""The generated blocks of docs/paper/readings.md ("Why our β differs from the paper's", issues 25, 35).
 
-    python -m analysis.readings_doc [--results results/paper_readings] [--doc docs/paper/readings.md] [--check]
+    python -m analysis.readings_doc [--results results/paper_readings] [--doc docs/paper/readings.md]
+                                    [--readme README.md] [--check]
 
-writes (or, with --check, only compares: exit 1 when the page differs) the block between the page's
-``readings`` markers (analysis.report.splice) from the tables of `snakemake paper_readings`.
+writes (or, with --check, only compares: exit 1 when a page differs) the block between the page's
+``readings`` markers (analysis.blocks.splice) from the tables of `snakemake paper_readings`, and,
+when the config has a ``paper_readings.combos`` section, the page's ``readings-combos`` block and
+the README's ``readings-combos-headline`` line from those of `snakemake paper_combos`
+(:mod:`analysis.studies.readings.combos_report`).  A missing results table is an error (exit 2).
 """
 from __future__ import annotations
 
@@ -59,7 +63,7 @@ def _phase_lines(curves, rows, st) -> list[str]:
         out.append(f"- {name} ({F.scene_name(N, omega=w, a=a)}): β over all phases {allb} / d; β(φ) ranges "
                    f"{_num(np.nanmin(c['beta']))} … {_num(c['beta'].iloc[k])} / d over the period, largest at "
                    f"φ = {_num(c['phase'].iloc[k])}; the plate–layer impact is at φ = {_num(imp)}, where "
-                   f"β = {_num(at['beta'])} / d (λ_paper = {_num(paper_lambda(w * a))} d there)")
+                   f"β = {_num(at['beta'])} / d (λ(paper) = {_num(paper_lambda(w * a))} d there)")
     return out
 
 
@@ -73,12 +77,12 @@ def block(rows, scores, curves, st) -> str:
     sc = scores.set_index("reading")
     d = sc.loc["default"]
     b = sc.loc[best]
-    lines = [f"Closest reading: **{best}** ({READINGS[best].label}): {int(b['score'])} of {N_STATEMENTS} statements "
-             f"agree (today's default: {int(d['score'])}); median λ / λ_paper over the map cells with β > 2σ "
+    lines = [f"Closest reading: **`{best}`** ({READINGS[best].label}): {int(b['score'])} of {N_STATEMENTS} statements "
+             f"agree (today's default: {int(d['score'])}); median λ / λ(paper) over the map cells with β > 2σ "
              f"{_num(b['median_ratio'])} (default {_num(d['median_ratio'])}).", ""]
     pts = list(st.points)[:2]
     head = ["reading", "Fig. 3 (of 7)", "T & 2T (N = 10, 12, 14)", "λ at maxima", "slope", "critical aω", "score",
-            "median λ / λ_paper", "β_lower / β_upper"] + [f"β; λ at {p[0]}" for p in pts]
+            "median λ / λ(paper)", "β(lower half) / β(upper half)"] + [f"β; λ at {p[0]}" for p in pts]
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in scores["reading"]:
         s = sc.loc[r]
@@ -92,7 +96,7 @@ def block(rows, scores, curves, st) -> str:
         cells += [_point(rows, r, N, w, a) for _, N, w, a in pts]
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", f"✓ agrees, ✗ differs, ? inconclusive (the rules of comparison.html); the paper: slope 17.378, "
-              "critical aω ≈ 1.75, λ / λ_paper = 1.  β in units 1/d, λ in d; β ± its published 1σ error.", ""]
+              "critical aω ≈ 1.75, λ / λ(paper) = 1.  β in units 1/d, λ in d; β ± its published 1σ error.", ""]
     lines += _phase_lines(curves, rows, st)
     h = float(d["half_ratio"])
     if math.isfinite(h):
@@ -104,54 +108,90 @@ def block(rows, scores, curves, st) -> str:
     return "\n".join(lines)
 
 
+class EmptyResults(Exception):
+    """A results folder whose rows or scores are empty."""
+
+
+def _load(root, names, what):
+    """The tables ``names`` of a results folder (ValueError naming the first missing one and the target)."""
+    from analysis.map_tables import read_table
+
+    need = [root / f for f in names]
+    missing = [str(p) for p in need if not p.is_file()]
+    if missing:
+        raise FileNotFoundError(f"no {missing[0]}: run {what} first")
+    tabs = [read_table(p) for p in need]
+    if tabs[0].empty or tabs[1].empty:
+        raise EmptyResults(f"{root}: no rows or no scores were loaded")
+    return tabs
+
+
+def pages(args, cfg_st) -> tuple[dict, dict]:
+    """({page: text now}, {page: text with every generated block of the readings}): the first block
+    (the one-change study) and, when the config has a ``combos`` subsection, the second block of the
+    page and the README's line (the combinations, analysis.studies.readings.combos_report)."""
+    from analysis.blocks import splice
+    from analysis.io import read_bytes_bounded
+    from analysis.studies.readings import combos as C
+    from analysis.studies.readings import combos_report as CR
+
+    st, root, doc, text, cfg = cfg_st
+    rows, scores, curves = _load(root, ("rows.csv", "scores.csv", "curves.csv"), "`snakemake paper_readings`")
+    old, new = {doc: text}, {doc: splice(text, BLOCK, block(rows, scores, curves, st))}
+    if not cfg.get("combos"):
+        return old, new
+    cs = C.settings(cfg, st.base)
+    crows, cscores = _load(root / cs.name, ("rows.csv", "scores.csv"), "`snakemake paper_combos` (`make combos`)")
+    new[doc] = splice(new[doc], CR.BLOCK, CR.block(crows, cscores, cs))
+    readme = Path(args.readme)
+    if not readme.is_file():
+        raise ValueError(f"--readme: {readme} is not a file")
+    old[readme] = read_bytes_bounded(readme, 16 * 2**20).decode("utf-8")
+    new[readme] = splice(old[readme], CR.README_BLOCK, CR.readme_line(cscores, cs))
+    return old, new
+
+
 def main(argv=None) -> int:
     from analysis.campaign import read_config_file, resolve_data
     from analysis.io import write_text_atomic
-    from analysis.map_tables import read_table
     from analysis.studies.readings.plan import settings
-    from analysis.blocks import splice
 
     ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m analysis.readings_doc", description=__doc__.splitlines()[0])
     ap.add_argument("--results", default=None, help="the study's results folder (default: results/<paper_readings.name>)")
     ap.add_argument("--doc", default="docs/paper/readings.md", help="the page (default: %(default)s)")
+    ap.add_argument("--readme", default="README.md", help="the page with the combinations' line (default: %(default)s)")
     ap.add_argument("--config", default="config.yaml", help="the config (default: %(default)s)")
-    ap.add_argument("--check", action="store_true", help="only check; exit 1 when the page differs")
+    ap.add_argument("--check", action="store_true", help="only check; exit 1 when a page differs")
     args = ap.parse_args(argv)
     try:  # everything checked before any work, in one line naming the key or the file
-        st, root, doc, text = _arguments(args, read_config_file, resolve_data, settings)
-        need = [root / f for f in ("rows.csv", "scores.csv", "curves.csv")]
-        missing = [str(p) for p in need if not p.is_file()]
-        if missing:
-            print(f"analysis.readings_doc: no {missing[0]}: run `snakemake paper_readings` first", file=sys.stderr)
-            return 2
-        rows, scores, curves = (read_table(p) for p in need)
-        if rows.empty or scores.empty:
-            print(f"analysis.readings_doc: {root}: no rows or no scores were loaded; nothing to "
-                  f"{'check the block against' if args.check else 'write'}", file=sys.stderr)
-            return 1 if args.check else 2
-        new = splice(text, BLOCK, block(rows, scores, curves, st))
+        old, new = pages(args, _arguments(args, read_config_file, resolve_data, settings))
+    except EmptyResults as exc:
+        print(f"analysis.readings_doc: {exc}; nothing to {'check the block against' if args.check else 'write'}",
+              file=sys.stderr)
+        return 1 if args.check else 2
     except (ValueError, OSError, KeyError) as exc:  # SceneError and YamlError are ValueErrors
         why = f"{exc.filename}: {exc.strerror}" if isinstance(exc, OSError) and exc.strerror else exc
         print(f"analysis.readings_doc: {' '.join(str(why).split())}", file=sys.stderr)
         return 2
+    stale = [p for p in new if new[p] != old[p]]
     if args.check:
-        if new != text:
-            print(f"{doc}: its generated block differs from {root}; refresh it with `python -m analysis.readings_doc`")
-            return 1
-        print(f"{doc}: generated block agrees with {root}")
-        return 0
+        for p in stale:
+            print(f"{p}: its generated block differs from the results; refresh it with `python -m analysis.readings_doc`")
+        if not stale:
+            print(f"{', '.join(str(p) for p in new)}: generated blocks agree with the results")
+        return 1 if stale else 0
     try:
-        if new != text:
-            write_text_atomic(doc, new)
+        for p in stale:
+            write_text_atomic(p, new[p])
     except OSError as exc:
-        print(f"analysis.readings_doc: {doc}: {exc.strerror or exc}", file=sys.stderr)
+        print(f"analysis.readings_doc: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
         return 2
-    print(f"{doc}: generated block {'updated' if new != text else 'unchanged'} from {root}")
+    print(f"generated blocks {'updated: ' + ', '.join(map(str, stale)) if stale else 'unchanged'}")
     return 0
 
 
 def _arguments(args, read_config_file, resolve_data, settings):
-    """(settings, results folder, page, its text) from the command line; ValueError naming the
+    """(settings, results folder, page, its text, the paper_readings section) from the command line; ValueError naming the
     option or the key otherwise."""
     from analysis.io import read_bytes_bounded
 
@@ -171,7 +211,7 @@ def _arguments(args, read_config_file, resolve_data, settings):
     root = Path(args.results or f"results/{cfg['paper_readings']['name']}")
     if args.results and not root.is_dir():
         raise ValueError(f"--results: {root} is not a folder")
-    return st, root, doc, text
+    return st, root, doc, text, cfg["paper_readings"]
 
 
 if __name__ == "__main__":
