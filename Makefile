@@ -12,7 +12,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 CORES  ?= 2
 
-.PHONY: quick run checks test test-slow docs bench lint dryrun clean-results mutants
+.PHONY: quick run checks combos test test-slow docs bench lint dryrun clean-results mutants
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -39,12 +39,20 @@ run: $(STAMP)
 	@echo "results/default/comparison.html  (our results against the paper's claims)"
 	@$(MAKE) --no-print-directory checks
 
+# The paper's readings in combination (issue 35; not in `make run`: its runs take several CPU minutes, see
+# docs/paper/readings.md): the runs, then the page's second block against them.  `make checks` checks that
+# block against the committed tables in studies/paper_combos/ instead, which the write mode of
+# `python -m analysis.readings_doc --combos results/paper_readings/combos` refreshes.
+combos: $(STAMP)
+	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES) paper_combos
+	$(PY) -m analysis.readings_doc --combos results/paper_readings/combos --check
+
 # The generated blocks of the README and the docs against the results (each check exits 1 on a
 # difference, and so does make); the write mode of each command refreshes them.
 checks: $(STAMP)
 	@echo "checks 1/4: the campaign's blocks (README.md, docs/paper/findings.md)"
 	@$(PY) -m analysis.report readme --check
-	@echo "checks 2/4: the paper-readings page (docs/paper/readings.md)"
+	@echo "checks 2/4: the paper-readings page (docs/paper/readings.md; its combinations from studies/paper_combos/)"
 	@$(PY) -m analysis.readings_doc --check
 	@echo "checks 3/4: the first quasi-2D study (README.md, docs/quasi2d/first_study.md), from its committed cells"
 	@$(PY) -m analysis.quasi2d dispersion-report --out results/quasi2d_dispersion_check \

@@ -38,7 +38,6 @@ paper_readings:
       - {e: 0.95, e_wall: 0.8}
       - {e: 0.95, e_wall: 0.7}
       - {e: 0.85, model: tc}
-      - {e: 0.8, model: tc}
       - {e: 0.85, model: stepped}
       - {e: 0.8, model: stepped}
     phase: [all, fixed, impact, max]

@@ -305,7 +305,7 @@ def test_the_block_names_every_reading_and_the_check_finds_a_stale_page(tmp_path
     scores, _ = RS.score_table(good_rows, good_prof, ["default"])
     curves = pd.DataFrame(columns=list(RD.CURVE_KEYS))
     text = DOC.block(good_rows, scores, curves, ST)
-    assert "Closest reading: **default**" in text and "| `default` |" in text and "**10**" in text
+    assert "Closest reading: **`default`**" in text and "| `default` |" in text and "**10**" in text
     res = tmp_path / "results"
     res.mkdir()
     good_rows.to_csv(res / "rows.csv", index=False)
@@ -319,6 +319,7 @@ def test_the_block_names_every_reading_and_the_check_finds_a_stale_page(tmp_path
     c = yaml.safe_load(open("config.yaml", encoding="utf-8"))
     c["paper_readings"] = yaml.safe_load(open("config/paper_readings.yaml", encoding="utf-8"))["paper_readings"]
     c["paper_readings"]["points"] = [{"name": "P", "N": 10, "omega": 0.925, "a": 2.5}]
+    c["paper_readings"].pop("combos", None)  # the one-change block alone (the combinations: test_readings_combos.py)
     conf.write_text(yaml.safe_dump(c), encoding="utf-8")
     args = ["--results", str(res), "--doc", str(doc), "--config", str(conf)]
     assert DOC.main(args + ["--check"]) == 1

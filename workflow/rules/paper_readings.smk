@@ -92,7 +92,9 @@ rule paper_readings:
 # reading and cell; its analysis readings read that run in the process that ran it), then the score of
 # analysis/studies/readings/rules.py, unchanged.  Under results/<paper_readings.name>/<combos.name>/:
 #   paper_combos_batch   batch i: rows (one per combination a run feeds), position profiles
-#   paper_combos_table   rows.csv, profiles.csv, scores.csv, statements.csv, block.md
+#   paper_combos_score   the score of one physics reading's combinations: scores/<physics>.csv (one job each)
+#   paper_combos_table   rows.csv, profiles.csv, scores.csv, statements.csv, runs.csv, block.md (scores.csv and
+#                        runs.csv are what the page's block is made of; their committed copies: studies/paper_combos/)
 #   paper_combos         the target (does no work itself)
 try:
     PC_CS = PC.settings(PR_CFG, config["base"]) if PR_CFG and PR_CFG.get("combos") else None
@@ -104,6 +106,7 @@ PC_DIR = f"{PR_DIR}/{PC_CS.name if PC_CS else 'combos'}"
 
 wildcard_constraints:
     pc_batch=r"[0-9]{3}",
+    pc_physics=r"[A-Za-z0-9_.]+",
 
 
 localrules:
@@ -132,15 +135,42 @@ rule paper_combos_batch:
         "../scripts/paper_combos_batch.py"
 
 
+rule paper_combos_score:
+    input:
+        rows=numbered_inputs(f"{PC_DIR}/batches", pc_batches, ""),
+        profiles=numbered_inputs(f"{PC_DIR}/batches", pc_batches, "_profiles"),
+    output:
+        scores=f"{PC_DIR}/scores/{{pc_physics}}.csv",
+        statements=f"{PC_DIR}/scores/{{pc_physics}}_statements.csv",
+    log:
+        f"{PC_DIR}/logs/score_{{pc_physics}}.log",
+    benchmark:
+        f"{PC_DIR}/logs/score_{{pc_physics}}.benchmark.tsv"
+    params:
+        study=PR_CFG,
+        base=config["base"],
+    threads: 1
+    resources:
+        mem_mb=3000,
+        runtime=60,
+    conda:
+        "../envs/analysis.yaml"
+    script:
+        "../scripts/paper_combos_score.py"
+
+
 rule paper_combos_table:
     input:
         rows=numbered_inputs(f"{PC_DIR}/batches", pc_batches, ""),
         profiles=numbered_inputs(f"{PC_DIR}/batches", pc_batches, "_profiles"),
+        scores=[f"{PC_DIR}/scores/{p.name}.csv" for p in (PC_CS.physics if PC_CS else ())],
+        statements=[f"{PC_DIR}/scores/{p.name}_statements.csv" for p in (PC_CS.physics if PC_CS else ())],
     output:
         rows=f"{PC_DIR}/rows.csv",
         profiles=f"{PC_DIR}/profiles.csv",
         scores=f"{PC_DIR}/scores.csv",
         statements=f"{PC_DIR}/statements.csv",
+        runs=f"{PC_DIR}/runs.csv",
         block=f"{PC_DIR}/block.md",
     log:
         f"{PC_DIR}/logs/table.log",

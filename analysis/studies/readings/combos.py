@@ -9,11 +9,12 @@ choice                 values
 =====================  ======================================================================
 physics (runs)         e = e′ ∈ {0.95, 0.9, 0.85, 0.8} on today's solver (exact event-driven,
                        rigid-cluster regularization); e = 0.95 with a plate more dissipative
-                       than the beads, e′ ∈ {0.8, 0.7}; and the collapse model as a reading at
-                       e = e′ = 0.85 and 0.8, where today's cluster regularization turns many
-                       columns into rigid blocks: the TC model with the config's t_c
-                       (``base.reference.tc``, 10⁻⁴) and the paper's stepped scheme
-                       (dt = 10⁻³, a collision only for an approaching overlapping pair)
+                       than the beads, e′ ∈ {0.8, 0.7}; and the collapse model as a reading
+                       where today's cluster regularization turns many columns into rigid
+                       blocks: the TC model with the config's t_c (``base.reference.tc``,
+                       10⁻⁴) at e = e′ = 0.85, and the paper's stepped scheme (dt = 10⁻³, a
+                       collision only for an approaching overlapping pair) at e = e′ = 0.85
+                       and 0.8
 phase (analysis)       Δ over ``all`` samples; at a ``fixed`` plate phase; at the ``impact``
                        (the phase where the mean gap between bead 1 and the plate is smallest);
                        at the phase where β(φ) is largest (``max``, β(φ) under the same z and
@@ -31,8 +32,11 @@ The one-change study found the paper's regimes at e = e′ ≤ 0.85 and a rigid 
 values 0.8 and 0.7 for e′ alone ask whether the plate's dissipation by itself gives those regimes
 while the beads keep the paper's stated e = 0.95.
 
-Every combination of one physics reading and one value of each analysis choice is run: 10
-physics readings × 4 × 2 × 3 = 240 combinations.  The analysis readings never make runs of their
+Every combination of one physics reading and one value of each analysis choice is run: 9
+physics readings × 4 × 2 × 3 = 216 combinations.  (The plan as first committed also had TC at
+e = e′ = 0.8; it was dropped after that commit and before any result was seen, for cost: its runs
+near the event budget take ~5 CPU s each, and at the machine's load of ~13 on 2 cores the study
+would not have finished in time.)  The analysis readings never make runs of their
 own: each run of a physics reading is analysed once per analysis reading in the process that ran
 it (:func:`plan` gives each run the list of combinations it feeds).
 
@@ -76,7 +80,7 @@ FITS = ("paper", "top", "lower")
 #: the physics readings of the committed plan: (e, e′, collapse model)
 PHYSICS = ((0.95, 0.95, "cluster"), (0.9, 0.9, "cluster"), (0.85, 0.85, "cluster"), (0.8, 0.8, "cluster"),
            (0.95, 0.8, "cluster"), (0.95, 0.7, "cluster"),
-           (0.85, 0.85, "tc"), (0.8, 0.8, "tc"), (0.85, 0.85, "stepped"), (0.8, 0.8, "stepped"))
+           (0.85, 0.85, "tc"), (0.85, 0.85, "stepped"), (0.8, 0.8, "stepped"))
 
 
 @dataclass(frozen=True)
@@ -382,3 +386,12 @@ def reproduces(score_row) -> bool:
     """Whether a combination reproduces the paper's size of λ and its regimes together: λ at the
     maxima agrees, and T and 2T appear in each of the three maps (fixed before the runs)."""
     return score_row["lambda_scale"] == "agrees" and all(score_row[s] == "agrees" for s in REGIME_STATEMENTS)
+
+
+def of_physics(rows, profiles, cs: Combos, physics: str):
+    """(rows, profiles, combination names) of one physics reading (SceneError for an unknown one)."""
+    names = [combo_name(p, a) for p in cs.physics if p.name == physics for a in cs.analyses]
+    if not names:
+        raise SceneError("paper_combos physics", physics, "one of " + ", ".join(p.name for p in cs.physics))
+    r = rows[rows["physics"] == physics]
+    return r, profiles[profiles["scene_id"].isin(set(r["scene_id"]))], names

@@ -1,6 +1,7 @@
 """The generated second block of docs/paper/readings.md (the readings in combination, issue 35) and
 the README's line on the 15×: the combinations' table, their scores and median λ / λ(paper), and
-the diagnosis paragraph, all from the tables of `snakemake paper_combos`.
+the diagnosis paragraph, all from two tables of `snakemake paper_combos` (scores.csv, runs.csv), which
+are committed in studies/paper_combos/ so that `make checks` checks the block without the runs.
 
 Written (or checked) by ``python -m analysis.readings_doc`` beside the first block
 (:mod:`analysis.studies.readings.report`).  Pure: strings from DataFrames.
@@ -178,14 +179,27 @@ def diagnosis(scores, cs) -> str:
     return " ".join(parts)
 
 
-def cpu_seconds(rows) -> float:
-    """CPU seconds of the runs themselves (one per run, from the rows)."""
-    r = rows.drop_duplicates("scene_id")
-    return float(r["cpu_seconds"].astype(float).fillna(0.0).sum()) if "cpu_seconds" in r else math.nan
+RUN_KEYS = ("scene_id", "physics", "model", "grid", "N", "e", "e_wall", "omega", "a", "status", "error",
+            "cpu_seconds", "wall_seconds", "n_rows")
 
 
-def block(rows, scores, cs) -> str:
-    """The Markdown of the second generated block."""
+def runs_table(rows):
+    """One row per run (its first row), with the number of rows (combinations) it fed: the small
+    table the block needs, committed in studies/paper_combos/ beside scores.csv."""
+    import pandas as pd
+
+    n = rows.groupby("scene_id").size().rename("n_rows")
+    r = rows.drop_duplicates("scene_id").set_index("scene_id").join(n).reset_index()
+    return pd.DataFrame({k: r[k] if k in r else None for k in RUN_KEYS})
+
+
+def cpu_seconds(runs) -> float:
+    """CPU seconds of the runs themselves (the simulations)."""
+    return float(runs["cpu_seconds"].astype(float).fillna(0.0).sum()) if "cpu_seconds" in runs else math.nan
+
+
+def block(runs, scores, cs) -> str:
+    """The Markdown of the second generated block, from the runs (:func:`runs_table`) and the scores."""
     best = closest(scores)
     sc = scores.set_index("reading")
     b = sc.loc[best]
@@ -200,14 +214,14 @@ def block(rows, scores, cs) -> str:
     lines += matrix(scores, cs)
     lines += ["", "The ten closest combinations (the score, then the tie-break):", ""]
     lines += top_table(scores)
-    n_runs, n_fail = rows["scene_id"].nunique(), rows[rows["status"] != "ok"]["scene_id"].nunique()
+    n_runs, n_fail = len(runs), int((runs["status"] != "ok").sum())
     lines += ["", "✓ agrees, ✗ differs, ? inconclusive (the rules of comparison.html); the paper: slope 17.378, "
               "critical aω ≈ 1.75, λ / λ(paper) = 1.  β ± its published 1σ error.", "",
-              f"- {len(rows)} rows ({len(scores)} combinations) from {n_runs} runs ({len(cs.physics)} physics readings × "
+              f"- {int(runs['n_rows'].sum())} rows ({len(scores)} combinations) from {n_runs} runs ({len(cs.physics)} physics readings × "
               f"{n_runs // max(len(cs.physics), 1)} cells: {len(cs.st.omegas)} × {len(cs.st.amps)} per map, N = "
               f"{', '.join(str(n) for n in cs.st.Ns)}, and the Fig. 3 points); {n_fail} runs failed; the runs took "
-              f"{_num(cpu_seconds(rows))} CPU s (the simulations; analysis and scoring not included)."]
-    fails = rows[rows["status"] != "ok"].drop_duplicates("scene_id")
+              f"{_num(cpu_seconds(runs))} CPU s (the simulations; analysis and scoring not included)."]
+    fails = runs[runs["status"] != "ok"]
     if len(fails):
         by = fails.groupby("physics").size()
         lines += ["- failed runs by physics reading: " + ", ".join(f"{k} {v}" for k, v in by.items())

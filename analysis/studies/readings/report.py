@@ -6,8 +6,11 @@
 writes (or, with --check, only compares: exit 1 when a page differs) the block between the page's
 ``readings`` markers (analysis.blocks.splice) from the tables of `snakemake paper_readings`, and,
 when the config has a ``paper_readings.combos`` section, the page's ``readings-combos`` block and
-the README's ``readings-combos-headline`` line from those of `snakemake paper_combos`
-(:mod:`analysis.studies.readings.combos_report`).  A missing results table is an error (exit 2).
+the README's ``readings-combos-headline`` line from the combinations' runs.csv and scores.csv
+(:mod:`analysis.studies.readings.combos_report`): by default their committed copies in
+studies/paper_combos/, so `make checks` needs no run of them; ``--combos
+results/paper_readings/combos`` reads those of `make combos` (and, writing, refreshes the committed
+copies; checking, fails when they differ).  A missing results table is an error (exit 2).
 """
 from __future__ import annotations
 
@@ -141,14 +144,24 @@ def pages(args, cfg_st) -> tuple[dict, dict]:
     if not cfg.get("combos"):
         return old, new
     cs = C.settings(cfg, st.base)
-    crows, cscores = _load(root / cs.name, ("rows.csv", "scores.csv"), "`snakemake paper_combos` (`make combos`)")
-    new[doc] = splice(new[doc], CR.BLOCK, CR.block(crows, cscores, cs))
+    croot = Path(args.combos)
+    runs, cscores = _load(croot, ("runs.csv", "scores.csv"), "`make combos`")
+    new[doc] = splice(new[doc], CR.BLOCK, CR.block(runs, cscores, cs))
+    if croot.resolve() != Path(COMMITTED).resolve():  # fresh results: their committed copies go with the page
+        for name, tab in (("runs.csv", runs), ("scores.csv", cscores)):
+            p = Path(COMMITTED) / name
+            old[p] = read_bytes_bounded(p, 64 * 2**20).decode("utf-8") if p.is_file() else None
+            new[p] = tab.to_csv(index=False)
     readme = Path(args.readme)
     if not readme.is_file():
         raise ValueError(f"--readme: {readme} is not a file")
     old[readme] = read_bytes_bounded(readme, 16 * 2**20).decode("utf-8")
     new[readme] = splice(old[readme], CR.README_BLOCK, CR.readme_line(cscores, cs))
     return old, new
+
+
+#: the committed copies of the combinations' two tables (what `make checks` checks the block against)
+COMMITTED = "studies/paper_combos"
 
 
 def main(argv=None) -> int:
@@ -160,6 +173,9 @@ def main(argv=None) -> int:
     ap.add_argument("--results", default=None, help="the study's results folder (default: results/<paper_readings.name>)")
     ap.add_argument("--doc", default="docs/paper/readings.md", help="the page (default: %(default)s)")
     ap.add_argument("--readme", default="README.md", help="the page with the combinations' line (default: %(default)s)")
+    ap.add_argument("--combos", default=COMMITTED, help="the combinations' runs.csv and scores.csv (default: their "
+                    "committed copies, %(default)s; results/paper_readings/combos after `make combos`: the "
+                    "write mode then refreshes the committed copies too)")
     ap.add_argument("--config", default="config.yaml", help="the config (default: %(default)s)")
     ap.add_argument("--check", action="store_true", help="only check; exit 1 when a page differs")
     args = ap.parse_args(argv)
@@ -182,6 +198,7 @@ def main(argv=None) -> int:
         return 1 if stale else 0
     try:
         for p in stale:
+            Path(p).parent.mkdir(parents=True, exist_ok=True)
             write_text_atomic(p, new[p])
     except OSError as exc:
         print(f"analysis.readings_doc: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
