@@ -319,10 +319,9 @@ def test_the_block_names_every_reading_and_the_check_finds_a_stale_page(tmp_path
     c = yaml.safe_load(open("config.yaml", encoding="utf-8"))
     c["paper_readings"] = yaml.safe_load(open("config/paper_readings.yaml", encoding="utf-8"))["paper_readings"]
     c["paper_readings"]["points"] = [{"name": "P", "N": 10, "omega": 0.925, "a": 2.5}]
-    c["paper_readings"].pop("combos", None)  # the one-change block alone (the combinations: test_readings_combos.py)
     conf.write_text(yaml.safe_dump(c), encoding="utf-8")
-    args = ["--results", str(res), "--doc", str(doc), "--config", str(conf)]
-    assert DOC.main(args + ["--check"]) == 1
+    args = ["--results", str(res), "--doc", str(doc), "--config", str(conf), "--no-combos"]  # the combinations:
+    assert DOC.main(args + ["--check"]) == 1  # tests/test_readings_combos.py
     assert DOC.main(args) == 0
     assert DOC.main(args + ["--check"]) == 0
     assert "old" not in doc.read_text(encoding="utf-8")

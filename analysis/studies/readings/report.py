@@ -141,7 +141,7 @@ def pages(args, cfg_st) -> tuple[dict, dict]:
     st, root, doc, text, cfg = cfg_st
     rows, scores, curves = _load(root, ("rows.csv", "scores.csv", "curves.csv"), "`snakemake paper_readings`")
     old, new = {doc: text}, {doc: splice(text, BLOCK, block(rows, scores, curves, st))}
-    if not cfg.get("combos"):
+    if not cfg.get("combos") or args.no_combos:
         return old, new
     cs = C.settings(cfg, st.base)
     croot = Path(args.combos)
@@ -176,6 +176,7 @@ def main(argv=None) -> int:
     ap.add_argument("--combos", default=COMMITTED, help="the combinations' runs.csv and scores.csv (default: their "
                     "committed copies, %(default)s; results/paper_readings/combos after `make combos`: the "
                     "write mode then refreshes the committed copies too)")
+    ap.add_argument("--no-combos", action="store_true", help="the first block alone (not the combinations')")
     ap.add_argument("--config", default="config.yaml", help="the config (default: %(default)s)")
     ap.add_argument("--check", action="store_true", help="only check; exit 1 when a page differs")
     args = ap.parse_args(argv)
