@@ -189,6 +189,8 @@ def _score_row(name, score=5, ratio=10.0, lam="differs", regular=("agrees",) * 3
              slope_err=math.nan, aomega_c_value=math.nan, aomega_c_err=math.nan)
     r.update({f"regular_N{N}": v for N, v in zip((10, 12, 14), regular)})
     r.update({f"fig3{lab}": "agrees" for lab in ("(a)", "(b)", "(b')", "(c)", "(d)", "(e)", "(e')")})
+    phys, an = C.split_name(name)
+    r.update(physics=phys, **dict(zip(("phase_reading", "z", "fit"), an.split("/"))))
     return r
 
 
@@ -213,7 +215,8 @@ def test_the_diagnosis_says_none_or_names_the_combination():
     yes.loc[1, ["regular_N12", "regular_N14"]] = "agrees"
     text = CR.diagnosis(yes, two)
     assert text.startswith("**Diagnosis.** 1 of 2 combinations reproduce") and f"`{b}`" in text
-    assert "1.5" in text
+    assert "1.5" in text and "1 of them are at the paper's stated e = e′ = 0.95" in text
+    assert "0 read Δ over all phases" in text  # max/index/lower is not the paper's stated analysis
 
 
 # --------------------------------------------------------------------------- the page's second block

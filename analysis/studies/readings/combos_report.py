@@ -130,6 +130,32 @@ def facts(scores) -> dict:
         best=closest(s), best_score=int(ranked(s).loc[0, "score"]))
 
 
+def _line_words(s) -> str:
+    """The verdicts on the slope and the critical aω of one combination, in words."""
+    if not np.isfinite(float(s["slope"])):
+        return "no line (too few maxima of β above 2σ), so the slope 17.378 and the critical aω ≈ 1.75 are not tested"
+    return (f"slope {_pm(s['slope'], s['slope_err'])} ({s['lambda_line']}), critical aω "
+            f"{_pm(s['aomega_c_value'], s['aomega_c_err'])} ({s['aomega_c']}; the paper: 17.378 and 1.75)")
+
+
+def _repro_words(scores, f) -> str:
+    """What the reproducing combinations have in common, and what the paper says it did, in numbers."""
+    rep = scores[scores["reading"].isin(f["repro"])]
+    phys = sorted({C.split_name(n)[0] for n in rep["reading"]})
+    by = {k: sorted(set(rep[k])) for k in ("phase_reading", "z", "fit")}
+    stated = rep[[C.split_name(n)[0] == "e0.95" for n in rep["reading"]]]
+    as_paper = rep[(rep["phase_reading"] == "all") & (rep["z"] == "height") & (rep["fit"] == "paper")]
+    line = rep[rep["lambda_line"] != "inconclusive"]
+    return (f"They are of the physics readings {', '.join(f'`{p}`' for p in phys)}; Δ at "
+            f"{', '.join(PHASE_WORDS[p] for p in by['phase_reading'])}; z = {', '.join(Z_WORDS[z] for z in by['z'])}; "
+            f"beads {', '.join(FIT_WORDS[x] for x in by['fit'])}. {len(stated)} of them are at the paper's stated "
+            f"e = e′ = 0.95 (the best combination there scores {f['paper_best_score']} of {N_STATEMENTS}), and "
+            f"{len(as_paper)} read Δ over all phases against the mean height over beads 3..N−2, as the paper describes "
+            f"its fit. The verdicts on the line through the maxima are inconclusive under {len(rep) - len(line)} of "
+            f"them; its slope agrees under {int((rep['lambda_line'] == 'agrees').sum())}, its critical aω under "
+            f"{int((rep['aomega_c'] == 'agrees').sum())}.")
+
+
 def diagnosis(scores, cs) -> str:
     """The one-paragraph diagnosis (the rule of combos.reproduces, fixed before the runs)."""
     f = facts(scores)
@@ -142,10 +168,7 @@ def diagnosis(scores, cs) -> str:
                 f"of {N_STATEMENTS} statements agree, λ at the maxima is {_num(best['maxima_ratio'])} × the paper's line "
                 f"(median), the median λ / λ(paper) over its map cells with β > 2σ is {_num(best['median_ratio'])}, "
                 f"and Fig. 3 agrees at {sum(best[k] == 'agrees' for k, _ in STATEMENTS if k.startswith('fig3'))} of 7. "
-                f"Its line through the maxima: slope {MARK[best['lambda_line']]} {_pm(best['slope'], best['slope_err'])}, "
-                f"critical aω {MARK[best['aomega_c']]} {_pm(best['aomega_c_value'], best['aomega_c_err'])} (the paper: "
-                f"17.378 and 1.75). The physics readings among them: "
-                f"{', '.join(sorted({C.split_name(n)[0] for n in f['repro']}))}.")
+                f"Its line through the maxima: {_line_words(best)}. {_repro_words(scores, f)}")
     r1, n1 = f["regimes_best"]
     r2, n2 = f["regimes_best_max"]
     parts = [f"**Diagnosis.** None of the {f['n']} combinations reproduces the paper's size of λ and its regimes "
@@ -167,12 +190,11 @@ def diagnosis(scores, cs) -> str:
     parts.append(f"The paper's slope 17.378 agrees under {f['slope_agrees']} combinations (differs under "
                  f"{f['slope_differs']}, inconclusive under the rest) and its critical aω ≈ 1.75 under "
                  f"{f['aomega_agrees']} (differs under {f['aomega_differs']}).")
-    parts.append("So the paper's λ at the regimes it shows cannot come from a 1D column as the paper describes it "
-                 "under any of these readings: the readings that give its regimes (more dissipation) give a λ far "
-                 "above its line, and the readings that shrink λ to its size do not give its regimes."
-                 if f["n_regimes"] and f["n_lambda"] else
-                 "So the paper's λ at the regimes it shows cannot come from a 1D column as the paper describes it under "
-                 "any of these readings.")
+    parts.append("So the paper's size of λ together with the regimes it shows cannot come from a 1D column as the "
+                 "paper describes it, under any of these readings: the readings that give its regimes do not give its "
+                 "λ, and those that give its λ do not give its regimes." if f["n_regimes"] and f["n_lambda"] else
+                 "So the paper's size of λ together with the regimes it shows cannot come from a 1D column as the "
+                 "paper describes it, under any of these readings.")
     best = sc.loc[f["best"]]
     parts.append(f"The closest combination by the score is `{f['best']}` ({describe(f['best'], cs)}): "
                  f"{int(best['score'])} of {N_STATEMENTS}, median λ / λ(paper) {_num(best['median_ratio'])}.")
@@ -191,6 +213,16 @@ def runs_table(rows):
     n = rows.groupby("scene_id").size().rename("n_rows")
     r = rows.drop_duplicates("scene_id").set_index("scene_id").join(n).reset_index()
     return pd.DataFrame({k: r[k] if k in r else None for k in RUN_KEYS})
+
+
+def failure_kind(message) -> str:
+    """The kind of a failed run's error, in a few words (the solver's messages)."""
+    m = str(message)
+    if "passed through each other" in m:
+        return "beads passed through each other at dt = 10⁻³"
+    if "event budget" in m:
+        return "event budget exhausted"
+    return m.split(":")[-1].strip()[:60] or "failed"
 
 
 def cpu_seconds(runs) -> float:
@@ -223,9 +255,9 @@ def block(runs, scores, cs) -> str:
               f"{_num(cpu_seconds(runs))} CPU s (the simulations; analysis and scoring not included)."]
     fails = runs[runs["status"] != "ok"]
     if len(fails):
-        by = fails.groupby("physics").size()
-        lines += ["- failed runs by physics reading: " + ", ".join(f"{k} {v}" for k, v in by.items())
-                  + " (the event budget: a column the model cannot keep within it)."]
+        lines += ["- failed runs (no row of theirs is scored): " + "; ".join(
+            f"`{k}` {len(g)} ({', '.join(f'{n}× {why}' for why, n in g['error'].map(failure_kind).value_counts().items())})"
+            for k, g in fails.groupby("physics", sort=False)) + "."]
     return "\n".join(lines)
 
 
@@ -236,8 +268,16 @@ def readme_line(scores, cs) -> str:
     b = sc.loc[f["best"]]
     r1, n1 = f["regimes_best"]
     if f["repro"]:
-        head = (f"Of {f['n']} combinations of the paper's readings, {len(f['repro'])} reproduce its size of λ and its "
-                f"regimes together")
+        rep = scores[scores["reading"].isin(f["repro"])]
+        phys = sorted({C.split_name(n)[0] for n in rep["reading"]})
+        n_line = int((rep["lambda_line"] == "agrees").sum())
+        return (f"- Why about 15×: of {f['n']} combinations of the paper's readings (restitution, plate restitution, "
+                f"collapse model × the phase, z and beads of the fit), {len(f['repro'])} give both its size of λ at the "
+                f"maxima of β and its regimes (T and 2T in all three maps), all of them at {' or '.join(f'`{p}`' for p in phys)}; "
+                f"the closest, `{f['best']}`, scores {int(b['score'])} of {N_STATEMENTS} with median λ / λ(paper) "
+                f"{_num(b['median_ratio'])}; the slope of the paper's line agrees under {n_line} of them, and its test is "
+                f"inconclusive under {int((rep['lambda_line'] == 'inconclusive').sum())} "
+                f"([the readings](docs/paper/readings.md)).")
     else:
         head = (f"Why about 15×: none of {f['n']} combinations of the paper's readings (restitution, plate restitution, "
                 f"collapse model × phase, z and fit range of the fit) reproduces the paper's size of λ and its regimes "
