@@ -308,8 +308,8 @@ def _crosscheck_section(cross) -> str:
                      f"{g('reference_regime')} / {g('lammps_regime')}", F.num(g("lammps_kn")),
                      f"{F.num(g('reference_wall_seconds'), 2, 's')} / {F.num(g('lammps_wall_seconds'), 2, 's')}"])
     return ("<h3 id='crosscheck'>LAMMPS (soft spheres) against the reference solver (hard spheres)</h3>"
-            "<p>z = (β_LAMMPS − β_ref) / combined error; χ² compares the whole σᵢ profiles bead by bead "
-            "(Σᵢ (σ_LAMMPS,i − σ_ref,i)² / combined error², N degrees of freedom). Soft spheres are not hard "
+            "<p>z = (β(LAMMPS) − β(reference)) / combined error; χ² compares the whole σᵢ profiles bead by bead "
+            "(Σᵢ (σᵢ(LAMMPS) − σᵢ(reference))² / combined error², N degrees of freedom). Soft spheres are not hard "
             "spheres: a finite kn and the detachment effect of enduring contacts are physics, not noise.</p>"
             + _table(["Scene", "β reference", "β LAMMPS", "z", "profile χ² / beads", "top bead σ, reference",
                       "top bead σ, LAMMPS", "regime reference / LAMMPS", "LAMMPS kn", "wall time reference / LAMMPS"],

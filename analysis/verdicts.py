@@ -92,7 +92,7 @@ def fig3_claims(ok, atlas) -> list[dict]:
             if len(at) and at["two_part"].notna().any():
                 tp = bool(at["two_part"].dropna().iloc[0])
                 parts.append(f"solid-like lower part under a dilated top: {'yes' if tp else 'no'} "
-                             f"(n_s = {int(at['n_solid'].dropna().iloc[0])} beads)")
+                             f"(a solid-like run of {int(at['n_solid'].dropna().iloc[0])} beads)")
                 if tp != solid:
                     verdict = "differs"
         rows.append(claim(cid, what, f"regime {' or '.join(expect)}" + ("; solid-like lower part" if solid else ""),
@@ -384,7 +384,7 @@ def lambda_scale_claims(cells) -> list[dict]:
     return [claim("lambda_scale", f"The size of λ = 2πd/β is set by the paper's line {LINE}",
                   "λ of order 10 d for aω of 2 to 3",
                   f"over {int(pos.sum())} map cells with β > 2σ and a positive paper line: median "
-                  f"λ / λ_paper = {F.num(med)} (quartiles {F.num(q1)}, {F.num(q3)}); "
+                  f"ratio of λ to the paper's line {F.num(med)} (quartiles {F.num(q1)}, {F.num(q3)}); "
                   f"median β = {F.num(float(np.median(sig['beta'])))} / d",
                   "agrees" if 0.5 <= med <= 2 else "differs",
                   "the median ratio of our λ to the paper's line at the same aω lies within [0.5, 2]",
@@ -500,7 +500,7 @@ def crosscheck_claims(cross) -> list[dict]:
                               f"β = {F.pm(r['reference_beta'], r['reference_beta_err'])} / d (reference), "
                               f"{F.pm(r['lammps_beta'], r['lammps_beta_err'])} / d (LAMMPS, kn = {F.num(r['lammps_kn'])}); "
                               f"z = {F.signed(z)}", "agrees" if abs(z) <= k2 else "differs",
-                              f"|β_LAMMPS − β_ref| within 2σ of the combined errors ({k2:.2f} published "
+                              f"|β(LAMMPS) − β(reference)| within 2σ of the combined errors ({k2:.2f} published "
                               f"errors: Student's t of the Welch–Satterthwaite {zdof:.3g} degrees of freedom, "
                               "analysis.inference.agreement)",
                               "figures/crosscheck.csv", z))
@@ -514,7 +514,7 @@ def crosscheck_claims(cross) -> list[dict]:
                               f"{F.pm(r['reference_sigma_top'], r['reference_sigma_top_err'], 'd')} (reference), "
                               f"{F.pm(r['lammps_sigma_top'], r['lammps_sigma_top_err'], 'd')} (LAMMPS)",
                               "agrees" if p >= 0.01 else "differs",
-                              "χ² = Σ_i (σ_LAMMPS,i − σ_ref,i)² / (combined error)² over all N beads; p ≥ 0.01 agrees",
+                              "χ² = Σᵢ (σᵢ(LAMMPS) − σᵢ(reference))² / (combined error)² over all N beads; p ≥ 0.01 agrees",
                               "figures/crosscheck.csv, figures/crosscheck.png", p))
     return rows
 

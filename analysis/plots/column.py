@@ -97,7 +97,7 @@ def _atlas_panel(ax, g, plt):
 
 
 def atlas(tab, out_png):
-    """Regime atlas over (N, e): one panel per forcing point, colour = solid-like fraction n_s/N,
+    """Regime atlas over (N, e): one panel per forcing point, colour = solid-like fraction nₛ/N,
     marker = motion regime, red outline = solid-like lower part under a dilated upper part; last
     panel: the solid-like fraction against N(1−e) with the onset of the two-part column."""
     from matplotlib.lines import Line2D
@@ -129,12 +129,12 @@ def atlas(tab, out_png):
         if np.isfinite(thr):
             axes[-1].axvline(thr, color=st["color"], ls=":", lw=1)
     fig.colorbar(im, ax=list(axes[:-1]), location="bottom", shrink=0.6, aspect=40,
-                 label="colour: solid-like fraction n_s / N (beads in the solid-like lower part over N)")
+                 label="colour: solid-like fraction $n_s/N$ ($n_s$: beads in the solid-like lower part)")
     last = axes[-1]
     last.set_xscale("log")
     log_ticks(last.xaxis, *last.get_xlim())
     last.set_xlabel("N (1 − e)")
-    last.set_ylabel("solid-like fraction n_s / N")
+    last.set_ylabel("solid-like fraction $n_s/N$")
     last.set_title("against N(1 − e); dotted: onset estimate", fontsize=9)
     handles = [Line2D([], [], ls="none", **{"marker": n_style(k)["marker"], "color": n_style(k)["color"]},
                       label=f"ω = {F.short(w)}, a = {F.short(a)}") for k, ((w, a), _) in enumerate(groups)]

@@ -362,7 +362,7 @@ def fit_quality(cells, out_png):
     fig, (ax1, ax2, ax3) = plt.subplots(1, 3, figsize=(16, 4.8), layout="constrained")
     c = cells[cells["status"] == "ok"] if cells is not None and len(cells) else None
     if c is None or not len(c):
-        empty(ax1, "no map cells", "relative fit error of β, σ_fit(β) / |β|", "map cells")
+        empty(ax1, "no map cells", "relative fit error of β, σ(β) / |β|", "map cells")
         empty(ax2, "no map cells", "p-value of the χ² test", "map cells")
         empty(ax3, "no map cells", HALF_LOWER, HALF_UPPER)
         save_png(fig, out_png)
@@ -394,7 +394,7 @@ def fit_quality(cells, out_png):
         log_ticks(ax.xaxis, *ax.get_xlim())
         ax.set_ylabel("map cells")
         ax.legend(fontsize=7, loc="upper left", frameon=False)
-    ax1.set_xlabel("σ_fit(β) / |β|  (clipped to 10⁻³ … 10)")
+    ax1.set_xlabel("σ(β) / |β|  (clipped to 10⁻³ … 10)")
     ax2.set_xlabel("p-value of the χ² test  (below 10⁻¹⁶ drawn at 10⁻¹⁶)")
     ax1.set_title("relative fit error of β: standard error of the slope of\nln σᵢ against the mean height, over |β|, beads 3..N−2", fontsize=9)
     rigid_note = f"; {n_rigid} rigid blocks not tested" if n_rigid else ""

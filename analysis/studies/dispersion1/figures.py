@@ -281,12 +281,13 @@ def fig_saturation(h: np.ndarray, width: float, t0: float, title: str, block: in
 def cell_words(s: dict) -> str:
     """A cell in words for a figure title: "ω = 1, Γ = 3, N = 10, W = 190 d, seed 1 (kn = 1e5)"."""
     p = s["params"]
-    knobs = [f"{KNOB_WORDS.get(k, k)} = {p[k]:g}" for k in (p.get("changed") or []) if k in p]
+    knobs = [KNOB_WORDS.get(k, k + " = {:g}").format(p[k]) for k in (p.get("changed") or []) if k in p]
     return (f"ω = {p['omega']:g}, Γ = {p['gamma']:g}, N = {p['N']}, W = {p['width']:g} d, seed {p['seed']}"
             + (f" ({', '.join(knobs)})" if knobs else ""))
 
 
-KNOB_WORDS = {"kn": "kn", "dt_fraction": "dt = t_c /", "mu": "μ"}
+#: how a changed knob reads in a figure title (its value fills the braces)
+KNOB_WORDS = {"kn": "kn = {:g}", "dt_fraction": "dt = $t_c$/{:g}", "mu": "μ = {:g}"}
 
 
 def _saturation_title(s: dict, h: np.ndarray) -> str:

@@ -171,7 +171,7 @@ def plan_rows(section: dict, committed: str | Path) -> list[dict]:
 
 def plan_table(rows: list[dict]) -> str:
     """The plan as a Markdown table."""
-    head = ["#", "point", "row", "ω", "Γ", "N", "W (d)", "W/λ_exp", "kn", "seed",
+    head = ["#", "point", "row", "ω", "Γ", "N", "W (d)", "W/λₑₓₚ", "kn", "seed",
             "est. CPU (min)", "cumulative (h)"]
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
@@ -403,7 +403,7 @@ def _f(v, fmt: str) -> str:
 def collect_table(rows: list[dict]) -> str:
     """The published cells as a Markdown table."""
     head = ["cell", "status", "detector verdict (phase)", "λ (d)", "mode", "resolution",
-            "λ/λ_exp", "wall (min)", "CPU (min), measured / estimated"]
+            "λ/λₑₓₚ", "wall (min)", "CPU (min), measured / estimated"]
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         st = r["status"] if r["status"] == "ok" else f"{r['status']}: {r.get('reason')}"

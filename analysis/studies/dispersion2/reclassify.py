@@ -188,7 +188,7 @@ def surface_figure(root: str | Path, cells=FIGURE_CELLS):
                 ax.loglog(n, sp["C"], "--", color=color, lw=0.8, alpha=0.7)
         lam = s["params"]["lambda_exp"]
         ax.axvline(W / lam, color="grey", lw=0.8)
-        ax.set_title(f"{cid}\n(grey: W/λ_exp; dashed: continua)", fontsize=8)
+        ax.set_title(f"{cid}\n(grey: W/λₑₓₚ; dashed: continua)", fontsize=8)
         ax.set_xlabel("mode n (λ = W/n)")
         ax.set_ylabel("power (d²)")
         ax.legend(fontsize=7)

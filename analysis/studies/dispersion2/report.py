@@ -55,7 +55,7 @@ def _ratio(g, key) -> str:
 
 def points_table(points: list[dict]) -> str:
     head = ["study", "point", "N", "ω", "Γ", "W (d)", "seeds (rows)", "λ (d)", "modes",
-            "λ_exp, H = N d", "V3", "λ_exp, packed (H)", "V3", "1D LAMMPS", "1D ref. TC",
+            "λₑₓₚ, H = N d", "V3", "λₑₓₚ, packed (H)", "V3", "1D LAMMPS", "1D ref. TC",
             "layers"]
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for g in points:
@@ -103,7 +103,7 @@ def verdict_lines(cells, points) -> list[str]:
                 if und else "")]
     nr = sorted({round(c["n_rest"], 3) for c in cells if c.get("n_rest_from") == "measured"})
     if nr:
-        lines.append(f"- **Rest packing (V3):** n_rest = {min(nr):.3g}–{max(nr):.3g} beads per d² "
+        lines.append(f"- **Rest packing (V3):** nᵣₑₛₜ = {min(nr):.3g}–{max(nr):.3g} beads per d² "
                      "in the new cells, so the packed depth is "
                      f"{1 / max(nr):.2f}–{1 / min(nr):.2f} N d.")
     fo = v2.follows(points)
@@ -116,7 +116,7 @@ def verdict_lines(cells, points) -> list[str]:
     beta = "; ".join(f"{BETA_WORDS[k]} at {a} of {n}" for k, (a, n) in fo["beta"].items())
     lines.append(f"- **V4, 2πd/β:** {fo['beta_verdict']} ({beta}).")
     for ex, tag in _readings(v2.exponent, points, "of each ω", lines):
-        mix = (" Cells of both studies (dt = t_c/50 and t_c/15, top-bead and half-density "
+        mix = (" Cells of both studies (dt = 1/50 and 1/15 of the contact time, top-bead and half-density "
                "surfaces) are mixed." if len(ex["studies"]) > 1 else "")
         for w in v2.DEPTHS:
             r = ex[w]

@@ -254,7 +254,7 @@ def build_pareto(rows: list[dict]):
             y.append(hi / 1.6)
             sel.append({**r, "setting": r["setting"] + " (failed)"})
         ax.set_xlabel("CPU seconds per cell (squares: wall s, CPU not recorded)")
-        ax.set_ylabel("|λ − λ_ref| / λ_ref")
+        ax.set_ylabel(r"$|\lambda - \lambda_\mathrm{ref}|\,/\,\lambda_\mathrm{ref}$")
         ax.set_title(base.replace("_", " "), fontsize=9)
         ax.grid(True, which="major", alpha=0.25)
         fig.canvas.draw()
