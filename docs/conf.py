@@ -5,7 +5,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))          # the `analysis` package of this checkout
-sys.path.insert(0, str(HERE / "_ext"))        # local extensions (config_keys)
+sys.path.insert(0, str(HERE / "_ext"))        # local extensions (config_keys, ...)
 
 project = "granular-ripples"
 author = "The granular-ripples authors"
@@ -19,6 +19,7 @@ extensions = [
     "sphinxarg.ext",
     "config_keys",
     "api_modules",
+    "machine_paths",  # no absolute path of the building machine in a page (module constants)
 ]
 source_suffix = {".md": "markdown"}
 root_doc = "index"

@@ -30,6 +30,23 @@ def test_the_documentation_builds_with_warnings_as_errors(tmp_path):
         assert (html / f"{page}.html").exists(), page
     # every config key of the schema has its row (generated, not typed)
     assert "batching.cluster_target_seconds" in (html / "campaigns.html").read_text(encoding="utf-8")
+    # no absolute path of this machine (autodoc prints module constants made from __file__)
+    leaks = [str(f.relative_to(html)) for f in html.rglob("*.html") if str(REPO) in f.read_text(encoding="utf-8")]
+    assert not leaks, f"{REPO} appears in {leaks}"
+    assert "&lt;checkout&gt;/workflow/schemas/config.schema.yaml" in (html / "api.html").read_text(encoding="utf-8")
+
+
+def test_machine_paths_become_placeholders():
+    sys.path.insert(0, str(REPO / "docs" / "_ext"))
+    try:
+        from machine_paths import scrub
+    finally:
+        sys.path.remove(str(REPO / "docs" / "_ext"))
+    pairs = [("/home/u/env", "<python env>"), ("/home/u/repo", "<checkout>")]
+    assert scrub("PosixPath('/home/u/repo/workflow/a.yaml')", pairs) == "Path('<checkout>/workflow/a.yaml')"
+    assert scrub("'/home/u/env/bin/python'", pairs) == "'<python env>/bin/python'"
+    assert scrub("/home/u/repo", pairs) == "<checkout>"
+    assert scrub("/home/u/repository/x and PosixPath('/etc')", pairs) == "/home/u/repository/x and PosixPath('/etc')"
 
 
 def test_a_broken_internal_link_fails_the_build(tmp_path):
