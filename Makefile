@@ -42,15 +42,17 @@ run: $(STAMP)
 # The generated blocks of the README and the docs against the results (each check exits 1 on a
 # difference, and so does make); the write mode of each command refreshes them.
 checks: $(STAMP)
-	@echo "checks 1/4: the campaign's blocks (README.md, docs/paper/findings.md)"
+	@echo "checks 1/5: the campaign's blocks (README.md, docs/paper/findings.md)"
 	@$(PY) -m analysis.report readme --check
-	@echo "checks 2/4: the paper-readings page (docs/paper/readings.md)"
+	@echo "checks 2/5: the paper-readings page (docs/paper/readings.md)"
 	@$(PY) -m analysis.readings_doc --check
-	@echo "checks 3/4: the first quasi-2D study (README.md, docs/quasi2d/first_study.md), from its committed cells"
+	@echo "checks 3/5: the first quasi-2D study (README.md, docs/quasi2d/first_study.md), from its committed cells"
 	@$(PY) -m analysis.quasi2d dispersion-report --out results/quasi2d_dispersion_check \
 		--readme README.md docs/quasi2d/first_study.md --check
-	@echo "checks 4/4: the second quasi-2D study (README.md)"
+	@echo "checks 4/5: the second quasi-2D study (README.md)"
 	@$(PY) -m analysis.quasi2d.verdicts2_report --readme README.md --check
+	@echo "checks 5/5: the code of the kept records (results/default, studies/): stale ones are named"
+	@$(PY) -m analysis.codehash check results/default studies
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n $(CORES) --dist loadfile

@@ -20,7 +20,8 @@ RESULT_COLUMNS = (
     "scene_id", "grids", "status", "error", "solver", "method", "regime",
     "beta", "beta_err", "beta_stat_err", "beta_total_err", "beta_total_dof", "lambda", "lambda_err",
     "lambda_status", "fit_error", "Gamma", "a_omega", "events", "steps", "wall_seconds", "cpu_seconds", "events_per_second",
-    "n_samples", "git_revision", "git_dirty", "versions", "finished_at", "attempt", "result_file",
+    "n_samples", "git_revision", "git_dirty", "code_scope", "code_hash", "versions", "finished_at", "attempt",
+    "result_file",
     "scene",
 )
 PHYSICS_KEYS = ("method", "regime", "beta", "beta_err", "beta_stat_err", "beta_total_err", "beta_total_dof", "lambda",
@@ -53,6 +54,8 @@ def _row_of(rec: dict, row: dict, prof: list, scene_id: str) -> None:
     row.update(status=rec["status"], git_revision=prov.get("git_revision"), git_dirty=prov.get("git_dirty"),
                finished_at=prov.get("finished_at"), attempt=prov.get("attempt"),
                cpu_seconds=prov.get("cpu_seconds"))
+    code = prov.get("code") or {}  # none: a record from before records carried a code hash
+    row.update(code_scope=code.get("scope"), code_hash=code.get("hash"))
     if rec["status"] == "failed":
         err = rec["error"]
         row.update(error=f"{err.get('type')}: {err.get('message')}", wall_seconds=prov.get("wall_seconds"))

@@ -42,7 +42,28 @@ def _status(camp, results: str) -> int:
 
     scenes, _ = aggregate(camp, results)
     print(status_line(camp.name, scenes, camp.rows, _factors(camp, results), counts=summary_line(scenes)))
+    line = code_line(scenes, Path(results) / camp.name)
+    if line:
+        print(line)
     return 0
+
+
+def code_line(scenes, where) -> str:
+    """One line on the records of the campaign table ``scenes`` (:func:`.aggregate.aggregate`) that
+    other code wrote, with what to run; "" when every record carries this checkout's code hash.
+    Records without a hash (older than the hashes) are counted as of unknown code."""
+    from ..codehash import judge, survey_line
+
+    done = scenes[scenes["status"].isin(["ok", "failed"])]
+    s = {"current": 0, "other": 0, "unknown": 0, "unreadable": 0, "example": None, "scopes": set()}
+    for sid, scope, h in zip(done["scene_id"], done["code_scope"], done["code_hash"]):
+        code = {"scope": scope, "hash": h} if isinstance(scope, str) and isinstance(h, str) else None
+        verdict = judge(code)
+        s[verdict] += 1
+        if verdict == "other":
+            s["scopes"].add(scope)
+            s["example"] = s["example"] or (sid, code)
+    return "" if not (s["other"] or s["unknown"]) else "code of the records: " + survey_line(where, s)
 
 
 def build_parser():

@@ -24,6 +24,7 @@ import traceback
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from ..codehash import scene_scope, stamp
 from ..io import sync_to_disk, write_json_atomic, write_text_atomic
 from ..scene import Scene
 from .records import (classify, failure_history, make_record, quarantine, read_listing_checked, record_text,
@@ -109,7 +110,7 @@ def execute_scene(scene_dict: Mapping | Scene, out: str | Path, *, campaign: str
     rev, dirty = git_revision(str(repo))
     prov: dict[str, Any] = {"attempt": len(failure_history(out)) + 1, "git_revision": rev,
                             "git_dirty": dirty, "host": socket.gethostname(), "pid": os.getpid(),
-                            "started_at": _now()}
+                            "started_at": _now(), "code": stamp(scene_scope(scene.solver, scene.geometry))}
     wd = None
     if scene.solver == "lammps":
         wd = Path(workdir) if workdir else Path(out).parent / "lammps"

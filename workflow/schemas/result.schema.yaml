@@ -47,6 +47,13 @@ properties:
       failure_id: {type: string}
       traceback: {type: ["string", "null"]}
       timing: {type: object}
+      code:
+        type: object
+        description: "the code that made the record (analysis.codehash; optional: older records carry none)"
+        required: [scope, hash]
+        properties:
+          scope: {type: string}
+          hash: {type: ["string", "null"]}
 
 allOf:
   - if: {properties: {status: {const: ok}}}

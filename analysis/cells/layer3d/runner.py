@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import SceneError, SimulationError
+from ...codehash import stamped
 from ...io import write_bytes_atomic, write_json_atomic, write_text_atomic
 from ...scene import Scene, canon
 from ...trajectory import Progress
@@ -326,5 +327,6 @@ def finish(scene: Scene, wd: Path, tm: c.Timing, lid: float, perf: dict, runs: l
                             "phase_index_0": "plate phase ωt = −π/2 (sin) or 0 (one_minus_cos): the "
                                              "first plate minimum; index k is k/spp of a period later"},
     }
+    rec = stamped(rec, "layer3d")
     write_json_atomic(wd / "summary.json", rec)
     return rec

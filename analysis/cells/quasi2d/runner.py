@@ -37,6 +37,7 @@ import numpy as np
 
 from analysis.cells.quasi2d import surface as surf
 from analysis.errors import SimulationError
+from analysis.codehash import stamped
 from analysis.io import write_bytes_atomic, write_json_atomic, write_text_atomic
 from analysis.scene import Scene, canon
 from analysis.stats import classify_regime
@@ -238,7 +239,7 @@ def reanalyse(scene: Scene, workdir: str | Path) -> dict:
             "two_body", "effects", "workdir")
     extra = {k: old.get(k) for k in keys}
     res = _trajectory(scene, tm, prof, wd, extra, old["wall_seconds"]).result(scene)
-    write_json_atomic(wd / "result.json", res)
+    write_json_atomic(wd / "result.json", stamped(res, "quasi2d-cell"))  # the file says which code
     return res
 
 
@@ -300,7 +301,7 @@ def run(scene: Scene, workdir=None, progress: bool = False, performance: dict | 
     res = simulate(scene, workdir=workdir, progress=progress, performance=performance,
                    ramp=ramp).result(scene)
     if workdir is not None:
-        write_json_atomic(Path(workdir) / "result.json", res)
+        write_json_atomic(Path(workdir) / "result.json", stamped(res, "quasi2d-cell"))  # not in res: a record's physics
     return res
 
 

@@ -45,6 +45,7 @@ import numpy as np
 
 from analysis.cells.quasi2d import surface as surf
 from analysis.errors import SceneError, SimulationError
+from analysis.codehash import stamped
 from analysis.io import write_bytes_atomic, write_json_atomic
 from analysis.scene import Scene, canon
 from analysis.cells.quasi2d.cell import DEFAULT_CONTACT, DEFAULT_EFFECTS, default_scene
@@ -461,6 +462,7 @@ def run_point(p: Point, outdir: str | Path, cell_dir: str | Path, predictions: d
                                         wall=time.perf_counter() - t0)
     if blob is not None:
         write_bytes_atomic(outdir / "strobe.npz", blob)
+    summary = stamped(summary, "quasi2d-point")
     write_json_atomic(outdir / "summary.json", summary)
     if not keep_cell and summary["status"] == "ok":
         for name in ("quasi2d.dcd",):  # the dump is large; surface.npz and result.json stay
@@ -497,6 +499,7 @@ def resummarize(p: Point, cell_dir: str | Path, outdir: str | Path, old: dict | 
                                     (old or {}).get("predictions"))
     if old:
         summary["analysis_commit"], summary["commit"] = summary["commit"], old.get("commit")
+    summary = stamped(summary, "quasi2d-point")  # the analysis's code (the run's may be older)
     write_bytes_atomic(outdir / "strobe.npz", blob)
     write_json_atomic(outdir / "summary.json", summary)
     return summary

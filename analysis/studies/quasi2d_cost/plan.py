@@ -27,6 +27,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from analysis.errors import SceneError, SimulationError
+from analysis.codehash import stamped
 from analysis.io import write_json_atomic
 from analysis.studies.quasi2d_cost.profile import loadavg
 from analysis.studies.dispersion1.plan import Point, points_by_id
@@ -125,6 +126,7 @@ def run_rung(base: Point, physics: dict, outdir: str | Path, cell_dir: str | Pat
     cost["load_before"], cost["load_after"] = load0, loadavg()
     if blob is not None:
         write_bytes_atomic(outdir / "strobe.npz", blob)
+    summary = stamped(summary, "quasi2d-cost")
     write_json_atomic(outdir / "summary.json", summary)
     if summary["status"] == "ok":
         dump = cell_dir / "quasi2d.dcd"
