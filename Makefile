@@ -23,7 +23,7 @@ $(STAMP): requirements.lock pyproject.toml
 
 quick: $(STAMP)
 	@echo "make quick: 9 scenes (examples/quick.yaml) on the reference solver, then their map of β"
-	$(VENV)/bin/snakemake maps --profile workflow/profiles/local --cores $(CORES) --quiet rules \
+	$(VENV)/bin/snakemake maps --profile workflow/profiles/local --cores $(CORES) --quiet rules host \
 		--configfile examples/quick.yaml
 	@$(PY) -m analysis.console campaign table examples/quick.yaml
 

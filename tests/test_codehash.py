@@ -161,4 +161,5 @@ def test_campaign_status_names_records_of_other_code(tmp_path, monkeypatch):
     assert line.startswith(f"code of the records: {tmp_path / 't'}: STALE: 1 of 3 records are from other code")
     assert "1 from this checkout's code, 1 of unknown code" in line
     assert code_line(scenes[scenes["code_hash"] == cur["hash"]], tmp_path / "t") == ""
+    assert code_line(scenes[scenes["code_hash"].isna()], tmp_path / "t") == ""  # unknown code: no line
     assert json.loads(A.result_path(tmp_path, "t", camp.rows[0].scene_id).read_text())["provenance"]["code"] == cur

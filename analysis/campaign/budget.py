@@ -39,9 +39,11 @@ def cpu_estimate(rows: Iterable, factors: Mapping[str, float] | None = None, ski
 
 
 def duration_text(seconds: float) -> str:
-    """'40 s', '12 min', '3.2 h', '4.1 days', '2.7 years' (of CPU or of wall time)."""
+    """'under 1 s', '40 s', '12 min', '3.2 h', '4.1 days', '2.7 years' (of CPU or of wall time)."""
     if not math.isfinite(seconds):
         return "unknown"
+    if 0 < seconds < 0.5:
+        return "under 1 s"
     for unit, scale in (("years", 365.25 * 86400), ("days", 86400), ("h", 3600), ("min", 60)):
         if seconds >= scale:
             return f"{seconds / scale:.2g} {unit}" if seconds < 10 * scale else f"{seconds / scale:.0f} {unit}"

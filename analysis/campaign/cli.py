@@ -50,8 +50,8 @@ def _status(camp, results: str) -> int:
 
 def code_line(scenes, where) -> str:
     """One line on the records of the campaign table ``scenes`` (:func:`.aggregate.aggregate`) that
-    other code wrote, with what to run; "" when every record carries this checkout's code hash.
-    Records without a hash (older than the hashes) are counted as of unknown code."""
+    other code wrote, with what to run; "" when none did.  Records without a hash (older than the
+    hashes) are of unknown code: counted in that line, never a line of their own."""
     from ..codehash import judge, survey_line
 
     done = scenes[scenes["status"].isin(["ok", "failed"])]
@@ -63,7 +63,7 @@ def code_line(scenes, where) -> str:
         if verdict == "other":
             s["scopes"].add(scope)
             s["example"] = s["example"] or (sid, code)
-    return "" if not (s["other"] or s["unknown"]) else "code of the records: " + survey_line(where, s)
+    return "code of the records: " + survey_line(where, s) if s["other"] else ""
 
 
 def build_parser():

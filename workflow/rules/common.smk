@@ -79,8 +79,12 @@ _BAD = {sid for sid, _, _ in _DAMAGED}
 _TODO = [r for r in CAMPAIGN.rows if r.scene_id in _BAD or not os.path.exists(f"{CDIR}/{r.scene_id}/result.json")]
 CPU_TO_GO = C.cpu_estimate(_TODO, _CALIBRATION)
 if workflow.is_main_process:
-    print(f"campaign {CNAME}: {len(CAMPAIGN.rows)} scenes in {len(BATCHES)} batch jobs; {len(_TODO)} to "
+    print(f"campaign {CNAME}: {len(CAMPAIGN.rows)} scenes in {len(BATCHES)} batch "
+          f"job{'' if len(BATCHES) == 1 else 's'}; {len(_TODO)} to "
           f"compute, estimated at {C.duration_text(CPU_TO_GO)} of CPU time"
+          + (" (the solvers' own; each batch job adds its start-up, and a first run compiles the "
+             "reference solver: about half a minute)"
+             if CPU_TO_GO < 600 and any(r.scene.solver == "reference" for r in _TODO) else "")
           + (f"; {len(_DAMAGED)} record(s) to be moved aside and recomputed by their batch jobs:"
              if _DAMAGED else ""), file=sys.stderr)
     for _sid, _problem, _detail in _DAMAGED:
