@@ -125,7 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
                         formatter_class=argparse.RawTextHelpFormatter)
     scene_flags(lp)
     lp.add_argument("--kn", type=float, help="normal stiffness")
-    lp.add_argument("--dt-fraction", dest="dt_fraction", type=float, help="dt = t_c / dt_fraction")
+    lp.add_argument("--dt-fraction", dest="dt_fraction", type=float, help="dt = (two-body contact time) / dt_fraction")
     lp.add_argument("--normal", choices=["hooke", "hertz"])
     lp.add_argument("--max-overlap", dest="max_overlap", type=float)
     lp.add_argument("--np", dest="nprocs", type=int, help="MPI ranks")

@@ -56,7 +56,7 @@ def build_parser():
     c.add_argument("--kn", type=float, help="normal stiffness (default: the quasi-2D default, "
                    "analysis.cells.quasi2d.cell.DEFAULT_CONTACT)")
     c.add_argument("--dt-fraction", dest="dt_fraction", type=float,
-                   help="dt = t_c / this (default: analysis.cells.quasi2d.cell.DEFAULT_CONTACT)")
+                   help="dt = (two-body contact time) / this (default: analysis.cells.quasi2d.cell.DEFAULT_CONTACT)")
     c.add_argument("--e", type=float, default=0.95)
     c.add_argument("--e-wall", dest="e_wall", type=float, default=0.95)
     c.add_argument("--seed", type=int, default=1,

@@ -83,7 +83,7 @@ $defs:
     properties:
       normal: {enum: [hooke, hertz], description: "hooke or hertz"}
       kn: {type: number, minimum: 1, maximum: 1.0e+10, description: "normal stiffness, a number in [1, 1e10]"}
-      dt_fraction: {type: number, minimum: 1, maximum: 100000, description: "dt = t_c / dt_fraction, a number in [1, 1e5]"}
+      dt_fraction: {type: number, minimum: 1, maximum: 100000, description: "dt = (two-body contact time) / dt_fraction, a number in [1, 1e5]"}
       max_overlap: {type: number, exclusiveMinimum: 0, maximum: 1, description: "largest overlap (fraction of d), a number in (0, 1]"}
       nprocs: {type: integer, minimum: 1, maximum: 4096, description: "MPI ranks, an integer in [1, 4096]"}
 
@@ -223,7 +223,7 @@ properties:
     minItems: 1
     items: {$ref: "#/$defs/grid"}
   trajectories:
-    description: "points whose z_i(t) is plotted (paper Fig. 3): a list of mappings column -> value, with an optional label"
+    description: "points whose zᵢ(t) is plotted (paper Fig. 3): a list of mappings column -> value, with an optional label"
     type: array
     items: {type: object}
     default: []
@@ -318,7 +318,7 @@ properties:
       measure: {type: number, exclusiveMinimum: 0, description: "periods measured"}
       samples_per_period: {type: integer, minimum: 1}
       kn: {type: number, exclusiveMinimum: 0, description: "normal stiffness"}
-      dt_fraction: {type: number, minimum: 1, description: "dt = t_c / dt_fraction"}
+      dt_fraction: {type: number, minimum: 1, description: "dt = (two-body contact time) / dt_fraction"}
       nprocs: {type: integer, minimum: 1, description: "MPI ranks per cell"}
       e: {type: number, minimum: 0, maximum: 1}
       e_wall: {type: number, minimum: 0, maximum: 1}
@@ -591,7 +591,7 @@ properties:
                   additionalProperties: false
                   required: [values]
                   properties:
-                    values: {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}, description: "the settings (t_c, v_stick or dt), a non-empty list of numbers > 0"}
+                    values: {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}, description: "the settings (the TC time, v_stick or dt), a non-empty list of numbers > 0"}
                     seeds: {type: integer, minimum: 1}
                     window: {type: number, exclusiveMinimum: 0}
                     transient: {type: number, minimum: 0}
@@ -602,7 +602,7 @@ properties:
                   additionalProperties: false
                   properties:
                     kn: {type: array, items: {type: number, minimum: 1}, default: [], description: "stiffnesses, a list of numbers >= 1"}
-                    dt_fraction: {type: array, items: {type: number, minimum: 1}, default: [50], description: "dt = t_c / dt_fraction, a list of numbers >= 1 (crossed with kn)"}
+                    dt_fraction: {type: array, items: {type: number, minimum: 1}, default: [50], description: "dt = (two-body contact time) / dt_fraction, a list of numbers >= 1 (crossed with kn)"}
                     extra: {type: array, items: {type: array, minItems: 2, maxItems: 2, items: {type: number, minimum: 1}}, default: [], description: "extra [kn, dt_fraction] pairs"}
                     seeds: {type: integer, minimum: 1}
                     window: {type: number, exclusiveMinimum: 0}

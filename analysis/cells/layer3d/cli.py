@@ -28,7 +28,7 @@ _KEYS = (("Lx", float, "box side L_x (d)"), ("Ly", float, "box side L_y (d)"),
          ("transient", int, "periods before the measured ones (both are stored)"),
          ("measure", int, "periods measured"), ("samples_per_period", int, "plate phases sampled"),
          ("seed", int, "seed of the packing"), ("kn", float, "normal stiffness"),
-         ("dt_fraction", float, "dt = t_c / this"), ("nprocs", int, "MPI ranks"))
+         ("dt_fraction", float, "dt = (two-body contact time) / this"), ("nprocs", int, "MPI ranks"))
 
 
 class _Parser(argparse.ArgumentParser):
