@@ -30,7 +30,7 @@ quick: $(STAMP)
 run: $(STAMP)
 	@echo "make run: 1. the default campaign (config.yaml: 7548 reference scenes, 2 LAMMPS cross-checks, figures),"
 	@echo "          2. its report, 3. the paper-readings study (config/paper_readings.yaml: 2506 scenes, the longest step)"
-	@echo "          and its phase-resolved β (readings_phase: 1432 + 150 runs, about 1-2 CPU minutes),"
+	@echo "          and its phase-resolved β (readings_phase: 1432 + 300 runs, about 3.5 CPU minutes),"
 	@echo "          4. the checks of every generated block of the README and the docs against these results."
 	@echo "          Times: docs/getting_started.md (measured by tools/timings.py)."
 	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES)

@@ -257,7 +257,7 @@ def _tables(root, bump=0.0):
                                for p in (0.0, 3.0)]
     write_csv_atomic(root / "rows.csv", pd.DataFrame(rows, columns=list(PH.ROW_KEYS)))
     write_csv_atomic(root / "curves.csv", pd.DataFrame(curves, columns=list(PH.CURVE_KEYS)))
-    tp = [dict(point=p, N=N, e=e, e_wall=e, omega=w, a=a, x=N * (1 - e), status="ok", regime="irregular", n_solid=0,
+    tp = [dict(point=p, regularization="cluster", N=N, e=e, e_wall=e, omega=w, a=a, x=N * (1 - e), status="ok", regime="irregular", n_solid=0,
                solid_fraction=0.0, solid_gap_mean=0.5, upper_gap_mean=0.8, two_part=N * (1 - e) >= 1.45, error=None)
           for p, w, a in TP.POINTS for e in TP.E_VALUES for N in TP.N_VALUES]
     write_csv_atomic(root / "two_part.csv", pd.DataFrame(tp, columns=list(TP.ROW_KEYS)))
@@ -278,10 +278,20 @@ def test_the_phase_block_is_written_and_the_check_finds_a_stale_page(tmp_path, c
     assert REP.main(args) == 0
     text = page.read_text(encoding="utf-8")
     assert "STALE-TEXT" not in text and "(1.0, 2.5): 0.150 ± 0.010 (0.001); 0.0375 ± 0.0010" in text  # the one map maximum, N = 10 and 12
-    assert "Verdict: **N(1−e)**" in text
+    assert "cluster regularization" in text and "Verdict: **N(1−e)**" in text
     assert REP.main(args + ["--check"]) == 0
     _tables(tmp_path, bump=0.02)  # new results: the page is stale again
     assert REP.main(args + ["--check"]) == 1
     page.write_text("# no markers\n", encoding="utf-8")
     assert REP.main(args) == 2
     assert "no generated block" in capsys.readouterr().err
+
+
+def test_each_regularization_is_judged_apart():
+    a = _rows(lambda e, N, x: x >= 1.45).assign(regularization="cluster")
+    b = _rows(lambda e, N, x: False).assign(regularization="tc")
+    assert TP.decide(pd.concat([a, b], ignore_index=True)) == {}  # point "P" is not one of POINTS
+    rows = pd.concat([a.assign(point="Fig. 3(b)"), b.assign(point="Fig. 3(b)")], ignore_index=True)
+    d = TP.decide(rows)
+    assert d[("Fig. 3(b)", "cluster")]["verdict"] == TP.DECIDES and d[("Fig. 3(b)", "tc")]["verdict"] == TP.NONE
+    assert {t["regularization"] for t in TP.tasks()} == set(TP.REGULARIZATIONS)

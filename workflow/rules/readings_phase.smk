@@ -8,7 +8,7 @@
 # and the two-part column over (e, e', N) at Fig. 3(b, c) (analysis/studies/readings/two_part.py,
 # its test committed before the grid).  Everything under results/readings_phase/:
 #   readings_phase_batch      batch i of the beta(phi) runs                   batches/<i>.csv, <i>_curves.csv
-#   readings_phase_two_part   the two-part grid                               two_part.csv
+#   readings_phase_two_part   the two-part grid (cluster and TC models)       two_part.csv
 #   readings_phase_table      rows.csv, curves.csv, block.md, beta_phi.png, max_beta_map.png
 #   readings_phase            the target (does no work itself)
 # The page's block is refreshed (or checked, --check) by `python -m analysis.studies.readings.phase_report`.
@@ -80,6 +80,8 @@ rule readings_phase_table:
         max_map=f"{RP_DIR}/max_beta_map.png",
     log:
         f"{RP_DIR}/logs/table.log",
+    benchmark:
+        f"{RP_DIR}/logs/table.benchmark.tsv"
     params:
         study=config.get("paper_readings"),
         base=config["base"],

@@ -20,6 +20,7 @@ from analysis import fmt as F
 from analysis.blocks import BEGIN, END
 from analysis.paper import paper_lambda
 from analysis.stats import REGIME_TOL
+from analysis.verdicts import FIG3
 from analysis.studies.readings import phase_resolved as PH
 from analysis.studies.readings import two_part as TP
 
@@ -171,29 +172,35 @@ def _ratio_lines(rows) -> list[str]:
 def _two_part_lines(tp) -> list[str]:
     dec = TP.decide(tp)
     lines = []
-    n_grid = f"e ∈ {{{', '.join(F.short(e) for e in TP.E_VALUES)}}}, e′ ∈ {{{', '.join(F.short(e) for e in TP.E_WALL_VALUES)}}}, N ∈ {{{', '.join(str(n) for n in TP.N_VALUES)}}}"
+    n_grid = (f"e ∈ {{{', '.join(F.short(e) for e in TP.E_VALUES)}}}, e′ ∈ {{{', '.join(F.short(e) for e in TP.E_WALL_VALUES)}}}, "
+              f"N ∈ {{{', '.join(str(n) for n in TP.N_VALUES)}}}")
     lines.append(f"**The two-part column at Fig. 3(b, c)** ({n_grid}; the criterion of analysis/maps.py "
-                 "two_part_profile; the test of analysis/studies/readings/two_part.py, committed before the grid):")
+                 "two_part_profile; the test of analysis/studies/readings/two_part.py, committed before the grid; "
+                 "each regularization judged apart):")
     lines.append("")
-    for p, w, a in TP.POINTS:
-        if p not in dec:
-            continue
-        d = dec[p]
-        g = tp[tp["point"] == p]
+    for (p, reg), d in dec.items():
+        w, a = next((w, a) for q, w, a in TP.POINTS if q == p)
+        g = tp[(tp["point"] == p) & ((tp["regularization"] == reg) if "regularization" in tp else True)]
         yes = ", ".join(f"({F.short(e)}, {F.short(ew)}, {N})" for e, ew, N in sorted(d["yes"])) or "none"
         paper = g[(g["N"] == 10) & (np.abs(g["e"] - 0.95) < 1e-12) & (np.abs(g["e_wall"] - 0.95) < 1e-12)]
         pp = ("yes" if bool(paper["two_part"].iloc[0]) else "no") if len(paper) and paper["two_part"].notna().any() else "—"
         n_fail = int((g["status"] != "ok").sum())
+        expect = next((f[3] for f in FIG3 if abs(f[1] - w) < 1e-9 and abs(f[2] - a) < 1e-9), ())
+        tpy = g[g["two_part"].fillna(False).astype(bool)]
+        in_reg = tpy[tpy["regime"].isin(expect)]
+        reg_txt = (f"; of them in the paper's regime ({' or '.join(expect)}): "
+                   + (", ".join(f"({F.short(r['e'])}, {F.short(r['e_wall'])}, {int(r['N'])})"
+                                for _, r in in_reg.sort_values(["e", "e_wall", "N"]).iterrows()) or "none")) if len(tpy) else ""
         rule = "no threshold to test" if d["verdict"] == TP.NONE or d["n_x"] is None else (
             f"the best threshold on N(1 − e) ({d['direction']} {_num(d['x_star'], 3)}"
             + ("; a cut outside the data, which calls every run alike" if d["degenerate"] else "")
             + f") misses {d['n_x']} of {d['n']} runs, on N alone {d['n_N']}, on e alone {d['n_e']}")
-        lines.append(f"- {p} (ω = {F.short(w)}, a = {F.short(a)}): two-part in {d['n_yes']} of {d['n']} runs "
-                     f"({n_fail} failed); (e, e′, N) two-part: {yes}.  The paper's own column (N = 10, e = e′ = 0.95): "
-                     f"{pp}.  Verdict: **{d['verdict']}**; {rule}; e′ changes the answer at {d['wall_diff']} of "
-                     f"{d['wall_pairs']} (e, N); n_s / N about its best monotone curve of N(1 − e): RMS "
-                     f"{_num(d['rms_x'], 2)} ({'collapses' if d['collapses'] else 'no collapse'}; about N alone "
-                     f"{_num(d['rms_N'], 2)}).")
+        lines.append(f"- {p} (ω = {F.short(w)}, a = {F.short(a)}), {reg} regularization: two-part in {d['n_yes']} of "
+                     f"{d['n']} runs ({n_fail} failed); (e, e′, N) two-part: {yes}{reg_txt}.  The paper's own column (N = 10, "
+                     f"e = e′ = 0.95): {pp}.  Verdict: **{d['verdict']}**; {rule}; e′ changes the answer at "
+                     f"{d['wall_diff']} of {d['wall_pairs']} (e, N); n_s / N about its best monotone curve of "
+                     f"N(1 − e): RMS {_num(d['rms_x'], 2)} ({'collapses' if d['collapses'] else 'no collapse'}; "
+                     f"about N alone {_num(d['rms_N'], 2)}).")
     return lines
 
 

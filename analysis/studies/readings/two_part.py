@@ -8,15 +8,18 @@ docs/paper/readings.md gives that column.  Here a small grid of columns at the t
     e ∈ E_VALUES,  e′ ∈ E_WALL_VALUES,  N ∈ N_VALUES      (every combination, at each (ω, a)),
 
 runs on the reference solver with today's default otherwise (the campaign's base scene: exact
-solver, cluster regularization; the readings study's transient, window and sampling), and each
+solver; the readings study's transient, window and sampling), under each regularization of
+:data:`REGULARIZATIONS` (today's cluster model, and the TC model with the base scene's t_c, which
+keeps a dissipative column moving where the cluster model turns it into rigid blocks; the TC grid
+was added after this test was committed, and is judged by it unchanged), and each
 column is judged by the project's one two-part criterion, :func:`analysis.maps.two_part_profile`
 with the campaign's ``figures.atlas`` settings (a run of pairs with mean gap ≤ solid_gap above the
 lowest bead, of at least min_solid beads, under at least two beads whose mean gap is ≥ dilated_gap).
 
 The test, fixed before the grid ran
 -----------------------------------
-x = N(1 − e), e the beads' restitution (the regime atlas's abscissa).  At each forcing point, over
-all its runs (every e′ pooled):
+x = N(1 − e), e the beads' restitution (the regime atlas's abscissa).  At each forcing point (and
+each regularization, judged apart), over all its runs (every e′ pooled):
 
 1. **no two-part column** when fewer than :data:`MIN_YES` runs are two-part: nothing to decide;
 2. otherwise the best one-threshold rule on x (two-part ⇔ x ≥ x*, or ⇔ x ≤ x*; x* anywhere)
@@ -50,6 +53,8 @@ E_WALL_VALUES = (0.95, 0.85, 0.7)
 N_VALUES = (6, 8, 10, 14, 20)
 #: The two forcing points of the paper's solid-like lower part at N = 10 (Fig. 3(b), 3(c)).
 POINTS = (("Fig. 3(b)", 0.925, 2.5), ("Fig. 3(c)", 1.15, 2.0))
+#: The regularizations of the reference solver the grid runs under (analysis.reference).
+REGULARIZATIONS = ("cluster", "tc")
 
 #: Rule 1: fewer two-part runs than this at a point: nothing to decide.
 MIN_YES = 2
@@ -63,13 +68,13 @@ DECIDES_TOO = "N(1−e), or N / e alone"
 NOT_X = "not N(1−e)"
 NONE = "no two-part column"
 
-ROW_KEYS = ("point", "N", "e", "e_wall", "omega", "a", "x", "status", "regime", "n_solid", "solid_fraction",
+ROW_KEYS = ("point", "regularization", "N", "e", "e_wall", "omega", "a", "x", "status", "regime", "n_solid", "solid_fraction",
             "solid_gap_mean", "upper_gap_mean", "two_part", "error")
 
 
 def tasks() -> list[dict]:
     """Every run of the grid: dict(point, N, e, e_wall, omega, a)."""
-    return [dict(point=p, N=N, e=e, e_wall=ew, omega=w, a=a)
+    return [dict(point=p, regularization=reg, N=N, e=e, e_wall=ew, omega=w, a=a) for reg in REGULARIZATIONS
             for p, w, a in POINTS for e in E_VALUES for ew in E_WALL_VALUES for N in N_VALUES]
 
 
@@ -95,6 +100,7 @@ def run_column(task: dict, st, crit: dict) -> dict:
     d.update(N=int(task["N"]), omega=float(task["omega"]), a=float(task["a"]), e=float(task["e"]),
              e_wall=float(task["e_wall"]), transient=st.transient, measure=st.measure,
              samples_per_period=st.samples_per_period, solver="reference")
+    d["reference"] = {**dict(d.get("reference") or {}), "regularization": task.get("regularization", "cluster")}
     row = dict(task, x=task["N"] * (1.0 - task["e"]), status="ok", error=None)
     try:
         scene = Scene.from_dict(d)
@@ -207,5 +213,14 @@ def decide_point(rows, max_miss: float = MAX_MISS, min_yes: int = MIN_YES,
 
 
 def decide(rows) -> dict:
-    """The test at each forcing point: {point name: decide_point(...)}, in POINTS order."""
-    return {p: decide_point(rows[rows["point"] == p]) for p, _, _ in POINTS if (rows["point"] == p).any()}
+    """The test at each forcing point and regularization: {(point name, regularization):
+    decide_point(...)}, in POINTS and REGULARIZATIONS order (rows without a regularization column:
+    today's cluster model)."""
+    reg = rows["regularization"] if "regularization" in rows else None
+    out = {}
+    for r in REGULARIZATIONS:
+        for p, _, _ in POINTS:
+            sel = (rows["point"] == p) & ((reg == r) if reg is not None else (r == "cluster"))
+            if sel.any():
+                out[(p, r)] = decide_point(rows[sel])
+    return out
