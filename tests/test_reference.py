@@ -341,6 +341,42 @@ def test_stepped_scheme_with_too_large_a_step_stops_with_a_clear_error():
     assert "dt = 0.1" in str(exc.value) and s.label in str(exc.value)
 
 
+def test_the_stepped_kernel_has_the_exact_kernels_plate_law_to_the_bit():
+    """The stepped scheme's module calls nothing jitted from _kernels.py (numba's cache would not
+    see an edit there): its copy of the plate's law gives the same bits as plate_state, for both
+    plate laws, over many periods and at extreme amplitudes and frequencies."""
+    from analysis.reference import _kernels as kern
+    from analysis.reference import _stepped
+    from analysis.reference.engine import make_params
+
+    rng = np.random.default_rng(37)
+    for law in ("sin", "one_minus_cos"):
+        for omega, a in [(1.0, 2.0), (0.3, 0.01), (7.5, 40.0), (1e-3, 1e3), (math.pi, 1e-9)]:
+            params = make_params(1.0, omega, a, law, 0.9, 0.8)
+            ts = np.concatenate([[0.0, -0.0, 1e-300, 2 * math.pi / omega], rng.uniform(-1e3, 1e6, 400),
+                                 rng.uniform(0, 20, 400)])
+            for t in ts:
+                mine = np.array(_stepped._plate(t, params))
+                theirs = np.array(kern.plate_state(t, params))
+                assert mine.view(np.int64).tolist() == theirs.view(np.int64).tolist(), (law, omega, a, t)
+
+
+def test_the_stepped_kernel_refuses_to_import_with_another_parameter_layout(monkeypatch):
+    """Its copy of the parameter layout is compared with _kernels' at import: a layout changed in one
+    file only stops the import, naming the file to edit (so no stale compiled copy can run)."""
+    import importlib.util
+
+    from analysis.reference import _kernels as kern
+    from analysis.reference import _stepped
+
+    monkeypatch.setattr(kern, "EVERY", kern.EVERY + 1)
+    spec = importlib.util.spec_from_file_location("analysis.reference._stepped_copy", _stepped.__file__)
+    with pytest.raises(ImportError, match="_stepped.py: its copy of the parameter layout"):
+        spec.loader.exec_module(importlib.util.module_from_spec(spec))
+    monkeypatch.undo()
+    spec.loader.exec_module(importlib.util.module_from_spec(spec))  # the real layout imports
+
+
 def test_stepped_convergence_table_has_every_dt():
     from analysis.reference.convergence import stepped_convergence
 

@@ -1,14 +1,16 @@
-"""Numba kernels of the reference solver: the plate and its root finder, the exact
-event-driven loop, the paper's stepped scheme.
+"""Numba kernels of the reference solver: the plate and its root finder, and the exact
+event-driven loop.  The paper's stepped scheme is in :mod:`._stepped`.
 
-One module on purpose: numba's on-disk cache (cache=True) is keyed on the file
-that defines a function, not on the files it calls, so kernels split over several
-modules could keep running stale code after an edit.
+The exact kernels stay in one module on purpose: numba's on-disk cache (cache=True) is
+keyed on the file that defines a function, not on the files of its jitted callees, so
+kernels that call each other across files could keep running stale code after an edit.
+The stepped scheme calls nothing jitted from here (:mod:`._stepped` says how that is
+kept true).
 
 The plate and the root finder
 =============================
-The plate's law, its phase bookkeeping and the first-contact root finder, shared by
-the exact and stepped kernels.
+The plate's law, its phase bookkeeping and the first-contact root finder of the exact
+kernels (the stepped scheme has its own copy of the plate's law, checked equal).
 
 Parameter vector ``params`` (float64, :data:`NPARAMS`; built by
 :func:`analysis.reference.engine.make_params`)::
@@ -107,46 +109,6 @@ sample         the sample times           the observer :func:`observe_sample`
 The state is arrays the caller owns (:data:`ExactState`), so a run can be chunked for
 progress without changing a bit.  ``_nrt=False``: the kernels allocate nothing, and
 numba's reference counting of every array handed to a handler made the loop 3x slower.
-
-
-The stepped scheme
-==================
-The paper's fixed-step scheme (numba), ``reference.method = 'stepped'``.
-
-Sano (2014), Sec. 2: "a time step was chosen as dt = 1e-3.  Particles are assumed
-to move freely under the gravity force when they are isolated from each other.
-For collisions, which occur for |z_{i+1} - z_i| <= d (for the lowest particle and
-the bottom wall, |z_1 - z_0| <= d/2), we interpolated the exact time of collision,
-applied Eqs. (3) and (4), and calculated the positions and velocities of the
-particles i and i+1 after one time step dt."
-
-The reading implemented here (each assumption is one the text leaves open):
-
-1. Time advances in fixed steps t_n = n dt.  In a step every bead first moves in
-   exact free flight under gravity from t_n to t_{n+1} (the paper's "move freely").
-2. Collisions are then detected by overlap at t_{n+1}: the plate contact if
-   z_1 - z_p(t_{n+1}) <= 1/2, a pair if z_{i+1} - z_i <= 1.  One that overlaps but separates is left
-   alone (else an overlap left by a step collides again); params[EVERY] = 1 collides it too, at
-   t_{n+1} (the reading "every pair with |z_{i+1} - z_i| <= d", issue 25).
-3. Contacts are processed once per step, in a single sweep from the plate upward
-   (plate, then pairs (1,2), (2,3), ...), so a velocity passed upward in a chain
-   is passed on within the same step; one passed downward waits for the next step.
-4. "Interpolated the exact time of collision": for a pair, both beads fly freely
-   since their last event, their gap is linear in time and the contact time is
-   t_c = t_{n+1} - overlap / approach speed (exact), bounded below by the later of
-   the two beads' previous event times in this step.  For the plate the gap is
-   not linear; the contact time is the linear interpolation of the gap between
-   t_n and t_{n+1} (error O(dt^2)).
-5. At t_c the beads' free-flight states (and the plate's velocity at t_c) enter
-   Eqs. (3)-(4); the beads then fly freely from t_c to t_{n+1}.
-6. There is no regularization: a bead resting on the plate collides once every
-   step or so (the scheme's own implicit one, like a TC model with t_c ~ dt).
-7. Samples at times inside a step are the free-flight positions from the state at
-   the start of that step.
-
-The scheme is not overlap-free: overlaps of order (approach speed) * dt are normal
-and reported as ``min_gap``.  Beads that pass through each other (an overlap of
-more than half a diameter) stop the run with a SimulationError.
 """
 
 from __future__ import annotations
@@ -1085,113 +1047,3 @@ def init_exact(params, options, t0,
     for j in range(z_ref.shape[0] - 1):
         _predict_pair(j, t0, params, t_ref, z_ref, v_ref, pair_t)
     predict_plate(t0, params, options[OPT_LAZY], t_ref, z_ref, v_ref, state, -1.0)
-
-
-# =========================================================================== stepped scheme
-
-SS_MIN_GAP, SS_MIN_GAP_T, SS_MAX_ENERGY = range(3)
-NSTEPPED_STATE = 3
-SC_STEPS, SC_SAMPLES, SC_PLATE, SC_PAIR = range(4)
-NSTEPPED_COUNT = 4
-SST_OK, SST_NAN, SST_PASS = 0, 1, 2
-PASS_TOL = 0.5
-
-
-@njit(cache=True, _nrt=False)
-def run_stepped(params, dt, z, v, scratch, state, counts, t_samples, k_stop, z_samples, e_samples):
-    """Advance the state (z, v at t = counts[SC_STEPS] * dt) until sample k_stop - 1 is taken."""
-    N = z.shape[0]
-    g = params[G]
-    e = params[E]
-    ew = params[EW]
-    zold = scratch[0]
-    vold = scratch[1]
-    tcol = scratch[2]
-    k = counts[SC_SAMPLES]
-    n = counts[SC_STEPS]
-    while k < k_stop:
-        ta = n * dt
-        tb = (n + 1) * dt
-        # samples inside [ta, tb): free flight from the state at ta
-        while k < k_stop and t_samples[k] < tb:
-            tau = t_samples[k] - ta
-            zp, _, _ = plate_state(t_samples[k], params)
-            energy = 0.0
-            zprev = 0.0
-            for j in range(N):
-                zj = z[j] + tau * (v[j] - 0.5 * g * tau)
-                vj = v[j] - g * tau
-                if zj != zj or vj != vj:
-                    return SST_NAN
-                z_samples[k, j] = zj
-                energy += 0.5 * vj * vj + g * zj
-                gap = (zj - 0.5 - zp) if j == 0 else (zj - zprev - 1.0)
-                if gap < state[SS_MIN_GAP]:
-                    state[SS_MIN_GAP] = gap
-                    state[SS_MIN_GAP_T] = t_samples[k]
-                zprev = zj
-            e_samples[k] = energy
-            if energy > state[SS_MAX_ENERGY]:
-                state[SS_MAX_ENERGY] = energy
-            k += 1
-            counts[SC_SAMPLES] = k
-        if k >= k_stop:
-            break
-        h = tb - ta
-        for j in range(N):
-            zold[j] = z[j]
-            vold[j] = v[j]
-            z[j] = z[j] + h * (v[j] - 0.5 * g * h)
-            v[j] = v[j] - g * h
-            tcol[j] = ta
-        # plate
-        zpb, vpb, _ = plate_state(tb, params)
-        gb = z[0] - 0.5 - zpb
-        every = params[EVERY] != 0.0
-        if gb <= 0.0 and (v[0] < vpb or every):
-            zpa, _, _ = plate_state(ta, params)
-            ga = zold[0] - 0.5 - zpa
-            s = ga / (ga - gb) if ga > 0.0 else (0.0 if v[0] < vpb else 1.0)
-            tc = ta + s * h
-            t1 = tc - ta
-            zc = zold[0] + t1 * (vold[0] - 0.5 * g * t1)
-            vc = vold[0] - g * t1
-            _, vpc, _ = plate_state(tc, params)
-            u = (1.0 + ew) * vpc - ew * vc
-            t2 = tb - tc
-            z[0] = zc + t2 * (u - 0.5 * g * t2)
-            v[0] = u - g * t2
-            tcol[0] = tc
-            counts[SC_PLATE] += 1
-        # pairs, bottom-up
-        for i in range(1, N):
-            gap = z[i] - z[i - 1] - 1.0
-            if gap < -PASS_TOL:
-                state[SS_MIN_GAP] = gap
-                state[SS_MIN_GAP_T] = tb
-                counts[SC_STEPS] = n + 1
-                return SST_PASS
-            w = v[i - 1] - v[i]
-            if gap <= 0.0 and (w > 0.0 or every):
-                back = -gap / w if w > 0.0 else 0.0
-                tc = tb - back
-                lo = tcol[i - 1] if tcol[i - 1] > tcol[i] else tcol[i]
-                if tc < lo:
-                    tc = lo
-                back = tb - tc
-                z1 = z[i - 1] - back * (v[i - 1] + 0.5 * g * back)
-                v1 = v[i - 1] + g * back
-                z2 = z[i] - back * (v[i] + 0.5 * g * back)
-                v2 = v[i] + g * back
-                u1 = 0.5 * ((1.0 - e) * v1 + (1.0 + e) * v2)
-                u2 = 0.5 * ((1.0 + e) * v1 + (1.0 - e) * v2)
-                z[i - 1] = z1 + back * (u1 - 0.5 * g * back)
-                v[i - 1] = u1 - g * back
-                z[i] = z2 + back * (u2 - 0.5 * g * back)
-                v[i] = u2 - g * back
-                tcol[i - 1] = tc
-                tcol[i] = tc
-                counts[SC_PAIR] += 1
-        n += 1
-        counts[SC_STEPS] = n
-    return SST_OK

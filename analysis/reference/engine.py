@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import SimulationError
 from . import _kernels as kern
+from . import _stepped as stepped
 
 
 def make_params(g, omega, a, plate_law, e, e_wall, tc=0.0, v_stick=0.0, wcap_periods=2.0):
@@ -274,7 +275,7 @@ def integrate_exact(col: Column, z0, v0, ts, *, t0: float = 0.0, progress=None,
 
 def integrate_stepped(col: Column, z0, v0, ts, dt: float, *, progress=None,
                       chunk: int | None = None, every_pair: bool = False) -> RawRun:
-    """The paper's fixed-step scheme from (z0, v0) at t = 0 (see :mod:`analysis.reference._kernels`).
+    """The paper's fixed-step scheme from (z0, v0) at t = 0 (see :mod:`analysis.reference._stepped`).
     ``every_pair``: collide every overlapping pair (and bead 1 overlapping the plate), approaching or
     not -- the other reading of the paper's "collisions, which occur for |z_{i+1} - z_i| <= d"."""
     N = int(col.N)
@@ -286,10 +287,10 @@ def integrate_stepped(col: Column, z0, v0, ts, dt: float, *, progress=None,
     params[kern.EVERY] = 1.0 if every_pair else 0.0
     zs = np.zeros((K, N))
     en = np.zeros(K)
-    cnt = np.zeros(kern.NSTEPPED_COUNT, dtype=np.int64)
-    sc = np.zeros(kern.NSTEPPED_STATE)
-    sc[kern.SS_MIN_GAP] = np.inf
-    sc[kern.SS_MAX_ENERGY] = -np.inf
+    cnt = np.zeros(stepped.NSTEPPED_COUNT, dtype=np.int64)
+    sc = np.zeros(stepped.NSTEPPED_STATE)
+    sc[stepped.SS_MIN_GAP] = np.inf
+    sc[stepped.SS_MAX_ENERGY] = -np.inf
     scratch = np.zeros((3, N))
     warm_up("stepped")
     wall0 = time.perf_counter()
@@ -299,25 +300,26 @@ def integrate_stepped(col: Column, z0, v0, ts, dt: float, *, progress=None,
     status = 0
     while k < K:
         k_stop = min(K, k + chunk)
-        status = kern.run_stepped(params, float(dt), z, v, scratch, sc, cnt, ts, k_stop, zs, en)
-        k = int(cnt[kern.SC_SAMPLES])
+        status = stepped.run_stepped(params, float(dt), z, v, scratch, sc, cnt, ts, k_stop, zs, en)
+        k = int(cnt[stepped.SC_SAMPLES])
         if status != 0:
             break
         if progress is not None:
-            progress(cnt[kern.SC_STEPS] * dt / col.period)
+            progress(cnt[stepped.SC_STEPS] * dt / col.period)
     wall = time.perf_counter() - wall0
-    counts = {"steps": int(cnt[kern.SC_STEPS]), "plate": int(cnt[kern.SC_PLATE]), "pair": int(cnt[kern.SC_PAIR])}
+    counts = {"steps": int(cnt[stepped.SC_STEPS]), "plate": int(cnt[stepped.SC_PLATE]),
+              "pair": int(cnt[stepped.SC_PAIR])}
     counts["collisions"] = counts["plate"] + counts["pair"]
     counts["events"] = counts["collisions"]
     if status != 0:
-        t = float(cnt[kern.SC_STEPS] * dt)
-        if status == kern.SST_NAN:
+        t = float(cnt[stepped.SC_STEPS] * dt)
+        if status == stepped.SST_NAN:
             what = "a position became NaN"
         else:
-            what = (f"beads passed through each other (overlap {-sc[kern.SS_MIN_GAP]:.3g} d): "
+            what = (f"beads passed through each other (overlap {-sc[stepped.SS_MIN_GAP]:.3g} d): "
                     f"dt = {dt:g} is too large for this scene")
-        raise SimulationError(col.label, f"step {int(cnt[kern.SC_STEPS])} (t = {t:.10g})", what)
-    return RawRun(z=zs, energy=en, counts=counts, min_gap=float(sc[kern.SS_MIN_GAP]),
-                  t_min_gap=float(sc[kern.SS_MIN_GAP_T]), max_energy=float(sc[kern.SS_MAX_ENERGY]),
-                  wall_seconds=wall, t_end=float(cnt[kern.SC_STEPS] * dt),
+        raise SimulationError(col.label, f"step {int(cnt[stepped.SC_STEPS])} (t = {t:.10g})", what)
+    return RawRun(z=zs, energy=en, counts=counts, min_gap=float(sc[stepped.SS_MIN_GAP]),
+                  t_min_gap=float(sc[stepped.SS_MIN_GAP_T]), max_energy=float(sc[stepped.SS_MAX_ENERGY]),
+                  wall_seconds=wall, t_end=float(cnt[stepped.SC_STEPS] * dt),
                   extra={"z_end": z, "v_end": v})

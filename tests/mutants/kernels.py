@@ -6,7 +6,8 @@ Each mutant is a one-line change of the kind a real bug is (a restitution square
 wrong wall's restitution, a sign of gravity, an off-by-one bead index, < for <=, a
 sampling time shifted by a step, a cluster threshold, ...).  For each, the package is
 copied to a temporary directory (never the work tree), the mutant is applied to the copy
-of ``analysis/reference/_kernels.py``, and the kernels' own tests
+of the one kernel file that has its line (``analysis/reference/_kernels.py`` or
+``_stepped.py``), and the kernels' own tests
 (``tests/test_reference*.py``) run against the copy (PYTHONPATH points at it, numba
 compiles it afresh).  A mutant is *killed* if any test fails (or the run times out),
 *survived* if all pass; one listed as *equivalent* (with the reason it can change no
@@ -34,7 +35,7 @@ sys.path.insert(0, str(ROOT))
 
 from analysis.io import write_bytes_atomic  # noqa: E402
 
-KERNELS = "analysis/reference/_kernels.py"
+KERNELS = ("analysis/reference/_kernels.py", "analysis/reference/_stepped.py")
 TESTS = sorted(p.name for p in (ROOT / "tests").glob("test_reference*.py"))
 TIMEOUT = 900  # seconds per mutant (a hang counts as killed)
 
@@ -42,7 +43,7 @@ TIMEOUT = 900  # seconds per mutant (a hang counts as killed)
 @dataclass(frozen=True)
 class Mutant:
     name: str
-    old: str  # must occur exactly once in the kernels
+    old: str  # must occur exactly once in the kernel files
     new: str
     what: str
     equivalent: str = ""  # why no test can kill it (it changes no result), if so
@@ -156,8 +157,9 @@ def main(argv=None) -> int:
     ap.add_argument("-k", dest="select", metavar="EXPR",
                     help="run only the tests pytest -k EXPR selects (does one test kill a mutant?)")
     args = ap.parse_args(argv)
-    source = (ROOT / KERNELS).read_text()
-    stale = {m.name for m in MUTANTS if source.count(m.old) != 1}
+    sources = {f: (ROOT / f).read_text() for f in KERNELS}
+    stale = {m.name for m in MUTANTS if sum(src.count(m.old) for src in sources.values()) != 1}
+    home = {m.name: next(f for f, src in sources.items() if m.old in src) for m in MUTANTS if m.name not in stale}
     if args.list:
         for m in MUTANTS:
             print(f"{m.name:38s} {m.what}{'  [DOES NOT APPLY]' if m.name in stale else ''}")
@@ -165,7 +167,7 @@ def main(argv=None) -> int:
     chosen = [m for m in MUTANTS if not args.only or m.name in args.only]
     if args.only and len(chosen) != len(set(args.only)):
         ap.error(f"unknown mutant in --only; known: {', '.join(m.name for m in MUTANTS)}")
-    print(f"{len(chosen)} kernel mutants of {KERNELS}, tests: {' '.join(TESTS)}")
+    print(f"{len(chosen)} kernel mutants of {' and '.join(KERNELS)}, tests: {' '.join(TESTS)}")
     if not args.no_baseline:
         with tempfile.TemporaryDirectory(prefix="kernel_mutant_") as tmp:
             copy_tree(Path(tmp))
@@ -180,7 +182,8 @@ def main(argv=None) -> int:
             continue
         with tempfile.TemporaryDirectory(prefix="kernel_mutant_") as tmp:
             copy_tree(Path(tmp))
-            write_bytes_atomic(Path(tmp) / KERNELS, source.replace(m.old, m.new).encode())
+            f = home[m.name]
+            write_bytes_atomic(Path(tmp) / f, sources[f].replace(m.old, m.new).encode())
             verdict, first, spent = run_tests(Path(tmp), select=args.select)
         if m.equivalent and verdict == "survived":
             equivalent += 1
