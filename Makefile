@@ -52,11 +52,15 @@ checks: $(STAMP)
 	@echo "checks 4/4: the second quasi-2D study (README.md)"
 	@$(PY) -m analysis.quasi2d.verdicts2_report --readme README.md --check
 
+# --dist loadgroup: tests spread one by one over the workers, except the files whose tests share a
+# module-scoped fixture (a campaign, a study, a cluster), which mark themselves xdist_group and stay
+# on one worker (docs/testing.md).  test-slow: the long coverage, false-positive and cross-check
+# simulations (pytest -m slow), on both cores too.
 test: $(STAMP)
-	$(PY) -m pytest -q -n $(CORES) --dist loadfile
+	$(PY) -m pytest -q -n $(CORES) --dist loadgroup
 
 test-slow: $(STAMP)
-	$(PY) -m pytest -q -m slow
+	$(PY) -m pytest -q -m slow -n $(CORES) --dist loadgroup
 
 docs: $(STAMP)
 	$(PY) -m sphinx -W --keep-going -q -b html docs docs/_build/html -d docs/_build/doctrees

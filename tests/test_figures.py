@@ -21,6 +21,9 @@ from analysis import maps as M  # noqa: E402
 from analysis import plots  # noqa: E402
 from analysis.plots import style  # noqa: E402
 
+# its module-scoped fixture is built once: under --dist loadgroup the file's tests share one worker
+pytestmark = pytest.mark.xdist_group("test_figures")
+
 SLICES = ["N~8_e~0.95_e_wall~0.95", "N~10_e~0.95_e_wall~0.95"]
 
 

@@ -20,6 +20,9 @@ pytest.importorskip("analysis.reference")
 from analysis.run import run_scene  # noqa: E402
 from analysis.scene import Scene  # noqa: E402
 
+# its module-scoped fixture is built once: under --dist loadgroup the file's tests share one worker
+pytestmark = pytest.mark.xdist_group("test_lammps_reference")
+
 POINT = dict(N=10, omega=0.9, a=2.0, transient=50, measure=200, samples_per_period=50)
 SEEDS = range(1, 5)
 

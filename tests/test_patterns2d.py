@@ -222,7 +222,7 @@ def _coverage(trials, seed):
     return hits1, hits2, np.array(dev)
 
 
-@pytest.mark.parametrize("trials", [12, pytest.param(400, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("trials", [pytest.param(12, marks=pytest.mark.slow), pytest.param(400, marks=pytest.mark.slow)])
 def test_lambda_error_covers_the_truth_at_its_nominal_rate(trials):
     """Broad peaks (domains that change every window) at non-integer shells in a 100 d box on
     a 50 x 50 grid: |n^ - n0| <= sigma_n in 68 % of them (binomial 99.9 % band), within

@@ -11,6 +11,9 @@ from analysis import quasi2d as q
 from analysis.errors import SceneError, SimulationError, UnsupportedEffect
 from analysis.cells.quasi2d.surface import surface_heights
 
+# its module-scoped fixture is built once: under --dist loadgroup the file's tests share one worker
+pytestmark = pytest.mark.xdist_group("test_quasi2d")
+
 
 def tiny(**kw):
     """A few hundred beads, a few periods, soft contacts: seconds, not minutes."""

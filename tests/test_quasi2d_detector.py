@@ -106,7 +106,7 @@ def _noise(kind, rng):
     return g
 
 
-@pytest.mark.parametrize("trials", [50, pytest.param(400, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("trials", [pytest.param(50, marks=pytest.mark.slow), pytest.param(400, marks=pytest.mark.slow)])
 @pytest.mark.parametrize("kind", ["white", "red", "correlated"])
 def test_false_positive_rate_of_noise(kind, trials):
     """Pure noise: the fraction of cells with any significant peak (4 spectra, each at alpha)
@@ -134,7 +134,7 @@ def _broad_peak(rng, n0, s, M, window, amp=1.0, noise=0.5):
     return np.concatenate(frames)
 
 
-@pytest.mark.parametrize("trials", [60, pytest.param(400, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("trials", [pytest.param(60, marks=pytest.mark.slow), pytest.param(400, marks=pytest.mark.slow)])
 def test_peak_estimator_covers_the_truth_at_its_nominal_rate(trials):
     """Over a seeded ensemble of broad peaks at non-integer modes, |n^ - n0| <= sigma_n in
     about 68 % of cells (binomial 99.9 % band), <= 2 sigma_n in about 95 %, without bias."""

@@ -21,6 +21,9 @@ from analysis.cells.quasi2d import experiment as X
 from analysis.plots import quasi2d as F
 from figure_checks import ascii_problems, assert_readable
 
+# its module-scoped fixture is built once: under --dist loadgroup the file's tests share one worker
+pytestmark = pytest.mark.xdist_group("test_quasi2d_dispersion")
+
 REPO = Path(__file__).resolve().parents[1]
 SNAKEMAKE = Path(sys.executable).with_name("snakemake")
 

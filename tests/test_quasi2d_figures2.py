@@ -19,6 +19,9 @@ from figure_checks import ascii_problems, assert_readable, figure_text  # noqa: 
 from analysis.studies.dispersion2 import rules as v2  # noqa: E402
 from analysis.studies.dispersion2 import report as rep  # noqa: E402
 
+# its module-scoped fixture is built once: under --dist loadgroup the file's tests share one worker
+pytestmark = pytest.mark.xdist_group("test_quasi2d_figures2")
+
 ROOT = Path(__file__).resolve().parents[1]
 N7 = "N7_w1_G3_W320_s1"
 

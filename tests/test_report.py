@@ -20,6 +20,9 @@ from analysis import report as R  # noqa: E402
 from analysis import verdicts as V  # noqa: E402
 from analysis.paper import paper_lambda  # noqa: E402
 
+# its module-scoped fixture is built once: under --dist loadgroup the file's tests share one worker
+pytestmark = pytest.mark.xdist_group("test_report")
+
 SLICES = ["N~8_e~0.95_e_wall~0.95", "N~10_e~0.95_e_wall~0.95"]
 
 

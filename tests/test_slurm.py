@@ -36,7 +36,8 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.slurm
+# one cluster for the module's tests: under --dist loadgroup they share one worker
+pytestmark = [pytest.mark.slurm, pytest.mark.xdist_group("test_slurm")]
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent

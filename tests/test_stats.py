@@ -9,6 +9,10 @@ import pytest
 from analysis.beta import fit_beta
 from analysis.stats import classify_regime, summarize
 
+# the ensembles (a module-scoped fixture, a cached one) are built once: under --dist loadgroup the
+# file's tests share one worker
+pytestmark = pytest.mark.xdist_group("test_stats")
+
 
 def synthetic_column(beta, N=10, K=20000, spp=50, seed=0):
     """Independent Gaussian heights with sigma_i = s0*exp(beta*zbar_i): the answer is known."""
@@ -329,6 +333,7 @@ def test_regime_needs_more_than_p_samples_in_the_tail():
 # standard deviations of the number of hits (R_RUNS runs for beta, R_RUNS x N beads for zbar and
 # sigma, whose beads are independent here), so an error bar off by the t factor (65.7 %) is told
 # from the nominal one for zbar and sigma, and the old total of issue 25 (84 %) everywhere.
+# These coverage simulations (2000 runs each) are slow: `make test-slow` runs them (docs/testing.md).
 
 R_RUNS = 2000
 NOMINAL = math.erf(1 / math.sqrt(2))  # 68.27 %
@@ -361,6 +366,7 @@ def iid_ensemble():
     return out
 
 
+@pytest.mark.slow
 def test_zbar_err_covers_the_true_mean(iid_ensemble):
     hits = np.array([covered(r["zbar"], r["zbar_err"], mu) for mu, _, r in iid_ensemble])
     assert hits.mean() == pytest.approx(NOMINAL, abs=tol(hits.size))
@@ -370,6 +376,7 @@ def test_zbar_err_covers_the_true_mean(iid_ensemble):
     assert abs(raw.mean() - NOMINAL) > tol(hits.size)
 
 
+@pytest.mark.slow
 def test_zbar_err_is_t_times_sigma_over_sqrt_K_for_independent_samples(iid_ensemble):
     """For independent samples the batch-means error estimates sigma/sqrt(K), published times t_9."""
     ratio = np.array([np.array(r["zbar_err"]) / (sig / math.sqrt(2000)) for _, sig, r in iid_ensemble])
@@ -377,16 +384,19 @@ def test_zbar_err_is_t_times_sigma_over_sqrt_K_for_independent_samples(iid_ensem
     assert ratio.mean() == pytest.approx(0.9727 * T9, abs=0.01)
 
 
+@pytest.mark.slow
 def test_sigma_err_covers_the_true_spread(iid_ensemble):
     hits = np.array([covered(r["sigma"], r["sigma_err"], sig) for _, sig, r in iid_ensemble])
     assert hits.mean() == pytest.approx(NOMINAL, abs=tol(hits.size))
 
 
+@pytest.mark.slow
 def test_beta_stat_err_covers_the_true_beta(iid_ensemble):
     hits = [covered(r["beta"], r["beta_stat_err"], 0.3) for _, _, r in iid_ensemble]
     assert np.mean(hits) == pytest.approx(NOMINAL, abs=tol(len(hits)))
 
 
+@pytest.mark.slow
 def test_total_error_counts_independent_sampling_noise_once(iid_ensemble):
     """On independent samples the fit residuals ARE the sampling noise: beta_err and beta_stat_err
     estimate the same error, and sqrt(beta_err^2 + beta_stat_err^2) (the rule before issue 25)
@@ -402,15 +412,15 @@ def test_total_error_counts_independent_sampling_noise_once(iid_ensemble):
     assert np.mean(lam) == pytest.approx(NOMINAL, abs=tol(n))
 
 
-@functools.lru_cache(maxsize=None)  # built once per process: two tests read it
-def correlated_ensemble():
+@functools.lru_cache(maxsize=None)  # built once per process and size: two tests read it
+def correlated_ensemble(runs=R_RUNS):
     """N = 10, K = 2000: every bead's noise correlated with its neighbour's (rho = 0.9 along the
     column) and in time (AR(1), phi = 0.8).  The sampling errors of ln sigma_i are correlated
     between beads, so the residuals of the fit see about half of them (beta_err ~ 0.45 beta_stat_err)."""
     from scipy.signal import lfilter
 
     out = []
-    for seed in range(R_RUNS):
+    for seed in range(runs):  # the first runs of the full ensemble for fewer
         rng = np.random.default_rng(7000 + seed)
         mu = np.arange(10) + 0.5
         x = rng.standard_normal((2000, 10))
@@ -444,6 +454,7 @@ def scattered_profile_ensemble():
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("ensemble", [correlated_ensemble, two_bead_fit_ensemble, scattered_profile_ensemble],
                          ids=["correlated", "block-error-only", "residual-error-dominates"])
 def test_total_and_lambda_errors_cover_the_truth(ensemble):
@@ -466,7 +477,7 @@ def test_total_and_lambda_errors_cover_the_truth(ensemble):
 def test_correlated_noise_is_what_the_fit_residuals_miss():
     """Why the total is not the fit error alone: with noise correlated between beads the residual
     error is about half the block error, and alone it would cover far less than 68 %."""
-    runs = correlated_ensemble()[:400]
+    runs = correlated_ensemble(400)  # the first 400 runs of the full ensemble (not built for this)
     assert np.median([r["beta_err"] / r["beta_stat_err"] for r in runs]) < 0.6
     assert np.mean([covered(r["beta"], r["beta_err"], 0.3) for r in runs]) < NOMINAL - tol(400)
 

@@ -298,6 +298,7 @@ def test_saturation_of_too_short_a_window_is_undetermined():
     assert saturation(_strobe((1, -1), K=3), W)["verdict"] == "undetermined"
 
 
+@pytest.mark.slow  # a false-alarm simulation over 200 cells: make test-slow
 def test_saturation_false_alarms_on_stationary_cells(monkeypatch):
     """Why the 20 % tolerance: 200 stationary synthetic cells (an f/2 wave of mode 6 with
     saltating beads, 100 periods, W = 190 d).  A 2-sigma test alone flagged 34 of them, with the

@@ -22,6 +22,9 @@ import yaml
 sys.path.insert(0, str(Path(__file__).resolve().parent / "configs"))
 from wfhelpers import CONFIGS, REPO, job_counts, run_snakemake  # noqa: E402
 
+# its module-scoped fixture is built once: under --dist loadgroup the file's tests share one worker
+pytestmark = pytest.mark.xdist_group("test_workflow")
+
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 

@@ -8,6 +8,9 @@ from pathlib import Path
 
 import pytest
 
+# its module-scoped fixture is built once: under --dist loadgroup the file's tests share one worker
+pytestmark = pytest.mark.xdist_group("test_workflow_quasi2d")
+
 REPO = Path(__file__).resolve().parents[1]
 SNAKEMAKE = Path(sys.executable).with_name("snakemake")
 
