@@ -23,18 +23,20 @@ $(STAMP): requirements.lock pyproject.toml
 
 quick: $(STAMP)
 	@echo "make quick: 9 scenes (examples/quick.yaml) on the reference solver, then their map of β"
-	$(VENV)/bin/snakemake maps --profile workflow/profiles/local --cores $(CORES) --quiet rules \
+	$(VENV)/bin/snakemake maps --profile workflow/profiles/local --cores $(CORES) --quiet rules host \
 		--configfile examples/quick.yaml
 	@$(PY) -m analysis.console campaign table examples/quick.yaml
 
 run: $(STAMP)
 	@echo "make run: 1. the default campaign (config.yaml: 7548 reference scenes, 2 LAMMPS cross-checks, figures),"
-	@echo "          2. its report, 3. the paper-readings study (config/paper_readings.yaml: 2506 scenes, the longest step),"
+	@echo "          2. its report, 3. the paper-readings study (config/paper_readings.yaml: 2506 scenes, the longest step)"
+	@echo "          and its phase-resolved β (readings_phase: 1432 + 150 runs, about 1-2 CPU minutes),"
 	@echo "          4. the checks of every generated block of the README and the docs against these results."
 	@echo "          Times: docs/getting_started.md (measured by tools/timings.py)."
 	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES)
 	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES) --report results/report.html report_all
 	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES) paper_readings
+	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES) readings_phase
 	@$(PY) -m analysis where
 	@echo "results/default/comparison.html  (our results against the paper's claims)"
 	@$(MAKE) --no-print-directory checks
@@ -51,6 +53,13 @@ checks: $(STAMP)
 		--readme README.md docs/quasi2d/first_study.md --check
 	@echo "checks 4/4: the second quasi-2D study (README.md)"
 	@$(PY) -m analysis.quasi2d.verdicts2_report --readme README.md --check
+	@echo "checks: the 3D study (docs/layer3d/patterns.md, docs/layer3d/study.md), from its committed cells"
+	@$(PY) -m analysis.studies.bizon3d report --check
+	@echo "checks: the geometry question (docs/layer3d/geometry.md), from its committed cells" && $(PY) -m analysis.studies.bizon3d.geometry docs --check
+	@echo "checks: the phase-resolved block of the readings page (docs/paper/readings.md, issue 35)"
+	@$(PY) -m analysis.studies.readings.phase_report --check
+	@echo "checks: the code of the kept records (results/default, studies/): records of other code are named"
+	@$(PY) -m analysis.codehash check results/default studies
 
 # --dist loadgroup: tests spread one by one over the workers, except the files whose tests share a
 # module-scoped fixture (a campaign, a study, a cluster), which mark themselves xdist_group and stay
