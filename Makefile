@@ -23,7 +23,7 @@ $(STAMP): requirements.lock pyproject.toml
 
 quick: $(STAMP)
 	@echo "make quick: 9 scenes (examples/quick.yaml) on the reference solver, then their map of β"
-	$(VENV)/bin/snakemake maps --profile workflow/profiles/local --cores $(CORES) --quiet rules \
+	$(VENV)/bin/snakemake maps --profile workflow/profiles/local --cores $(CORES) --quiet rules host \
 		--configfile examples/quick.yaml
 	@$(PY) -m analysis.console campaign table examples/quick.yaml
 
@@ -58,12 +58,18 @@ checks: $(STAMP)
 	@echo "checks: the geometry question (docs/layer3d/geometry.md), from its committed cells" && $(PY) -m analysis.studies.bizon3d.geometry docs --check
 	@echo "checks: the phase-resolved block of the readings page (docs/paper/readings.md, issue 35)"
 	@$(PY) -m analysis.studies.readings.phase_report --check
+	@echo "checks: the code of the kept records (results/default, studies/): records of other code are named"
+	@$(PY) -m analysis.codehash check results/default studies
 
+# --dist loadgroup: tests spread one by one over the workers, except the files whose tests share a
+# module-scoped fixture (a campaign, a study, a cluster), which mark themselves xdist_group and stay
+# on one worker (docs/testing.md).  test-slow: the long coverage, false-positive and cross-check
+# simulations (pytest -m slow), on both cores too.
 test: $(STAMP)
-	$(PY) -m pytest -q -n $(CORES) --dist loadfile
+	$(PY) -m pytest -q -n $(CORES) --dist loadgroup
 
 test-slow: $(STAMP)
-	$(PY) -m pytest -q -m slow
+	$(PY) -m pytest -q -m slow -n $(CORES) --dist loadgroup
 
 docs: $(STAMP)
 	$(PY) -m sphinx -W --keep-going -q -b html docs docs/_build/html -d docs/_build/doctrees
