@@ -30,7 +30,7 @@ quick: $(STAMP)
 run: $(STAMP)
 	@echo "make run: 1. the default campaign (config.yaml: 7548 reference scenes, 2 LAMMPS cross-checks, figures),"
 	@echo "          2. its report, 3. the paper-readings study (config/paper_readings.yaml: 2506 scenes, the longest step)"
-	@echo "          and its phase-resolved β (readings_phase: 1432 + 150 runs, about 1-2 CPU minutes),"
+	@echo "          and its phase-resolved β (readings_phase: 1432 + 300 runs, about 3.5 CPU minutes),"
 	@echo "          4. the checks of every generated block of the README and the docs against these results."
 	@echo "          Times: docs/getting_started.md (measured by tools/timings.py)."
 	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES)
@@ -61,11 +61,15 @@ checks: $(STAMP)
 	@echo "checks: the code of the kept records (results/default, studies/): records of other code are named"
 	@$(PY) -m analysis.codehash check results/default studies
 
+# --dist loadgroup: tests spread one by one over the workers, except the files whose tests share a
+# module-scoped fixture (a campaign, a study, a cluster), which mark themselves xdist_group and stay
+# on one worker (docs/testing.md).  test-slow: the long coverage, false-positive and cross-check
+# simulations (pytest -m slow), on both cores too.
 test: $(STAMP)
-	$(PY) -m pytest -q -n $(CORES) --dist loadfile
+	$(PY) -m pytest -q -n $(CORES) --dist loadgroup
 
 test-slow: $(STAMP)
-	$(PY) -m pytest -q -m slow
+	$(PY) -m pytest -q -m slow -n $(CORES) --dist loadgroup
 
 docs: $(STAMP)
 	$(PY) -m sphinx -W --keep-going -q -b html docs docs/_build/html -d docs/_build/doctrees
