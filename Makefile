@@ -12,7 +12,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 CORES  ?= 2
 
-.PHONY: quick run checks test test-slow docs bench lint dryrun clean-results mutants
+.PHONY: quick run checks combos test test-slow docs bench lint dryrun clean-results mutants
 
 $(STAMP): requirements.lock pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -23,14 +23,14 @@ $(STAMP): requirements.lock pyproject.toml
 
 quick: $(STAMP)
 	@echo "make quick: 9 scenes (examples/quick.yaml) on the reference solver, then their map of β"
-	$(VENV)/bin/snakemake maps --profile workflow/profiles/local --cores $(CORES) --quiet rules \
+	$(VENV)/bin/snakemake maps --profile workflow/profiles/local --cores $(CORES) --quiet rules host \
 		--configfile examples/quick.yaml
 	@$(PY) -m analysis.console campaign table examples/quick.yaml
 
 run: $(STAMP)
 	@echo "make run: 1. the default campaign (config.yaml: 7548 reference scenes, 2 LAMMPS cross-checks, figures),"
 	@echo "          2. its report, 3. the paper-readings study (config/paper_readings.yaml: 2506 scenes, the longest step)"
-	@echo "          and its phase-resolved β (readings_phase: 1432 + 150 runs, about 1-2 CPU minutes),"
+	@echo "          and its phase-resolved β (readings_phase: 1432 + 300 runs, about 3.5 CPU minutes),"
 	@echo "          4. the checks of every generated block of the README and the docs against these results."
 	@echo "          Times: docs/getting_started.md (measured by tools/timings.py)."
 	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES)
@@ -41,12 +41,20 @@ run: $(STAMP)
 	@echo "results/default/comparison.html  (our results against the paper's claims)"
 	@$(MAKE) --no-print-directory checks
 
+# The paper's readings in combination (issue 35; not in `make run`: its runs take several CPU minutes, see
+# docs/paper/readings.md): the runs, then the page's second block against them.  `make checks` checks that
+# block against the committed tables in studies/paper_combos/ instead, which the write mode of
+# `python -m analysis.readings_doc --combos results/paper_readings/combos` refreshes.
+combos: $(STAMP)
+	$(VENV)/bin/snakemake --profile workflow/profiles/local --cores $(CORES) paper_combos
+	$(PY) -m analysis.readings_doc --combos results/paper_readings/combos --check
+
 # The generated blocks of the README and the docs against the results (each check exits 1 on a
 # difference, and so does make); the write mode of each command refreshes them.
 checks: $(STAMP)
 	@echo "checks 1/4: the campaign's blocks (README.md, docs/paper/findings.md)"
 	@$(PY) -m analysis.report readme --check
-	@echo "checks 2/4: the paper-readings page (docs/paper/readings.md)"
+	@echo "checks 2/4: the paper-readings page (docs/paper/readings.md; its combinations from studies/paper_combos/)"
 	@$(PY) -m analysis.readings_doc --check
 	@echo "checks 3/4: the first quasi-2D study (README.md, docs/quasi2d/first_study.md), from its committed cells"
 	@$(PY) -m analysis.quasi2d dispersion-report --out results/quasi2d_dispersion_check \
@@ -58,12 +66,18 @@ checks: $(STAMP)
 	@echo "checks: the geometry question (docs/layer3d/geometry.md), from its committed cells" && $(PY) -m analysis.studies.bizon3d.geometry docs --check
 	@echo "checks: the phase-resolved block of the readings page (docs/paper/readings.md, issue 35)"
 	@$(PY) -m analysis.studies.readings.phase_report --check
+	@echo "checks: the code of the kept records (results/default, studies/): records of other code are named"
+	@$(PY) -m analysis.codehash check results/default studies
 
+# --dist loadgroup: tests spread one by one over the workers, except the files whose tests share a
+# module-scoped fixture (a campaign, a study, a cluster), which mark themselves xdist_group and stay
+# on one worker (docs/testing.md).  test-slow: the long coverage, false-positive and cross-check
+# simulations (pytest -m slow), on both cores too.
 test: $(STAMP)
-	$(PY) -m pytest -q -n $(CORES) --dist loadfile
+	$(PY) -m pytest -q -n $(CORES) --dist loadgroup
 
 test-slow: $(STAMP)
-	$(PY) -m pytest -q -m slow
+	$(PY) -m pytest -q -m slow -n $(CORES) --dist loadgroup
 
 docs: $(STAMP)
 	$(PY) -m sphinx -W --keep-going -q -b html docs docs/_build/html -d docs/_build/doctrees
