@@ -17,7 +17,7 @@ from analysis.studies.bizon3d import report
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from patterns2d_fixture import pattern, time_factor, vectors  # noqa: E402
 
-BOX, NG, PERIODS = 100.0, 50, 128
+BOX, NG, PERIODS = 100.0, 50, 96  # 96 periods: the 3 blocks the settling rule needs
 XC = (np.arange(NG) + 0.5) * BOX / NG
 X, Y = np.meshgrid(XC, XC)
 
@@ -39,6 +39,8 @@ def study(tmp_path, monkeypatch):
     docs.mkdir()
     monkeypatch.setattr(report, "CELLS", cells)
     monkeypatch.setattr(report, "DOCS", docs)
+    monkeypatch.setattr(report, "README", docs / "README.md")
+    (docs / "README.md").write_text("<!-- bizon3d-findings:begin -->\n<!-- bizon3d-findings:end -->\n")
     return cells, docs
 
 
@@ -59,6 +61,8 @@ def test_cases_from_committed_cells(study):
     assert "| c/d | 4 | 0.38 | alternating hexagons, f/2, 25 | 0 | not run yet | — |" in md
     assert "(seeds pooled)" in md.split("| b |")[1].split("\n")[0]
     assert "4 of 13 plan cells committed (a_s1, b_s1, b_s2, g_s1); 4.0 CPU h" in report.status_line(report.load_all(cells))
+    f = report.findings_markdown(report.load_all(cells))
+    assert "case b (stripes, f/2): reproduced" in f and "case c/d" not in f and "no point yet" in f
 
 
 def test_seeds_with_different_patterns_differ(study):
@@ -109,6 +113,7 @@ def test_a_dispersion_cell_is_judged_against_the_experimental_relation_and_drawn
     assert abs(pts[0]["ratio"] - pts[0]["lambda"] / lam_exp) < 1e-12
     md = report.dispersion_markdown(pts)
     assert "1 of the plan's 4 dispersion cells committed" in md and "too few points: 1 resolved" in md
+    assert "| disp_f1_L70_s1 | 1.00 | 70 | from 0 of 96 | stripes, f/2 |" in md
     out = report.draw(report.load_all(cells), docs / "figures")
     assert [p.name for p in out] == ["pattern_diagram.png", "dispersion.png"]  # no surface.png committed
     assert all(p.read_bytes().startswith(b"\x89PNG") for p in out)
