@@ -117,3 +117,23 @@ def test_a_dispersion_cell_is_judged_against_the_experimental_relation_and_drawn
     out = report.draw(report.load_all(cells), docs / "figures")
     assert [p.name for p in out] == ["pattern_diagram.png", "dispersion.png"]  # no surface.png committed
     assert all(p.read_bytes().startswith(b"\x89PNG") for p in out)
+
+
+def _blocks_cell(lams, errs=None):
+    bl = [{"pattern": "stripes", "period": "f/2", "lambda": x, "lambda_err": 0.3, "dof": 1.0,
+           "start": 32 * k, "end": 32 * (k + 1)} for k, x in enumerate(lams)]
+    return {"settle": {"settled": True, "blocks": bl, "stable_blocks": len(bl)}}
+
+
+@pytest.mark.parametrize("lams, significant", [
+    ([13.5, 14.4, 15.1, 15.5, 15.8, 15.9, 16.9], True),     # a coarsening pattern
+    ([16.9, 15.9, 15.8, 15.5, 15.1, 14.4, 13.5], True),     # a refining one: either sign counts
+    ([15.0, 15.3, 14.8, 15.1, 14.9, 15.2, 15.0], False),    # scatter about a constant
+])
+def test_the_post_hoc_drift_over_the_stable_blocks(lams, significant):
+    d = report.drift(_blocks_cell(lams))
+    assert d["significant"] is significant and d["n_blocks"] == 7 and d["dof"] == 5
+    slope = np.polyfit([(32 * k + 16) / 100 for k in range(7)], lams, 1)[0]
+    assert abs(d["slope"] - slope) < 1e-9
+    assert report.drift({"settle": {"settled": False}}) is None
+    assert report.drift(_blocks_cell(lams[:2])) is None

@@ -146,6 +146,44 @@ def cell_points(loaded: dict[str, dict]) -> list[dict]:
     return out
 
 
+def drift(cell: dict) -> dict | None:
+    """**Post hoc** (written after the first committed cell, whose blocks' λ rose from 13.5 to
+    16.9 d while the settling rule called it settled): the trend of λ over the stable run's
+    blocks, an ordinary least-squares slope per 100 periods with its error from the residual
+    scatter (n − 2 dof, so the blocks' own errors, at about one degree of freedom each, do not
+    enter), and whether it is significant (:func:`analysis.inference.significant`, 2σ).
+    None when the cell is not settled or fewer than 3 stable blocks have a λ."""
+    import numpy as np
+
+    from analysis import inference
+
+    st = cell["settle"]
+    if not st["settled"]:
+        return None
+    bl = [b for b in st["blocks"][-st["stable_blocks"]:] if b["lambda"] is not None]
+    if len(bl) < 3:
+        return None
+    t = np.array([(b["start"] + b["end"]) / 2.0 for b in bl]) / 100.0
+    y = np.array([b["lambda"] for b in bl])
+    A = np.vstack([np.ones_like(t), t]).T
+    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+    dof = len(y) - 2
+    resid = y - A @ coef
+    s2 = float(resid @ resid) / dof if dof > 0 else math.inf
+    cov = s2 * np.linalg.inv(A.T @ A)
+    slope, err = float(coef[1]), float(math.sqrt(cov[1, 1]))
+    return {"slope": slope, "err": err, "dof": dof, "first": float(y[0]), "last": float(y[-1]),
+            "n_blocks": len(y), "significant": bool(inference.significant(abs(slope), err, dof))}
+
+
+def _drift_text(d: dict | None) -> str:
+    if d is None:
+        return "—"
+    word = "drifts" if d["significant"] else "no significant drift"
+    return (f"{d['first']:.1f} → {d['last']:.1f} d over {d['n_blocks']} blocks: {d['slope']:+.2f} ± {d['err']:.2f} d "
+            f"per 100 periods ({word})")
+
+
 def dispersion_points(loaded: dict[str, dict]) -> list[dict]:
     """The plan's dispersion cells (Γ = 3, boxes for λ to 5 %) that have been committed, judged by
     :func:`~analysis.studies.bizon3d.rules.dispersion_point`."""
@@ -157,21 +195,21 @@ def dispersion_points(loaded: dict[str, dict]) -> list[dict]:
         fstar = float(cell["summary"]["params"]["f_star"])
         pt = rules.dispersion_point(fstar, cell["settle"])
         pt.update(id=e["id"], box=e.get("Lx", benchmark.BOX), settled_from=cell["settle"]["settled_from"],
-                  periods=cell["periods"])
+                  periods=cell["periods"], drift=drift(cell))
         out.append(pt)
     return out
 
 
 def dispersion_markdown(points: list[dict]) -> str:
     n_plan = sum(1 for e in plan.layer_cells() if e["id"].startswith("disp_"))
-    lines = ["| cell | f* | box (d) | settled (periods) | pattern | λ(exp) (d) | λ (d) | λ / λ(exp) | verdict |",
-             "|---|---:|---:|---|---|---:|---:|---:|---|"]
+    lines = ["| cell | f* | box (d) | settled (periods) | pattern | λ(exp) (d) | λ (d) | λ / λ(exp) | verdict | λ per block, post hoc |",
+             "|---|---:|---:|---|---|---:|---:|---:|---|---|"]
     for p in points:
         ratio = (f"{p['ratio']:.3f} ± {p['ratio_err']:.3f}" if p.get("counts") else "—")
         settled = ("no" if p.get("settled_from") is None else f"from {p['settled_from']} of {p['periods']}")
         shown = f"{p['pattern']}, {p['period']}" if p.get("pattern") else "—"
         lines.append(f"| {p['id']} | {p['fstar']:.2f} | {p['box']:g} | {settled} | {shown} | {p['lambda_exp']:.2f} | "
-                     f"{_lam(p)} | {ratio} | {p['verdict']} |")
+                     f"{_lam(p)} | {ratio} | {p['verdict']} | {_drift_text(p.get('drift'))} |")
     v = rules.dispersion_verdict(points)
     lines = lines if points else []
     lines.append("")
@@ -181,6 +219,13 @@ def dispersion_markdown(points: list[dict]) -> str:
         tail = ""
     lines.append(f"{len(points)} of the plan's {n_plan} dispersion cells committed. Verdict: "
                  f"**{v['verdict']}**{tail}.")
+    if points:
+        lines.append("")
+        lines.append("*Post hoc* (not a rule of the verdicts above; added after the first cell): the last "
+                     "column is the trend of λ over the blocks of 32 periods that the settling rule called "
+                     "stable, a least-squares slope with its error from the blocks' scatter. A significant "
+                     "drift means the pattern is still coarsening or refining: its λ is then a time average, "
+                     "and its error understates how far λ moves within the run.")
     return "\n".join(lines)
 
 
@@ -209,7 +254,10 @@ def findings_markdown(loaded: dict[str, dict]) -> str:
                       f"{r['verdict']['verdict']}" for r in rows) or "no benchmark case has run yet"
     pts = dispersion_points(loaded)
     disp = "; ".join(f"f* = {p['fstar']:.2f}: λ = {_lam(p)} d against {p['lambda_exp']:.1f} d "
-                     f"({p['verdict']})" for p in pts) or "no point yet"
+                     f"({p['verdict']}" + (f"; post hoc, λ still drifts {p['drift']['slope']:+.1f} ± "
+                                           f"{p['drift']['err']:.1f} d per 100 periods)"
+                                           if p.get("drift") and p["drift"]["significant"] else ")")
+                     for p in pts) or "no point yet"
     return (f"- The 3D layer against Bizon et al. 1998 ([page](docs/layer3d/patterns.md)): {len(loaded)} of "
             f"{n} planned cells committed, judged by rules fixed before the first cell. Benchmark: {cases}.\n"
             f"- The 3D dispersion at Γ = 3 (boxes for λ to 5 %): {disp}; "
