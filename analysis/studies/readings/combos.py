@@ -1,6 +1,6 @@
 r"""The paper's readings in combination (issue 35): the plan, its runs and its score.
 
-The one-change study (:mod:`.plan`) changed one choice at a time.  Its finding: more dissipation
+The one-change study (:mod:`analysis.studies.readings.plan`) changed one choice at a time.  Its finding: more dissipation
 gives the paper's regimes, the phase and the fit's z shrink λ, and no single change does both.
 Here a *combination* is one physics reading and one analysis reading made of three choices:
 
@@ -42,7 +42,7 @@ it (:func:`plan` gives each run the list of combinations it feeds).
 
 The score (fixed before the runs, as in the one-change study)
 -------------------------------------------------------------
-Each combination is judged by the 13 statements of :mod:`.rules` with its functions, unchanged
+Each combination is judged by the 13 statements of :mod:`analysis.studies.readings.rules` with its functions, unchanged
 (:func:`analysis.studies.readings.rules.score_table`): the 7 Fig. 3 regimes, T and 2T in each of
 the N = 10, 12, 14 maps, the size of λ at the maxima of β, the slope of the line through them and
 the critical aω ≈ 1.75.  The score is the number of statements that agree; ties are broken by how
