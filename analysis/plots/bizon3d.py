@@ -48,22 +48,40 @@ def pattern_diagram(cases: list[dict], cells: list[dict], path) -> None:
     save_figure(path, fig)
 
 
-def dispersion(points: list[dict], H: float, path) -> None:
-    """λ/H against f* at Γ = 3: ``points`` {fstar, lambda, lambda_err, label} of the committed
-    cells, beside the experimental relation λ/H = 1 + 1.1 f*^(−1.32)."""
+def dispersion(points: list[dict], H: float, path, cases: list[dict] = ()) -> None:
+    """λ/H against f* at Γ = 3: ``points`` {fstar, lambda, lambda_err, counts, drift} of the
+    committed cells (a grey bar: λ of the first and last stable block), Bizon et al.'s cases at
+    Γ = 3 (``cases``: {fstar, lambda, gamma}), beside the experimental relation."""
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
+
     plt = mpl()
     fig, ax = plt.subplots(figsize=(6.0, 4.2))
     x = np.geomspace(0.2, 1.5, 100)
-    ax.plot(x, 1 + 1.1 * x ** -1.32, "k", lw=1.2, label="experiment: λ/H = 1 + 1.1 f*^(−1.32)")
+    ax.plot(x, 1 + 1.1 * x ** -1.32, "k", lw=1.2, label=r"experiment: $\lambda/H = 1 + 1.1\,f^{*\,-1.32}$")
+    for c in cases:
+        if abs(c["gamma"] - 3.0) < 1e-9:
+            ax.plot(c["fstar"], c["lambda"] / H, "s", ms=8, mfc="none", mec="k")
+    if any(abs(c["gamma"] - 3.0) < 1e-9 for c in cases):
+        ax.plot([], [], "s", ms=8, mfc="none", mec="k", label="Bizon et al. 1998, Γ = 3 (100 d box)")
     for p in points:
         if p.get("lambda") is None:
             continue
+        d = p.get("drift")
+        if d:
+            ax.plot([p["fstar"]] * 2, [d["first"] / H, d["last"] / H], color="0.6", lw=4, alpha=0.6,
+                    solid_capstyle="butt")
         ax.errorbar(p["fstar"], p["lambda"] / H, yerr=(p.get("lambda_err") or 0) / H, fmt="o",
                     ms=6, capsize=3, color="C0" if p.get("counts") else "C3")
     ax.plot([], [], "o", color="C0", label="3D layer, resolved (error ≤ 5 %)")
     ax.plot([], [], "o", color="C3", label="3D layer, not counted (unresolved or unsettled)")
+    ax.plot([], [], color="0.6", lw=4, alpha=0.6, label="λ of its first and last stable block (post hoc)")
     ax.set_xscale("log")
     ax.set_yscale("log")
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_formatter(ScalarFormatter())
+        axis.set_minor_formatter(NullFormatter())
+    ax.set_xticks([0.2, 0.3, 0.5, 0.7, 1.0, 1.5])
+    ax.set_yticks([2, 3, 5, 7, 10])
     ax.set_xlabel("f* = f √(H/g)")
     ax.set_ylabel("λ / H")
     ax.set_title(f"3D dispersion at Γ = 3 (H = {H:g} d)", fontsize=10)

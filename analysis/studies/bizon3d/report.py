@@ -286,7 +286,7 @@ def draw(loaded: dict[str, dict], figures: Path) -> list[Path]:
     cases = [c.as_dict() | {"name": c.name} for c in benchmark.CASES]
     out = [figures / "pattern_diagram.png", figures / "dispersion.png"]
     figs.pattern_diagram(cases, cell_points(loaded), out[0])
-    figs.dispersion(dispersion_points(loaded), benchmark.H, out[1])
+    figs.dispersion(dispersion_points(loaded), benchmark.H, out[1], cases)
     for cid in loaded:
         src = CELLS / cid / "surface.png"
         if src.is_file():
