@@ -236,8 +236,8 @@ def test_failed_run_raises_naming_scene_and_step_and_leaves_no_result(tmp_path):
     assert not (tmp_path / "quasi2d.dcd").exists() and not (tmp_path / "result.json").exists()
 
 
-# slow: 374 CPU s in a suite run under load (issue 37), the most of any test (likely two MPICH
-# ranks polling for each other while other processes hold the cores).  The default suite still
+# slow: 374 CPU s in a suite run under load (issue 37), the most of any test, against 13.6 CPU s
+# alone: with more busy processes than cores its two MPICH ranks poll for each other.  The default suite still
 # runs a cell on 2 ranks through the workflow (test_workflow_quasi2d.py); make test-slow runs this one.
 @pytest.mark.slow
 def test_two_mpi_ranks_run_the_same_cell(tmp_path):
