@@ -38,7 +38,7 @@ END = "<!-- timings: end -->"
 TARGETS = {
     "quick": "set-up, then 9 scenes (examples/quick.yaml), their map of β, its table and figure",
     "run": "set-up, the default campaign (7548 scenes), its report, the paper-readings study "
-           "(2506 scenes), the checks of every generated block",
+           "(2506 scenes) and its phase-resolved β, the checks of every generated block",
     "test": "set-up, then the test suite on both cores (pytest-xdist)",
 }
 #: The results folders a target computes: "clean" when none of them holds anything at the start.
@@ -53,7 +53,9 @@ def _git(*args) -> str:
 def measure(target: str, make_args=()) -> dict:
     """Run `make <target>` from the repository root and return its measurement."""
     clean = not any((ROOT / d).is_dir() and any((ROOT / d).iterdir()) for d in OUTPUTS[target])
-    commit, dirty = _git("rev-parse", "--short", "HEAD"), bool(_git("status", "--porcelain", "--untracked-files=no"))
+    commit, dirty = _git("rev-parse", "--short", "HEAD"), bool(_git(
+        "status", "--porcelain", "--untracked-files=no", "--", ".",
+        f":(exclude){STORE.relative_to(ROOT)}", f":(exclude){PAGE.relative_to(ROOT)}"))  # its own outputs
     load0 = os.getloadavg()
     start_wall = time.monotonic()
     started = datetime.now(timezone.utc)
