@@ -231,26 +231,10 @@ def plan(cs: Combos) -> list[list[dict]]:
     """The runs cut into cs.batches batches of about equal cost: one run per physics reading and
     cell (maps, Fig. 3 points, named points), each with the list of combinations it feeds (every
     analysis reading of its physics reading: those never make runs of their own)."""
-    st = cs.st
-    runs = []
-    for ph in cs.physics:
-        cells = [("maps", N, w, a) for N in st.Ns for w in st.omegas for a in st.amps]
-        cells += [("fig3", 10, w, a) for _, w, a in st.fig3]
-        cells += [("point", N, w, a) for _, N, w, a in st.points]
-        seen = set()
-        for grid, N, w, a in cells:
-            key = (N, round(w, 10), round(a, 10))
-            if key in seen:
-                continue
-            seen.add(key)
-            runs.append(dict(physics=ph.name, e=ph.e, e_wall=ph.e_wall, model=ph.model, grid=grid, N=N,
-                             omega=w, a=a, analyses=[an.name for an in cs.analyses]))
-    runs.sort(key=lambda r: COST[r["model"]] * r["N"] / r["omega"], reverse=True)
-    nb = max(1, min(cs.batches, len(runs)))
-    out = [[] for _ in range(nb)]
-    for k, r in enumerate(runs):
-        out[k % nb].append(r)
-    return out
+    names = [an.name for an in cs.analyses]
+    runs = [dict(physics=ph.name, e=ph.e, e_wall=ph.e_wall, model=ph.model, grid=grid, N=N, omega=w, a=a,
+                 analyses=list(names)) for ph in cs.physics for grid, N, w, a in P.cells(cs.st)]
+    return P.deal(runs, cs.batches, lambda r: COST[r["model"]] * r["N"] / r["omega"])
 
 
 def phase_curve(z, t, omega: float, spp: int, zmode: str, first: int, last: int):

@@ -190,31 +190,42 @@ def scene_of(st: Settings, physics: str, N: int, omega: float, a: float):
     return Scene.from_dict(d)
 
 
+def cells(st) -> list[tuple]:
+    """The (grid, N, omega, a) of one physics reading's runs: the maps, the Fig. 3 points and the
+    named points, each (N, omega, a) once (the first grid that names it keeps it)."""
+    out = [("maps", N, w, a) for N in st.Ns for w in st.omegas for a in st.amps]
+    out += [("fig3", 10, w, a) for _, w, a in st.fig3]
+    out += [("point", N, w, a) for _, N, w, a in st.points]
+    seen, unique = set(), []
+    for grid, N, w, a in out:
+        key = (N, round(w, 10), round(a, 10))
+        if key not in seen:
+            seen.add(key)
+            unique.append((grid, N, w, a))
+    return unique
+
+
+def deal(runs: list[dict], batches: int, cost) -> list[list[dict]]:
+    """Runs dealt round-robin into ``batches`` batches (at most one per run) after sorting them by
+    ``cost``, largest first: batches of about equal cost."""
+    runs = sorted(runs, key=cost, reverse=True)
+    nb = max(1, min(batches, len(runs)))
+    out = [[] for _ in range(nb)]
+    for k, r in enumerate(runs):
+        out[k % nb].append(r)
+    return out
+
+
 def plan(st: Settings) -> list[list[dict]]:
     """The runs of the study cut into st.batches batches of about equal cost: each run is a dict
     (physics, grid, N, omega, a, readings: the readings it feeds).  Stepped runs cost more (about
     N T / dt steps a period), so batches are dealt round-robin after sorting by a cost estimate."""
     physics = sorted({physics_of(r) for r in st.readings}, key=list(READINGS).index)
     feeds = {p: [r for r in st.readings if physics_of(r) == p] for p in physics}
-    runs = []
-    for p in physics:
-        cells = [("maps", N, w, a) for N in st.Ns for w in st.omegas for a in st.amps]
-        cells += [("fig3", 10, w, a) for _, w, a in st.fig3]
-        cells += [("point", N, w, a) for _, N, w, a in st.points]
-        seen = set()
-        for grid, N, w, a in cells:
-            key = (N, round(w, 10), round(a, 10))
-            if key in seen:
-                continue
-            seen.add(key)
-            runs.append(dict(physics=p, grid=grid, N=N, omega=w, a=a, readings=feeds[p]))
-    cost = lambda r: (50.0 if r["physics"].startswith("stepped") else 1.0) * r["N"] / r["omega"]  # noqa: E731
-    runs.sort(key=cost, reverse=True)
-    nb = max(1, min(st.batches, len(runs)))
-    out = [[] for _ in range(nb)]
-    for k, r in enumerate(runs):
-        out[k % nb].append(r)
-    return out
+    runs = [dict(physics=p, grid=grid, N=N, omega=w, a=a, readings=feeds[p])
+            for p in physics for grid, N, w, a in cells(st)]
+    return deal(runs, st.batches,
+                lambda r: (50.0 if r["physics"].startswith("stepped") else 1.0) * r["N"] / r["omega"])
 
 
 def batch_of(batches, index) -> list[dict]:
